@@ -1,0 +1,60 @@
+"""Curves and the maps between Bézier control nets and ANCF nodal coordinates.
+
+Needs only numpy and scipy; knows nothing of the solver or of file formats.
+"""
+
+from .bezier import (
+    arc_length,
+    as_chain,
+    bernstein,
+    chain_from_line,
+    chain_lengths,
+    evaluate,
+    split,
+    split_chain,
+    sub_segment,
+    unit_normal,
+)
+from .errors import GeometryError
+from .reference import ReferenceMesh, mesh_chain, reference_mesh
+from .transform import (
+    CONTINUITIES,
+    ancf_dofs,
+    ancf_gather,
+    ancf_to_nets,
+    bezier_dofs,
+    bezier_gather,
+    bezier_pick,
+    block_diagonal,
+    element_map,
+    element_map_inverse,
+    nets_to_ancf,
+)
+
+__all__ = [
+    "CONTINUITIES",
+    "GeometryError",
+    "ReferenceMesh",
+    "ancf_dofs",
+    "ancf_gather",
+    "ancf_to_nets",
+    "arc_length",
+    "as_chain",
+    "bernstein",
+    "bezier_dofs",
+    "bezier_gather",
+    "bezier_pick",
+    "block_diagonal",
+    "chain_from_line",
+    "chain_lengths",
+    "element_map",
+    "element_map_inverse",
+    "evaluate",
+    "mesh_chain",
+    "nets_to_ancf",
+    "reference_mesh",
+    "split",
+    "split_chain",
+    "sub_segment",
+    "unit_normal",
+]

@@ -1,0 +1,223 @@
+"""Cubic Bézier segments and chains of them.
+
+Axis convention: a segment is an array ``(4, 2)`` of control points ``Q0..Q3``;
+a chain of ``n`` segments is ``(n, 4, 2)``; parameters ``t`` run over ``[0, 1]``
+within each segment. Everything here is plain numpy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import GeometryError
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+_GL_X = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+
+# Bernstein coefficients: B(t) = _POWER @ [1, t, t^2, t^3]
+_POWER = np.array(
+    [[1.0, -3.0, 3.0, -1.0], [0.0, 3.0, -6.0, 3.0], [0.0, 0.0, 3.0, -3.0], [0.0, 0.0, 0.0, 1.0]]
+)
+
+
+def bernstein(t: np.ndarray, derivative: int = 0) -> np.ndarray:
+    """Cubic Bernstein polynomials (or a derivative of them) at ``t``.
+
+    Parameters
+    ----------
+    t
+        Parameters, any shape.
+    derivative
+        Order of the derivative, 0 to 3.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``t.shape + (4,)``.
+    """
+    t = np.asarray(t, dtype=float)
+    ones, zeros = np.ones_like(t), np.zeros_like(t)
+    monomials = [
+        [ones, t, t * t, t**3],
+        [zeros, ones, 2 * t, 3 * t * t],
+        [zeros, zeros, 2 * ones, 6 * t],
+        [zeros, zeros, zeros, 6 * ones],
+    ][derivative]
+    return np.stack(monomials, axis=-1) @ _POWER.T
+
+
+def evaluate(segment: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.ndarray:
+    """Point (or derivative) of one cubic segment at parameters ``t``; shape ``t.shape + (2,)``."""
+    return bernstein(t, derivative) @ np.asarray(segment, dtype=float)
+
+
+def split(segment: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """De Casteljau split of a segment at ``t``: the two halves, each ``(4, 2)``."""
+    p = np.asarray(segment, dtype=float)
+    if not 0.0 < t < 1.0:
+        raise GeometryError(f"split parameter {t} is not inside (0, 1)")
+    a = (1 - t) * p[:-1] + t * p[1:]
+    b = (1 - t) * a[:-1] + t * a[1:]
+    c = (1 - t) * b[:-1] + t * b[1:]
+    left = np.array([p[0], a[0], b[0], c[0]])
+    right = np.array([c[0], b[1], a[2], p[3]])
+    return left, right
+
+
+def sub_segment(segment: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    """Control points of the piece ``t0 <= t <= t1`` of a segment (exact reparametrisation)."""
+    p = np.asarray(segment, dtype=float)
+    if not 0.0 <= t0 < t1 <= 1.0:
+        raise GeometryError(f"bad sub-segment range [{t0}, {t1}]")
+    # Blossom of the cubic at (u, v, w) gives every control point of the piece.
+    def blossom(u: float, v: float, w: float) -> np.ndarray:
+        a = (1 - u) * p[:-1] + u * p[1:]
+        b = (1 - v) * a[:-1] + v * a[1:]
+        return (1 - w) * b[0] + w * b[1]
+
+    return np.array(
+        [blossom(t0, t0, t0), blossom(t0, t0, t1), blossom(t0, t1, t1), blossom(t1, t1, t1)]
+    )
+
+
+def arc_length(segment: np.ndarray, t0: float = 0.0, t1: float = 1.0, rtol: float = 1e-13) -> float:
+    """Arc length of a segment between ``t0`` and ``t1`` by adaptive 16-point Gauss-Legendre."""
+    p = np.asarray(segment, dtype=float)
+
+    def gl(a: float, b: float) -> float:
+        t = a + (b - a) * _GL_X
+        speed = np.linalg.norm(evaluate(p, t, 1), axis=-1)
+        return float((b - a) * (_GL_W @ speed))
+
+    def adapt(a: float, b: float, whole: float, depth: int) -> float:
+        m = 0.5 * (a + b)
+        left, right = gl(a, m), gl(m, b)
+        if depth > 30 or abs(left + right - whole) <= rtol * max(abs(left + right), 1e-300):
+            return left + right
+        return adapt(a, m, left, depth + 1) + adapt(m, b, right, depth + 1)
+
+    if t1 <= t0:
+        return 0.0
+    return adapt(t0, t1, gl(t0, t1), 0)
+
+
+def parameter_at_length(segment: np.ndarray, s: float, total: float | None = None) -> float:
+    """Parameter ``t`` where the arc length from ``t = 0`` equals ``s`` (Newton, safeguarded)."""
+    p = np.asarray(segment, dtype=float)
+    total = arc_length(p) if total is None else total
+    if s <= 0.0:
+        return 0.0
+    if s >= total:
+        return 1.0
+    lo, hi, t = 0.0, 1.0, s / total
+    for _ in range(100):
+        f = arc_length(p, 0.0, t) - s
+        if abs(f) <= 1e-14 * total:
+            break
+        if f > 0:
+            hi = t
+        else:
+            lo = t
+        speed = float(np.linalg.norm(evaluate(p, t, 1)))
+        step = t - f / speed if speed > 0 else 0.5 * (lo + hi)
+        t = step if lo < step < hi else 0.5 * (lo + hi)
+    return t
+
+
+def as_chain(points: np.ndarray) -> np.ndarray:
+    """Control points ``(3n+1, 2)`` of ``n`` end-to-start cubic segments as a chain ``(n, 4, 2)``."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise GeometryError(f"control points must be a list of [x, y] pairs, got shape {pts.shape}")
+    if len(pts) < 4 or (len(pts) - 1) % 3:
+        raise GeometryError(f"a chain of cubic segments needs 3n+1 control points, got {len(pts)}")
+    if not np.all(np.isfinite(pts)):
+        raise GeometryError("control points must be finite numbers")
+    n = (len(pts) - 1) // 3
+    return np.stack([pts[3 * i : 3 * i + 4] for i in range(n)])
+
+
+def chain_from_line(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """A straight line as one cubic segment with evenly spaced (uniform-speed) control points."""
+    a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    if np.linalg.norm(b - a) == 0.0:
+        raise GeometryError("line start and end coincide")
+    return (a + np.outer([0.0, 1 / 3, 2 / 3, 1.0], b - a))[None]
+
+
+def chain_lengths(chain: np.ndarray) -> np.ndarray:
+    """Arc length of every segment of a chain, shape ``(n,)``."""
+    return np.array([arc_length(seg) for seg in np.asarray(chain, dtype=float)])
+
+
+def allocate_elements(
+    lengths: np.ndarray, elements: int | None = None, max_length: float | None = None
+) -> np.ndarray:
+    """Elements per segment: ``elements`` spread by arc length, or enough for ``max_length``.
+
+    Segment ends are always element ends (one cubic element cannot span two segments),
+    so every segment gets at least one element.
+    """
+    lengths = np.asarray(lengths, dtype=float)
+    n_seg = len(lengths)
+    if (elements is None) == (max_length is None):
+        raise GeometryError("give exactly one of elements or max_length")
+    if max_length is not None:
+        if not max_length > 0:
+            raise GeometryError(f"max_length must be positive, got {max_length}")
+        return np.maximum(1, np.ceil(lengths / max_length - 1e-12)).astype(int)
+    assert elements is not None
+    if elements < n_seg:
+        raise GeometryError(f"{elements} elements cannot cover {n_seg} curve segments")
+    share = lengths / lengths.sum() * elements
+    counts = np.maximum(1, np.floor(share)).astype(int)
+    # Largest remainder until the total is met (and take away where rounding overshot).
+    while counts.sum() < elements:
+        counts[np.argmax(share - counts)] += 1
+    while counts.sum() > elements:
+        idx = np.where(counts > 1)[0]
+        counts[idx[np.argmin((share - counts)[idx])]] -= 1
+    return counts
+
+
+def split_chain(
+    chain: np.ndarray, elements: int | None = None, max_length: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Split a chain into elements of equal arc length within each segment.
+
+    Returns
+    -------
+    pieces
+        ``(n_elements, 4, 2)`` cubic control points, one segment per element.
+    owner
+        ``(n_elements, 3)``: segment index, ``t0``, ``t1`` of each element in its segment.
+    """
+    chain = np.asarray(chain, dtype=float)
+    lengths = chain_lengths(chain)
+    if np.any(lengths <= 0.0):
+        raise GeometryError(f"segment {int(np.argmin(lengths))} of the curve has zero length")
+    counts = allocate_elements(lengths, elements, max_length)
+    pieces, owner = [], []
+    for k, (seg, length, count) in enumerate(zip(chain, lengths, counts)):
+        ts = [0.0] + [parameter_at_length(seg, length * i / count, length) for i in range(1, count)]
+        ts.append(1.0)
+        for t0, t1 in zip(ts[:-1], ts[1:]):
+            pieces.append(sub_segment(seg, t0, t1))
+            owner.append((k, t0, t1))
+    return np.array(pieces), np.array(owner)
+
+
+def unit_normal(segment: np.ndarray, t: float) -> np.ndarray:
+    """Unit normal (the unit tangent turned by +90 degrees) of a segment at ``t``."""
+    d = evaluate(segment, t, 1)
+    norm = math.hypot(d[0], d[1])
+    if norm == 0.0:
+        # Degenerate handle: the tangent is the direction of the second derivative (or the chord).
+        d = evaluate(segment, t, 2) * (1 if t < 0.5 else -1)
+        norm = math.hypot(d[0], d[1])
+        if norm == 0.0:
+            raise GeometryError("degenerate segment has no tangent")
+    return np.array([-d[1], d[0]]) / norm

@@ -1,0 +1,142 @@
+"""Reference configuration of a beam along a chain of cubic segments.
+
+A cubic piece ``Q0..Q3`` of element length ``l`` becomes the net
+``P1=Q0, P2=Q1, P3=Q2, P5=Q3, P0=Q0+l n(0), P4=Q3+l n(1)`` with ``n`` the unit
+normal, so the reference director ``r_y`` is the unit normal at both nodes.
+
+Element length ``l`` is the scale of the element coordinate ``x = t l`` (``t`` the
+Bézier parameter). For ``C0`` nets it is the arc length of the piece. For ``C1``
+(and ANCF) the tangent ``r_x = Q'(t)/l`` must be continuous at every node, so the
+lengths follow the parametrisation: within one segment ``l`` is proportional to the
+parameter span; across a smooth junction the ratio of neighbouring lengths equals
+the ratio of the parametric speeds. The lengths are then scaled so they add up to
+the arc length of the chain. For a straight line with evenly spaced handles (and
+any uniform-speed curve) this is exactly the arc length of each element.
+Strains never depend on this choice: they are measured through ``J0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import bezier
+from .errors import GeometryError
+from .transform import ancf_to_nets, element_map_inverse_scalar, nets_to_ancf
+from .vec import cross2, dot2
+
+
+@dataclass(frozen=True)
+class ReferenceMesh:
+    """A beam's reference: element control nets and lengths.
+
+    Attributes
+    ----------
+    nets
+        ``(n, 6, 2)`` Bézier control points ``P0..P5`` of every element.
+    lengths
+        ``(n,)`` element lengths ``l_e``.
+    continuity
+        ``"C1"`` or ``"C0"``.
+    pieces
+        ``(n, 4, 2)`` the cubic axis of every element.
+    """
+
+    nets: np.ndarray
+    lengths: np.ndarray
+    continuity: str
+    pieces: np.ndarray
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.lengths)
+
+    def ancf(self) -> np.ndarray:
+        """ANCF mesh vector of the reference (C1 only)."""
+        return nets_to_ancf(self.nets, self.lengths)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def reference_mesh(
+    pieces: np.ndarray, continuity: str = "C1", angle_tol: float = 1e-6
+) -> ReferenceMesh:
+    """Reference nets of a chain of cubic pieces (each piece one element, end to start).
+
+    Parameters
+    ----------
+    pieces
+        ``(n, 4, 2)`` cubic control points; piece ``e`` ends where piece ``e+1`` starts.
+    continuity
+        ``"C1"``: tangents must be continuous (raises at a corner); ``"C0"``: corners
+        allowed, the shared director at a corner is the mean of both normals.
+    angle_tol
+        Largest tangent-direction jump (radians) still counted as smooth.
+    """
+    pieces = np.asarray(pieces, dtype=float)
+    n = len(pieces)
+    gaps = np.linalg.norm(pieces[1:, 0] - pieces[:-1, 3], axis=-1)
+    scale = max(float(np.abs(pieces).max()), 1e-300)
+    if np.any(gaps > 1e-12 * scale):
+        k = int(np.argmax(gaps))
+        raise GeometryError(f"pieces {k} and {k + 1} do not meet (gap {gaps[k]:.3g})")
+    arc = bezier.chain_lengths(pieces)
+    if np.any(arc <= 0):
+        raise GeometryError(f"element {int(np.argmin(arc))} has zero length")
+    n_start = np.array([bezier.unit_normal(p, 0.0) for p in pieces])
+    n_end = np.array([bezier.unit_normal(p, 1.0) for p in pieces])
+    # Tangent-direction jump at every interior node.
+    jump = np.abs(np.arctan2(cross2(n_end[:-1], n_start[1:]), dot2(n_end[:-1], n_start[1:])))
+
+    if continuity == "C1":
+        corners = np.where(jump > angle_tol)[0]
+        if corners.size:
+            k = int(corners[0])
+            raise GeometryError(
+                f"corner at node {k + 1} ({np.degrees(jump[k]):.3g} degrees): a C1 beam needs a"
+                " smooth curve; split it into beams joined there, or use continuity C0"
+            )
+        lengths = np.ones(n)
+        for e in range(n - 1):
+            out_speed = np.linalg.norm(bezier.evaluate(pieces[e], 1.0, 1))
+            in_speed = np.linalg.norm(bezier.evaluate(pieces[e + 1], 0.0, 1))
+            ratio = in_speed / out_speed if out_speed > 0 and in_speed > 0 else arc[e + 1] / arc[e]
+            lengths[e + 1] = lengths[e] * ratio
+        lengths *= arc.sum() / lengths.sum()
+    elif continuity == "C0":
+        lengths = arc.copy()
+    else:
+        raise GeometryError(f"unknown continuity {continuity!r}; use 'C1' or 'C0'")
+
+    directors = np.empty((n + 1, 2))
+    directors[0], directors[n] = n_start[0], n_end[-1]
+    for k in range(1, n):
+        directors[k] = _unit(n_end[k - 1] + n_start[k])
+    nets = np.empty((n, 6, 2))
+    nets[:, 1:4] = pieces[:, 0:3]
+    nets[:, 5] = pieces[:, 3]
+    nets[:, 0] = pieces[:, 0] + lengths[:, None] * directors[:-1]
+    nets[:, 4] = pieces[:, 3] + lengths[:, None] * directors[1:]
+    if continuity == "C1":
+        # Average the two sides' nodal values (equal to round-off for a smooth curve).
+        e = np.einsum(
+            "eij,ejc->eic", np.stack([element_map_inverse_scalar(li) for li in lengths]), nets
+        )
+        nodes = np.concatenate([e[:1, :3], 0.5 * (e[1:, :3] + e[:-1, 3:]), e[-1:, 3:]])
+        nets = (ancf_to_nets(lengths) @ nodes.reshape(-1)).reshape(n, 6, 2)
+        pieces = nets[:, [1, 2, 3, 5]]
+    return ReferenceMesh(nets=nets, lengths=lengths, continuity=continuity, pieces=pieces)
+
+
+def mesh_chain(
+    chain: np.ndarray,
+    elements: int | None = None,
+    max_length: float | None = None,
+    continuity: str = "C1",
+) -> ReferenceMesh:
+    """Split a chain of cubic segments into elements and build its reference mesh."""
+    pieces, _ = bezier.split_chain(chain, elements=elements, max_length=max_length)
+    return reference_mesh(pieces, continuity=continuity)

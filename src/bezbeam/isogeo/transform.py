@@ -1,0 +1,236 @@
+"""Exact maps between ANCF nodal coordinates and Bézier control nets.
+
+Conventions (used everywhere in bezbeam):
+
+* An element DOF vector has 6 points of 2 coordinates, point-major: index
+  ``2*i + c`` is coordinate ``c`` of point ``i``. ANCF order is
+  ``[rA, rxA, ryA, rB, rxB, ryB]``; Bézier order is ``[P0, P1, P2, P3, P4, P5]``.
+* An ANCF mesh vector has per node ``[r, r_x, r_y]`` (6 values); node ``k`` starts at ``6k``.
+* Bézier global DOFs (independent control points after the continuity conditions):
+
+  - ``C1``: per node ``[position, handle, director]`` where, for node ``k < n``,
+    handle and director are ``P2`` and ``P0`` of element ``k`` and, for the last
+    node, ``P3`` and ``P4`` of the last element. Same count as ANCF.
+  - ``C0``: per node ``[position, director]``, and after node ``k`` the free tangent
+    handles ``[P2, P3]`` of element ``k`` (interleaved, so the matrices stay banded).
+    Position and director are shared, so the beam body stays closed at a kink.
+
+All maps are scipy.sparse matrices acting on flat vectors; ``kron(., I2)`` applies a
+scalar map to both coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import GeometryError
+
+CONTINUITIES = ("C1", "C0")
+
+
+def element_map_scalar(length: float) -> np.ndarray:
+    """Scalar ``6 x 6`` map with ``P = T e`` per coordinate (ANCF -> Bézier)."""
+    l = float(length)
+    return np.array(
+        [
+            [1, 0, l, 0, 0, 0],  # P0 = rA + l ryA
+            [1, 0, 0, 0, 0, 0],  # P1 = rA
+            [1, l / 3, 0, 0, 0, 0],  # P2 = rA + l/3 rxA
+            [0, 0, 0, 1, -l / 3, 0],  # P3 = rB - l/3 rxB
+            [0, 0, 0, 1, 0, l],  # P4 = rB + l ryB
+            [0, 0, 0, 1, 0, 0],  # P5 = rB
+        ],
+        dtype=float,
+    )
+
+
+def element_map_inverse_scalar(length: float) -> np.ndarray:
+    """Scalar ``6 x 6`` inverse map, ``e = T^-1 P`` per coordinate (Bézier -> ANCF)."""
+    l = float(length)
+    return np.array(
+        [
+            [0, 1, 0, 0, 0, 0],  # rA = P1
+            [0, -3 / l, 3 / l, 0, 0, 0],  # rxA = 3 (P2 - P1) / l
+            [1 / l, -1 / l, 0, 0, 0, 0],  # ryA = (P0 - P1) / l
+            [0, 0, 0, 0, 0, 1],  # rB = P5
+            [0, 0, 0, -3 / l, 0, 3 / l],  # rxB = 3 (P5 - P3) / l
+            [0, 0, 0, 0, 1 / l, -1 / l],  # ryB = (P4 - P5) / l
+        ],
+        dtype=float,
+    )
+
+
+def element_map(length: float) -> np.ndarray:
+    """``12 x 12`` element map ``T_e(l)``: Bézier net ``p = T_e e`` from ANCF element vector ``e``."""
+    return np.kron(element_map_scalar(length), np.eye(2))
+
+
+def element_map_inverse(length: float) -> np.ndarray:
+    """``12 x 12`` inverse ``T_e(l)^-1``."""
+    return np.kron(element_map_inverse_scalar(length), np.eye(2))
+
+
+def check_lengths(lengths: np.ndarray) -> np.ndarray:
+    """Element lengths as a float array; raise on empty, non-finite or non-positive ones."""
+    l = np.asarray(lengths, dtype=float).reshape(-1)
+    if l.size == 0:
+        raise GeometryError("no elements")
+    bad = np.where(~(np.isfinite(l) & (l > 0)))[0]
+    if bad.size:
+        raise GeometryError(f"element {bad[0]}: length must be a positive number, got {l[bad[0]]}")
+    return l
+
+
+def _scalar_to_vector(m: sp.spmatrix) -> sp.csr_matrix:
+    return sp.kron(m, sp.identity(2, format="csr"), format="csr")
+
+
+def block_diagonal(blocks: np.ndarray) -> sp.csr_matrix:
+    """Block-diagonal sparse matrix from ``(n, a, b)`` blocks."""
+    blocks = np.asarray(blocks, dtype=float)
+    n, a, b = blocks.shape
+    rows = (np.arange(n)[:, None, None] * a + np.arange(a)[None, :, None]) + 0 * np.arange(b)
+    cols = (np.arange(n)[:, None, None] * b + np.arange(b)[None, None, :]) + 0 * rows
+    return sp.csr_matrix((blocks.ravel(), (rows.ravel(), cols.ravel())), shape=(n * a, n * b))
+
+
+def ancf_dofs(n_elements: int) -> int:
+    """Number of ANCF mesh coordinates of ``n_elements`` elements in a row."""
+    return 6 * (n_elements + 1)
+
+
+def bezier_dofs(n_elements: int, continuity: str = "C1") -> int:
+    """Number of independent Bézier coordinates of a chain of ``n_elements``."""
+    if continuity == "C1":
+        return 6 * (n_elements + 1)
+    if continuity == "C0":
+        return 4 * (n_elements + 1) + 4 * n_elements
+    raise GeometryError(f"unknown continuity {continuity!r}; use one of {CONTINUITIES}")
+
+
+def ancf_gather(n_elements: int) -> sp.csr_matrix:
+    """Boolean map from the ANCF mesh vector to the stacked element vectors ``(12n, 6(n+1))``."""
+    rows = np.arange(12 * n_elements)
+    e, local = np.divmod(rows, 12)
+    cols = 6 * e + local
+    return sp.csr_matrix(
+        (np.ones(rows.size), (rows, cols)), shape=(12 * n_elements, ancf_dofs(n_elements))
+    )
+
+
+def ancf_to_nets(lengths: np.ndarray) -> sp.csr_matrix:
+    """Map from the ANCF mesh vector to the stacked element Bézier nets ``(12n, 6(n+1))``."""
+    l = check_lengths(lengths)
+    t = block_diagonal(np.stack([element_map(li) for li in l]))
+    return (t @ ancf_gather(len(l))).tocsr()
+
+
+def bezier_gather(lengths: np.ndarray, continuity: str = "C1") -> sp.csr_matrix:
+    """Map from independent Bézier DOFs to the stacked element nets ``(12n, ndof)``.
+
+    C1 applies ``P3 = P5 - (l/l+)(P2+ - P1+)`` and ``P4 = P5 + (l/l+)(P0+ - P1+)``
+    between neighbours; C0 shares only position and director.
+    """
+    l = check_lengths(lengths)
+    n = len(l)
+    rows: list[int] = []
+    cols: list[int] = []
+    vals: list[float] = []
+
+    def put(element: int, point: int, column: int, value: float = 1.0) -> None:
+        rows.append(6 * element + point)
+        cols.append(column)
+        vals.append(value)
+
+    if continuity == "C1":
+        pos, handle, director = (lambda k: 3 * k), (lambda k: 3 * k + 1), (lambda k: 3 * k + 2)
+        for e in range(n):
+            put(e, 1, pos(e))
+            put(e, 2, handle(e))
+            put(e, 0, director(e))
+            put(e, 5, pos(e + 1))
+            if e + 1 < n:
+                ratio = l[e] / l[e + 1]
+                put(e, 3, pos(e + 1), 1.0 + ratio)
+                put(e, 3, handle(e + 1), -ratio)
+                put(e, 4, pos(e + 1), 1.0 - ratio)
+                put(e, 4, director(e + 1), ratio)
+            else:
+                put(e, 3, handle(e + 1))
+                put(e, 4, director(e + 1))
+        n_points = 3 * (n + 1)
+    elif continuity == "C0":
+        # Node k: position 4k, director 4k+1; element k: P2 at 4k+2, P3 at 4k+3.
+        for e in range(n):
+            put(e, 1, 4 * e)
+            put(e, 0, 4 * e + 1)
+            put(e, 2, 4 * e + 2)
+            put(e, 3, 4 * e + 3)
+            put(e, 5, 4 * (e + 1))
+            if e + 1 < n:
+                ratio = l[e] / l[e + 1]
+                put(e, 4, 4 * (e + 1), 1.0 - ratio)
+                put(e, 4, 4 * (e + 1) + 1, ratio)
+            else:
+                put(e, 4, 4 * (e + 1) + 1)
+        n_points = 4 * n + 2
+    else:
+        raise GeometryError(f"unknown continuity {continuity!r}; use one of {CONTINUITIES}")
+    scalar = sp.csr_matrix((vals, (rows, cols)), shape=(6 * n, n_points))
+    return _scalar_to_vector(scalar)
+
+
+def bezier_pick(lengths: np.ndarray, continuity: str = "C1") -> sp.csr_matrix:
+    """Left inverse of :func:`bezier_gather`: reads the independent DOFs off stacked nets."""
+    l = check_lengths(lengths)
+    n = len(l)
+    rows: list[int] = []
+    cols: list[int] = []
+    if continuity == "C1":
+        for k in range(n + 1):
+            e, (p_pos, p_handle, p_dir) = (k, (1, 2, 0)) if k < n else (n - 1, (5, 3, 4))
+            rows += [3 * k, 3 * k + 1, 3 * k + 2]
+            cols += [6 * e + p_pos, 6 * e + p_handle, 6 * e + p_dir]
+        n_points = 3 * (n + 1)
+    elif continuity == "C0":
+        for k in range(n + 1):
+            e, (p_pos, p_dir) = (k, (1, 0)) if k < n else (n - 1, (5, 4))
+            rows += [4 * k, 4 * k + 1]
+            cols += [6 * e + p_pos, 6 * e + p_dir]
+            if k < n:
+                rows += [4 * k + 2, 4 * k + 3]
+                cols += [6 * k + 2, 6 * k + 3]
+        n_points = 4 * n + 2
+    else:
+        raise GeometryError(f"unknown continuity {continuity!r}; use one of {CONTINUITIES}")
+    scalar = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_points, 6 * n))
+    return _scalar_to_vector(scalar)
+
+
+def nets_to_ancf(nets: np.ndarray, lengths: np.ndarray, atol: float = 1e-9) -> np.ndarray:
+    """ANCF mesh vector from stacked element nets ``(n, 6, 2)`` that form a C1 mesh.
+
+    Raises
+    ------
+    GeometryError
+        If neighbouring elements disagree at a node by more than ``atol`` times the
+        size of the net (the net is not C1, or its lengths are wrong).
+    """
+    l = check_lengths(lengths)
+    nets = np.asarray(nets, dtype=float)
+    if nets.shape != (len(l), 6, 2):
+        raise GeometryError(f"expected {len(l)} nets of 6 points, got shape {nets.shape}")
+    e = np.einsum("eij,ejc->eic", np.stack([element_map_inverse_scalar(li) for li in l]), nets)
+    scale = max(float(np.abs(nets).max()), 1.0)
+    jump = np.abs(e[1:, :3] - e[:-1, 3:]).max(axis=(1, 2)) if len(l) > 1 else np.zeros(0)
+    for k in np.where(jump > atol * scale)[0]:
+        what = ["position", "tangent r_x", "director r_y"][
+            int(np.argmax(np.abs(e[k + 1, :3] - e[k, 3:]).max(axis=1)))
+        ]
+        raise GeometryError(
+            f"node {k + 1}: elements {k} and {k + 1} disagree in {what} by {jump[k]:.3g}"
+            " (the net is not C1 for these lengths)"
+        )
+    nodes = np.concatenate([e[:, :3], e[-1:, 3:]], axis=0)
+    return nodes.reshape(-1)

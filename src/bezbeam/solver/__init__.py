@@ -1,0 +1,1 @@
+"""Element kernels, mass, forces, assembly, constraints, loads and solvers."""

@@ -1,0 +1,125 @@
+"""A beam mesh: element kind, DOF map and reference configuration."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..isogeo import (
+    GeometryError,
+    ReferenceMesh,
+    ancf_gather,
+    ancf_to_nets,
+    bezier_gather,
+    bezier_pick,
+    element_map_inverse,
+    nets_to_ancf,
+)
+from .assembly import Assembler
+from .shapes import ELEMENTS, Shapes, shapes
+
+NODE_PARTS = ("position", "tangent", "director")
+
+
+@dataclass(frozen=True, eq=False)
+class BeamMesh:
+    """One beam discretised with ``element`` (``"bezier"`` or ``"ancf"``).
+
+    Attributes
+    ----------
+    element, continuity
+        Element kind and inter-element continuity (ANCF is always C1).
+    lengths
+        ``(n,)`` element lengths.
+    E
+        Sparse ``(12 n, ndof)`` map from global DOFs to element DOFs in the element's basis.
+    q0
+        Global DOFs of the reference configuration.
+    e0
+        ``(n, 6, 2)`` reference element DOFs (element basis).
+    """
+
+    element: str
+    continuity: str
+    lengths: np.ndarray
+    E: sp.csr_matrix
+    q0: np.ndarray
+    e0: np.ndarray
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.lengths)
+
+    @property
+    def ndof(self) -> int:
+        return self.E.shape[1]
+
+    @cached_property
+    def assembler(self) -> Assembler:
+        return Assembler(self.E)
+
+    def shapes(self, xi: np.ndarray, y: np.ndarray) -> Shapes:
+        """Shape functions of this mesh's element at ``(xi, y)``, every element."""
+        return shapes(self.element, xi, y, self.lengths)
+
+    def element_dofs(self, q: np.ndarray) -> np.ndarray:
+        """Element DOFs ``(n, 6, 2)`` of a global vector."""
+        return self.assembler.gather(q)
+
+    def nets(self, q: np.ndarray) -> np.ndarray:
+        """Bézier control nets ``(n, 6, 2)`` of a global vector (either element kind)."""
+        if self.element == "bezier":
+            return self.element_dofs(q)
+        return (ancf_to_nets(self.lengths) @ q).reshape(-1, 6, 2)
+
+    def node_dofs(self, node: int, parts: tuple[str, ...] = NODE_PARTS) -> np.ndarray:
+        """Global DOF indices that hold ``parts`` of node ``node``.
+
+        ``position`` fixes ``r``, ``director`` fixes ``r_y`` (given the position),
+        ``tangent`` fixes ``r_x`` (for C0 Bézier: the handles of both adjacent elements).
+        """
+        n = self.n_elements
+        if not -n - 1 <= node <= n:
+            raise GeometryError(f"node {node} is not in a mesh of {n + 1} nodes")
+        node %= n + 1
+        out: list[int] = []
+        if self.continuity == "C1":  # ANCF [r, r_x, r_y], Bézier [pos, handle, director]
+            offset = {"position": 0, "tangent": 2, "director": 4}
+            for part in parts:
+                out += [6 * node + offset[part], 6 * node + offset[part] + 1]
+        else:
+            for part in parts:
+                if part == "position":
+                    out += [8 * node, 8 * node + 1]
+                elif part == "director":
+                    out += [8 * node + 2, 8 * node + 3]
+                elif part == "tangent":
+                    if node < n:
+                        out += [8 * node + 4, 8 * node + 5]
+                    if node > 0:
+                        out += [8 * (node - 1) + 6, 8 * (node - 1) + 7]
+        return np.array(out, dtype=int)
+
+
+def build_mesh(reference: ReferenceMesh, element: str = "bezier") -> BeamMesh:
+    """Discretise a reference mesh with the chosen element."""
+    if element not in ELEMENTS:
+        raise GeometryError(f"unknown element {element!r}; use one of {ELEMENTS}")
+    l = reference.lengths
+    if element == "ancf":
+        if reference.continuity != "C1":
+            raise GeometryError("the ANCF element is C1 only; C0 needs element = 'bezier'")
+        q0 = nets_to_ancf(reference.nets, l)
+        E = ancf_gather(len(l))
+        tinv = np.stack([element_map_inverse(li) for li in l])
+        e0 = np.einsum("eij,ej->ei", tinv, reference.nets.reshape(-1, 12)).reshape(-1, 6, 2)
+    else:
+        E = bezier_gather(l, reference.continuity)
+        q0 = bezier_pick(l, reference.continuity) @ reference.nets.reshape(-1)
+        e0 = reference.nets.copy()
+    return BeamMesh(
+        element=element, continuity=reference.continuity, lengths=l.copy(), E=E, q0=q0, e0=e0
+    )

@@ -221,3 +221,28 @@ def unit_normal(segment: np.ndarray, t: float) -> np.ndarray:
         if norm == 0.0:
             raise GeometryError("degenerate segment has no tangent")
     return np.array([-d[1], d[0]]) / norm
+
+
+def closest_point(pieces: np.ndarray, point: np.ndarray) -> tuple[int, float, float]:
+    """Closest point of a chain of cubic pieces to ``point``: piece index, ``t``, distance."""
+    pieces = np.asarray(pieces, dtype=float)
+    p = np.asarray(point, dtype=float)
+    ts = np.linspace(0.0, 1.0, 65)
+    best = (0, 0.0, np.inf)
+    for k, seg in enumerate(pieces):
+        d = np.linalg.norm(evaluate(seg, ts) - p, axis=-1)
+        i = int(np.argmin(d))
+        t = ts[i]
+        for _ in range(30):  # Newton on (r - p) . r' = 0
+            r, r1, r2 = evaluate(seg, t) - p, evaluate(seg, t, 1), evaluate(seg, t, 2)
+            denom = r1 @ r1 + r @ r2
+            if denom <= 0:
+                break
+            t_new = min(1.0, max(0.0, t - (r @ r1) / denom))
+            if abs(t_new - t) < 1e-15:
+                break
+            t = t_new
+        dist = float(np.linalg.norm(evaluate(seg, t) - p))
+        if dist < best[2]:
+            best = (k, float(t), dist)
+    return best

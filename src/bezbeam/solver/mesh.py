@@ -75,6 +75,19 @@ class BeamMesh:
             return self.element_dofs(q)
         return (ancf_to_nets(self.lengths) @ q).reshape(-1, 6, 2)
 
+    def point_operator(self, element: int, xi: float, field: str = "S", y: float = 0.0) -> sp.csr_matrix:
+        """Sparse ``(2, ndof)`` map from global DOFs to ``r`` (``field="S"``), ``r_x``
+        (``"Sx"``) or ``r_y`` (``"Sy"``) at ``(xi, y)`` of ``element``."""
+        row = getattr(shapes(self.element, np.array([xi]), np.array([y]), self.lengths[element : element + 1]), field)[0, 0]
+        local = sp.csr_matrix(np.kron(row, np.eye(2)))
+        return (local @ self.E[12 * element : 12 * element + 12]).tocsr()
+
+    def node_location(self, node: int) -> tuple[int, float]:
+        """Element and ``xi`` at which node ``node`` sits (the element to its right, or the last)."""
+        n = self.n_elements
+        node %= n + 1
+        return (node, 0.0) if node < n else (n - 1, 1.0)
+
     def node_dofs(self, node: int, parts: tuple[str, ...] = NODE_PARTS) -> np.ndarray:
         """Global DOF indices that hold ``parts`` of node ``node``.
 

@@ -1,0 +1,108 @@
+"""The ``bezbeam`` command: ``main`` and one module per subcommand.
+
+Each subcommand module ``bezbeam.cli.NAME`` exposes ``register(subparsers)``, which
+adds its parser and sets ``func(args) -> int``. The modules import only argparse at
+the top (numpy, scipy and the io layer inside ``func``), so ``bezbeam --help`` is fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+COMMANDS = ["convert"]
+
+DESCRIPTION = """\
+bezbeam turns CAD curves into flexible-beam dynamics: Bézier / B-spline curves
+from a file become 2D shear-deformable beam elements, either ANCF nodal
+coordinates (element "ancf", Omar & Shabana) or their Bézier control-net form
+(element "bezier", C1 or C0 with free tangent handles). A SciPy dynamics engine
+solves them; results come out as VTK time series and off-screen frames."""
+
+EPILOG = """\
+Run 'bezbeam COMMAND --help' for the options of one command.
+Exit status: 0 ok, 2 bad input (one line 'bezbeam: error: FILE: WHERE: WHAT'),
+3 solver failed, 130 interrupted."""
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("bezbeam")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand of :data:`COMMANDS` registered."""
+    parser = argparse.ArgumentParser(
+        prog="bezbeam",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"bezbeam {_version()}")
+    subparsers = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND")
+    subparsers.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"{__name__}.{name}").register(subparsers)
+    return parser
+
+
+def _exit_status(exc: SystemExit) -> int:
+    if exc.code is None:
+        return 0
+    return exc.code if isinstance(exc.code, int) else 2
+
+
+def _error_line(exc: BaseException) -> str:
+    """``FILE: WHERE: WHAT`` of a user error, on one line."""
+    if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}"
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
+def _is_user_error(exc: BaseException) -> bool:
+    """Bad input (a file's fault, not bezbeam's): InputError, GeometryError or OSError."""
+    if isinstance(exc, OSError):
+        return True
+    # Both are ValueErrors; import them only now, so --help needs neither numpy nor scipy.
+    from bezbeam.io.errors import InputError
+    from bezbeam.isogeo.errors import GeometryError
+
+    return isinstance(exc, (InputError, GeometryError))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``bezbeam`` command.
+
+    Parameters
+    ----------
+    argv
+        Arguments without the program name; ``None`` means ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 ok, 2 bad input or usage, 130 interrupted (others from
+        subcommands, e.g. 3 when a solver fails).
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        return int(args.func(args))
+    except SystemExit as exc:  # --help, --version and usage errors (parser.error)
+        return _exit_status(exc)
+    except KeyboardInterrupt:
+        print("bezbeam: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, OSError) as exc:
+        if not _is_user_error(exc):
+            raise
+        print(f"bezbeam: error: {_error_line(exc)}", file=sys.stderr)
+        return 2

@@ -1,0 +1,346 @@
+"""Elastic force models with analytic tangents, vectorised over elements x points.
+
+Every term is a strain energy ``W = 1/2 sum_points dV gamma^T D gamma`` where the
+strain vector ``gamma`` (``m`` components) is a function of a small kinematic vector
+``z = N e`` at each point (``k`` components, e.g. ``z = (r_x, r_y)``). A term
+supplies ``gamma``, ``d gamma/dz`` (``(n, q, m, k)``) and ``d2 gamma/dz2``
+(``(n, q, m, k, k)``); :func:`energy_terms` turns them into the element energy,
+force ``dW/de`` and tangent ``d2W/de2``. Element DOF vectors ``e`` are ``(n, 6, 2)``
+(see :mod:`bezbeam.solver.shapes`); forces are ``(n, 12)``, tangents ``(n, 12, 12)``.
+
+Models
+------
+``structural``
+    Elastic line (Gerstmayr, Matikainen, Mikkola 2008) on the axis ``y = 0``, with
+    ``t2 = r_y/|r_y|`` and ``t1`` = ``t2`` turned by -90 degrees:
+    axial ``Gamma1 = t1.r_x/s0' - Gamma1_0``, shear ``Gamma2 = t2.r_x/s0' - Gamma2_0``
+    (``s0' = |r0_x|``: per unit reference arc length), at ``points`` Gauss points
+    (3 by default: 2 leave a zero-energy mode). Bending (``curvature``):
+
+    * ``"mean"`` (default): the element-mean curvature
+      ``(dtheta - dtheta0)/L0``, ``dtheta`` the angle between the nodal directors,
+      ``L0`` the element's reference arc length. It is the exact integral of the
+      pointwise ``(r_y x r_yx)/|r_y|^2`` over the element, so only the non-uniform
+      part that the linear director interpolation adds (its length dips to
+      ``cos(dtheta/2)`` mid-element) is projected away.
+    * ``"gauss"``: the pointwise curvature at ``bending_points`` Gauss points.
+
+    The cross-section penalty ``1/2 k (1/2 (|r_y|^2 - |r0_y|^2))^2`` acts at the two
+    nodes only (trapezoidal weights ``L0/2``), where ``r_y`` is a nodal vector: at
+    interior points the interpolated director shortens as it turns and the penalty
+    locks bending. ``k = penalty * E A``.
+``continuum``
+    Plane-stress St. Venant-Kirchhoff with ``F = J J0^-1`` and Green-Lagrange strain,
+    Gauss ``nx x ny`` points, ``dV0 = width det J0 dx dy``. With ``poisson_split``
+    (default) the nu-free part ``diag(E, E, G)`` is integrated fully and the Poisson
+    part at the axis (Nachbagauer, Gruber, Gerstmayr 2012).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..isogeo.vec import cross2, dot2, perp
+from .mesh import BeamMesh
+from .quadrature import gauss, gauss_2d
+from .section import Material, Section
+
+MODELS = ("structural", "continuum")
+CURVATURES = ("mean", "gauss")
+
+# a x d = a^T B d (B turns d by -90 degrees); a . d = a^T I d.
+_B_CROSS = np.array([[0.0, 1.0], [-1.0, 0.0]])
+_ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
+_I2 = np.eye(2)
+
+
+@dataclass(frozen=True)
+class ElementForces:
+    """Energy, forces ``(n, 12)`` and tangents ``(n, 12, 12)`` of every element."""
+
+    energy: float
+    force: np.ndarray
+    tangent: np.ndarray | None
+
+
+def interpolation(*rows: np.ndarray) -> np.ndarray:
+    """``N`` with ``z = N e``: each scalar shape array ``(n, q, 6)`` gives 2 rows of ``z``."""
+    blocks = [np.einsum("eqi,cd->eqcid", r, _I2).reshape(*r.shape[:2], 2, 12) for r in rows]
+    return np.concatenate(blocks, axis=2)
+
+
+def energy_terms(
+    N: np.ndarray,
+    gamma: np.ndarray,
+    grad: np.ndarray,
+    hess: np.ndarray,
+    D: np.ndarray,
+    dv: np.ndarray,
+    tangent: bool = True,
+) -> ElementForces:
+    """Energy, force and tangent of ``1/2 sum dV gamma^T D gamma`` with ``z = N e``.
+
+    Shapes: ``N (n, q, k, 12)``, ``gamma (n, q, m)``, ``grad (n, q, m, k)``,
+    ``hess (n, q, m, k, k)``, ``D (m, m)``, ``dv (n, q)``.
+    """
+    stress = gamma @ D
+    energy = 0.5 * float(np.sum(dv * np.sum(gamma * stress, axis=-1)))
+    dw_dz = np.einsum("eqm,eqmk->eqk", stress, grad)
+    force = np.einsum("eq,eqk,eqkj->ej", dv, dw_dz, N)
+    if not tangent:
+        return ElementForces(energy, force, None)
+    kz = np.einsum("eqmk,mp,eqpl->eqkl", grad, D, grad) + np.einsum("eqm,eqmkl->eqkl", stress, hess)
+    kn = np.einsum("eq,eqkl,eqlj->eqkj", dv, kz, N)
+    stiffness = np.einsum("eqki,eqkj->eij", N, kn)
+    return ElementForces(energy, force, stiffness)
+
+
+def _add(a: ElementForces, b: ElementForces) -> ElementForces:
+    t = None if a.tangent is None or b.tangent is None else a.tangent + b.tangent
+    return ElementForces(a.energy + b.energy, a.force + b.force, t)
+
+
+def _bilinear_over_norm(a: np.ndarray, d: np.ndarray, B: np.ndarray, scale: np.ndarray):
+    """``f = a^T B d / (|d| scale)``, its gradient and Hessian w.r.t. ``z = (a, d)``."""
+    Bd = d @ B.T
+    Bta = a @ B
+    u = dot2(a, Bd)
+    rho2 = dot2(d, d)
+    rho = np.sqrt(rho2)
+    inv = 1.0 / (rho * scale)
+    f = u * inv
+    ga = Bd * inv[..., None]
+    gd = (Bta - (u / rho2)[..., None] * d) * inv[..., None]
+    grad = np.concatenate([ga, gd], axis=-1)
+    i3 = inv / rho2
+    dd = d[..., :, None] * d[..., None, :]
+    h_ad = B * inv[..., None, None] - Bd[..., :, None] * d[..., None, :] * i3[..., None, None]
+    h_dd = (
+        -(Bta[..., :, None] * d[..., None, :] + d[..., :, None] * Bta[..., None, :]) * i3[..., None, None]
+        - (u * i3)[..., None, None] * _I2
+        + (3.0 * u * i3 / rho2)[..., None, None] * dd
+    )
+    hess = np.zeros(f.shape + (4, 4))
+    hess[..., :2, 2:] = h_ad
+    hess[..., 2:, :2] = np.swapaxes(h_ad, -1, -2)
+    hess[..., 2:, 2:] = h_dd
+    return f, grad, hess
+
+
+def _angle_gradient(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient and Hessian of the angle of ``d``: ``perp(d)/|d|^2`` and its derivative."""
+    rho2 = dot2(d, d)
+    g = perp(d) / rho2[..., None]
+    h = _ROT90 / rho2[..., None, None] - 2.0 * g[..., :, None] * d[..., None, :] / rho2[..., None, None]
+    return g, h
+
+
+def director_angle_change(d_a: np.ndarray, d_b: np.ndarray) -> np.ndarray:
+    """Signed angle from director ``d_a`` to ``d_b`` (in ``(-pi, pi]``)."""
+    return np.arctan2(cross2(d_a, d_b), dot2(d_a, d_b))
+
+
+class StructuralModel:
+    """Elastic-line shear beam (see module docstring)."""
+
+    def __init__(
+        self,
+        mesh: BeamMesh,
+        section: Section,
+        material: Material,
+        points: int = 3,
+        curvature: str = "mean",
+        bending_points: int = 2,
+        penalty: float = 1.0,
+    ) -> None:
+        if curvature not in CURVATURES:
+            raise ValueError(f"unknown curvature {curvature!r}; use one of {CURVATURES}")
+        self.mesh, self.curvature = mesh, curvature
+        A, I = section.area, section.inertia
+        self.D_line = np.diag([material.E * A, section.shear_factor(material.nu) * material.G * A])
+        self.EI = material.E * I
+        self.k_penalty = penalty * material.E * A
+        l, e0 = mesh.lengths, mesh.e0
+        # Axial and shear points on the axis.
+        xg, wg = gauss(points)
+        s = mesh.shapes(xg, 0.0 * xg)
+        self.N_line = interpolation(s.Sx, s.Sy)
+        r0x = np.einsum("eqi,eic->eqc", s.Sx, e0)
+        d0 = np.einsum("eqi,eic->eqc", s.Sy, e0)
+        self.ds_line = np.linalg.norm(r0x, axis=-1)
+        self.dv_line = wg[None, :] * l[:, None] * self.ds_line
+        self.gamma0 = self._line_strain(r0x, d0, subtract=False)[0]
+        # Nodal directors (bending "mean", penalty).
+        ends = mesh.shapes(np.array([0.0, 1.0]), np.zeros(2))
+        self.N_nodes = interpolation(ends.Sy[:, :1], ends.Sy[:, 1:])  # z = (dA, dB), (n, 1, 4, 12)
+        dn = np.einsum("eqi,eic->eqc", ends.Sy, e0)
+        self.length0 = np.sum(self.dv_line, axis=1)  # reference arc length of each element
+        self.theta0 = director_angle_change(dn[:, 0], dn[:, 1])
+        self.dir2_0 = dot2(dn, dn)  # (n, 2)
+        if curvature == "gauss":
+            xb, wb = gauss(bending_points)
+            sb = mesh.shapes(xb, 0.0 * xb)
+            self.N_bend = interpolation(sb.Sy, sb.Sxy)
+            self.ds_bend = np.linalg.norm(np.einsum("eqi,eic->eqc", sb.Sx, e0), axis=-1)
+            self.dv_bend = wb[None, :] * l[:, None] * self.ds_bend
+            z0 = np.einsum("eqkj,ej->eqk", self.N_bend, e0.reshape(-1, 12))
+            self.kappa0 = self._gauss_curvature(z0[..., :2], z0[..., 2:])[0]
+
+    def _line_strain(self, a: np.ndarray, d: np.ndarray, subtract: bool = True):
+        f1, g1, h1 = _bilinear_over_norm(a, d, _B_CROSS, self.ds_line)
+        f2, g2, h2 = _bilinear_over_norm(a, d, _I2, self.ds_line)
+        gamma = np.stack([f1, f2], axis=-1)
+        if subtract:
+            gamma = gamma - self.gamma0
+        return gamma, np.stack([g1, g2], axis=-2), np.stack([h1, h2], axis=-3)
+
+    def _gauss_curvature(self, d: np.ndarray, dx: np.ndarray):
+        """``kappa = (d x d_x) / (|d|^2 s0')`` with gradient and Hessian w.r.t. ``(d, d_x)``."""
+        Bdx = dx @ _B_CROSS.T
+        Btd = d @ _B_CROSS
+        u = dot2(d, Bdx)
+        rho2 = dot2(d, d)
+        inv = 1.0 / (rho2 * self.ds_bend)
+        f = u * inv
+        gd = (Bdx - (2 * u / rho2)[..., None] * d) * inv[..., None]
+        gx = Btd * inv[..., None]
+        i4 = inv / rho2
+        dd = d[..., :, None] * d[..., None, :]
+        h_dd = (
+            -2 * (Bdx[..., :, None] * d[..., None, :] + d[..., :, None] * Bdx[..., None, :]) * i4[..., None, None]
+            - (2 * u * i4)[..., None, None] * _I2
+            + (8 * u * i4 / rho2)[..., None, None] * dd
+        )
+        h_dx = _B_CROSS * inv[..., None, None] - 2 * d[..., :, None] * Btd[..., None, :] * i4[..., None, None]
+        hess = np.zeros(f.shape + (4, 4))
+        hess[..., :2, :2] = h_dd
+        hess[..., :2, 2:] = h_dx
+        hess[..., 2:, :2] = np.swapaxes(h_dx, -1, -2)
+        return f, np.concatenate([gd, gx], axis=-1), hess
+
+    def element_forces(self, e: np.ndarray, tangent: bool = True) -> ElementForces:
+        """Energy, forces and tangents of all elements at element DOFs ``e`` ``(n, 6, 2)``."""
+        flat = e.reshape(-1, 12)
+        z = np.einsum("eqkj,ej->eqk", self.N_line, flat)
+        gamma, grad, hess = self._line_strain(z[..., :2], z[..., 2:])
+        out = energy_terms(self.N_line, gamma, grad, hess, self.D_line, self.dv_line, tangent)
+        zn = np.einsum("eqkj,ej->eqk", self.N_nodes, flat)[:, 0]  # (n, 4): dA, dB
+        d_a, d_b = zn[:, :2], zn[:, 2:]
+        if self.curvature == "mean":
+            ga, ha = _angle_gradient(d_a)
+            gb, hb = _angle_gradient(d_b)
+            kappa = (director_angle_change(d_a, d_b) - self.theta0) / self.length0
+            grad_k = np.concatenate([-ga, gb], axis=-1) / self.length0[:, None]
+            hess_k = np.zeros((len(kappa), 4, 4))
+            hess_k[:, :2, :2] = -ha / self.length0[:, None, None]
+            hess_k[:, 2:, 2:] = hb / self.length0[:, None, None]
+            bend = energy_terms(
+                self.N_nodes, kappa[:, None, None], grad_k[:, None, None], hess_k[:, None, None],
+                np.array([[self.EI]]), self.length0[:, None], tangent,
+            )
+        else:
+            zb = np.einsum("eqkj,ej->eqk", self.N_bend, flat)
+            kappa, gk, hk = self._gauss_curvature(zb[..., :2], zb[..., 2:])
+            bend = energy_terms(
+                self.N_bend, (kappa - self.kappa0)[..., None], gk[..., None, :], hk[..., None, :, :],
+                np.array([[self.EI]]), self.dv_bend, tangent,
+            )
+        out = _add(out, bend)
+        # Cross-section penalty at both nodes of every element: z = (dA, dB).
+        eps = 0.5 * (np.stack([dot2(d_a, d_a), dot2(d_b, d_b)], axis=-1) - self.dir2_0)  # (n, 2)
+        grad_p = np.zeros((len(eps), 2, 4))
+        grad_p[:, 0, :2], grad_p[:, 1, 2:] = d_a, d_b
+        hess_p = np.zeros((len(eps), 2, 4, 4))
+        hess_p[:, 0, :2, :2] = _I2
+        hess_p[:, 1, 2:, 2:] = _I2
+        half = 0.5 * self.length0[:, None, None]
+        pen = energy_terms(
+            self.N_nodes, eps[:, None], grad_p[:, None], hess_p[:, None],
+            self.k_penalty * np.eye(2), half[..., 0], tangent,
+        )
+        return _add(out, pen)
+
+
+class ContinuumModel:
+    """Plane-stress St. Venant-Kirchhoff continuum element (see module docstring)."""
+
+    def __init__(
+        self,
+        mesh: BeamMesh,
+        section: Section,
+        material: Material,
+        nx: int = 4,
+        ny: int = 2,
+        poisson_split: bool = True,
+    ) -> None:
+        self.mesh = mesh
+        E, nu = material.E, material.nu
+        plane = E / (1 - nu * nu) * np.array([[1, nu, 0], [nu, 1, 0], [0, 0, (1 - nu) / 2]])
+        terms = []
+        if poisson_split:
+            free = np.diag([E, E, material.G])
+            terms.append((free, gauss_2d(nx, ny, section.height)))
+            xg, wg = gauss(nx)
+            terms.append((plane - free, (xg, 0.0 * xg, wg * section.height)))
+        else:
+            terms.append((plane, gauss_2d(nx, ny, section.height)))
+        self.terms = []
+        for D, (xi, y, w) in terms:
+            s = mesh.shapes(xi, y)
+            r0x = np.einsum("eqi,eic->eqc", s.Sx, mesh.e0)
+            r0y = np.einsum("eqi,eic->eqc", s.Sy, mesh.e0)
+            J0 = np.stack([r0x, r0y], axis=-1)  # columns r0_x, r0_y
+            det = np.linalg.det(J0)
+            if np.any(det <= 0):
+                raise ValueError("reference Jacobian is not positive: section too thick for the curvature")
+            G = np.linalg.inv(J0)
+            dv = section.width * det * w[None, :] * mesh.lengths[:, None]
+            self.terms.append((D, interpolation(s.Sx, s.Sy), G, dv))
+
+    @staticmethod
+    def _strain(z: np.ndarray, G: np.ndarray):
+        """Green-Lagrange ``(E11, E22, 2 E12)`` and derivatives w.r.t. ``z = (r_x, r_y)``."""
+        J = np.stack([z[..., :2], z[..., 2:]], axis=-1)  # (n, q, 2 comps, 2 cols)
+        F = J @ G
+        C = np.swapaxes(F, -1, -2) @ F
+        gamma = np.stack([0.5 * (C[..., 0, 0] - 1), 0.5 * (C[..., 1, 1] - 1), C[..., 0, 1]], axis=-1)
+        # d E_kl / d J_:c = 1/2 (G_ck F_:l + G_cl F_:k): z index 2c + comp.
+        F1, F2 = F[..., :, 0], F[..., :, 1]
+        G1, G2 = G[..., :, 0], G[..., :, 1]  # (n, q, c)
+
+        def g(Ga, Fa):
+            return (Ga[..., :, None] * Fa[..., None, :]).reshape(*Ga.shape[:-1], 4)
+
+        grad = np.stack([g(G1, F1), g(G2, F2), g(G1, F2) + g(G2, F1)], axis=-2)
+
+        def h(Ga, Gb):
+            outer = Ga[..., :, None] * Gb[..., None, :]
+            return np.einsum("eqcd,ij->eqcidj", outer, _I2).reshape(*Ga.shape[:-1], 4, 4)
+
+        hess = np.stack([h(G1, G1), h(G2, G2), h(G1, G2) + h(G2, G1)], axis=-3)
+        return gamma, grad, hess
+
+    def element_forces(self, e: np.ndarray, tangent: bool = True) -> ElementForces:
+        """Energy, forces and tangents of all elements at element DOFs ``e`` ``(n, 6, 2)``."""
+        flat = e.reshape(-1, 12)
+        out = None
+        for D, N, G, dv in self.terms:
+            z = np.einsum("eqkj,ej->eqk", N, flat)
+            gamma, grad, hess = self._strain(z, G)
+            part = energy_terms(N, gamma, grad, hess, D, dv, tangent)
+            out = part if out is None else _add(out, part)
+        assert out is not None
+        return out
+
+
+def elastic_model(
+    name: str, mesh: BeamMesh, section: Section, material: Material, **options: object
+) -> StructuralModel | ContinuumModel:
+    """The elastic force model ``name`` (``"structural"`` or ``"continuum"``)."""
+    if name == "structural":
+        return StructuralModel(mesh, section, material, **options)  # type: ignore[arg-type]
+    if name == "continuum":
+        return ContinuumModel(mesh, section, material, **options)  # type: ignore[arg-type]
+    raise ValueError(f"unknown elastic model {name!r}; use one of {MODELS}")

@@ -1,0 +1,129 @@
+"""External loads: gravity, point forces and point moments, with time functions.
+
+A point moment ``M`` at a node does the virtual work ``M dtheta`` with ``theta`` the
+angle of the cross-section director ``d = r_y`` there, so its generalised force is
+``M L^T perp(d)/|d|^2`` (``L`` the linear map from DOFs to ``d``): the moment turns
+the cross-section, as in the element kinematics, and has a symmetric tangent
+(it is conservative: potential ``-M theta``). A point force at a node acts on the
+node's position, which is a coordinate in both bases.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+
+from .elastic import _angle_gradient
+from .mesh import BeamMesh
+
+TimeFunction = Callable[[float], float]
+
+
+def constant(_: float) -> float:
+    """The constant time function 1."""
+    return 1.0
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """``t / duration`` up to ``duration``, then 1."""
+
+    duration: float
+
+    def __call__(self, t: float) -> float:
+        return min(max(t / self.duration, 0.0), 1.0) if self.duration > 0 else 1.0
+
+
+@dataclass(frozen=True)
+class Sine:
+    """``amplitude * sin(2 pi frequency t + phase) + offset``."""
+
+    frequency: float
+    amplitude: float = 1.0
+    phase: float = 0.0
+    offset: float = 0.0
+
+    def __call__(self, t: float) -> float:
+        return self.amplitude * np.sin(2 * np.pi * self.frequency * t + self.phase) + self.offset
+
+
+@dataclass(frozen=True)
+class Table:
+    """Piecewise-linear table ``(t_i, f_i)``, held constant outside."""
+
+    t: tuple[float, ...]
+    f: tuple[float, ...]
+
+    def __call__(self, t: float) -> float:
+        return float(np.interp(t, self.t, self.f))
+
+
+@dataclass(frozen=True)
+class PointLoad:
+    """Force ``(fx, fy)`` and moment at ``node``, scaled by ``time(t)``."""
+
+    node: int
+    force: tuple[float, float] = (0.0, 0.0)
+    moment: float = 0.0
+    time: TimeFunction = field(default=constant)
+
+
+@dataclass(frozen=True)
+class Gravity:
+    """Uniform gravity ``g`` (m/s^2), scaled by ``time(t)``."""
+
+    g: tuple[float, float]
+    time: TimeFunction = field(default=constant)
+
+
+class LoadSet:
+    """Loads of one mesh, with their operators built once.
+
+    Parameters
+    ----------
+    mesh
+        The beam.
+    loads
+        ``Gravity`` and ``PointLoad`` items.
+    gravity_unit
+        Callable ``g -> generalised gravity force`` (from the mass module).
+    """
+
+    def __init__(self, mesh: BeamMesh, loads: list, gravity_unit: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.ndof = mesh.ndof
+        self.gravity = [(gravity_unit(np.asarray(ld.g, float)), ld.time) for ld in loads if isinstance(ld, Gravity)]
+        self.forces: list[tuple[np.ndarray, TimeFunction]] = []
+        self.moments: list[tuple[sp.csr_matrix, float, TimeFunction]] = []
+        for ld in loads:
+            if not isinstance(ld, PointLoad):
+                continue
+            element, xi = mesh.node_location(ld.node)
+            if any(ld.force):
+                P = mesh.point_operator(element, xi, "S")
+                self.forces.append((P.T @ np.asarray(ld.force, float), ld.time))
+            if ld.moment:
+                self.moments.append((mesh.point_operator(element, xi, "Sy"), float(ld.moment), ld.time))
+
+    @property
+    def follower(self) -> bool:
+        """Whether the load depends on the configuration (moments do)."""
+        return bool(self.moments)
+
+    def force(self, q: np.ndarray, t: float = 0.0, scale: float = 1.0, tangent: bool = True):
+        """External force at ``q`` and its derivative ``df/dq`` (sparse, or ``None``)."""
+        f = np.zeros(self.ndof)
+        for vec, time in self.gravity + self.forces:
+            f += scale * time(t) * vec
+        K = None
+        for L, moment, time in self.moments:
+            d = L @ q
+            g, h = _angle_gradient(d)
+            m = scale * time(t) * moment
+            f += m * (L.T @ g)
+            if tangent:
+                part = m * (L.T @ sp.csr_matrix(h) @ L)
+                K = part if K is None else K + part
+        return f, K

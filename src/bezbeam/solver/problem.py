@@ -1,0 +1,154 @@
+"""A beam problem: mesh, elastic model, mass, supports, loads and sensors, assembled."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..isogeo import ReferenceMesh, closest_point
+from .constraints import Elimination, LinearConstraint, eliminate, support_constraints
+from .elastic import elastic_model
+from .loads import LoadSet
+from .mass import gravity_force, mass_matrix
+from .mesh import BeamMesh, build_mesh
+from .section import Material, Section
+
+
+class SolverError(RuntimeError):
+    """A solver gave up; ``states`` holds every converged state before that."""
+
+    def __init__(self, message: str, states: list | None = None) -> None:
+        super().__init__(message)
+        self.states = states or []
+
+
+@dataclass(frozen=True)
+class Support:
+    """``kind`` (pin, clamp, fixed) at ``node``."""
+
+    node: int
+    kind: str
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A named point on the axis: element and ``xi``."""
+
+    name: str
+    element: int
+    xi: float
+
+
+class Problem:
+    """Everything a solver needs, with the sparse structures built once.
+
+    Parameters
+    ----------
+    reference
+        Reference mesh (nets and lengths) of the beam.
+    element
+        ``"bezier"`` or ``"ancf"``.
+    section, material
+        Cross-section and material.
+    model
+        ``"structural"`` or ``"continuum"``; ``model_options`` go to its constructor.
+    supports, loads
+        Boundary conditions and loads (:mod:`bezbeam.solver.loads`).
+    constraints
+        Extra linear constraints on the global DOFs.
+    """
+
+    def __init__(
+        self,
+        reference: ReferenceMesh,
+        element: str,
+        section: Section,
+        material: Material,
+        model: str = "structural",
+        model_options: dict | None = None,
+        supports: list[Support] | None = None,
+        loads: list | None = None,
+        constraints: list[LinearConstraint] | None = None,
+    ) -> None:
+        self.reference = reference
+        self.mesh: BeamMesh = build_mesh(reference, element)
+        self.section, self.material, self.model_name = section, material, model
+        self.model = elastic_model(model, self.mesh, section, material, **(model_options or {}))
+        self.measure = "jacobian" if model == "continuum" else "arc"
+        self.M = mass_matrix(self.mesh, section, material.rho, measure=self.measure)
+        rows: list[LinearConstraint] = list(constraints or [])
+        for s in supports or []:
+            rows += support_constraints(self.mesh, s.node, s.kind)
+        self.elimination: Elimination = eliminate(self.mesh.ndof, rows)
+        self.loads = LoadSet(
+            self.mesh,
+            loads or [],
+            lambda g: gravity_force(self.mesh, section, material.rho, g, measure=self.measure),
+        )
+        self.gravity_force = sum((vec for vec, _ in self.loads.gravity), np.zeros(self.mesh.ndof))
+
+    @property
+    def ndof(self) -> int:
+        return self.mesh.ndof
+
+    @property
+    def q0(self) -> np.ndarray:
+        return self.mesh.q0
+
+    @cached_property
+    def M_free(self) -> sp.csc_matrix:
+        Z = self.elimination.Z
+        return (Z.T @ self.M @ Z).tocsc()
+
+    def internal(self, q: np.ndarray, tangent: bool = True):
+        """Strain energy, internal force ``dW/dq`` and tangent (sparse) at ``q``."""
+        out = self.model.element_forces(self.mesh.element_dofs(q), tangent)
+        asm = self.mesh.assembler
+        K = asm.matrix(out.tangent) if tangent else None
+        return out.energy, asm.vector(out.force), K
+
+    def static_residual(self, u: np.ndarray, scale: float, t: float = 0.0, tangent: bool = True):
+        """Reduced residual ``Z^T (Q_int - f_ext)`` and tangent at free coordinates ``u``."""
+        Z = self.elimination.Z
+        q = self.elimination.expand(u)
+        _, Q, K = self.internal(q, tangent)
+        f, Kf = self.loads.force(q, t, scale, tangent)
+        r = Z.T @ (Q - f)
+        if not tangent:
+            return r, None, np.linalg.norm(Z.T @ f)
+        if Kf is not None:
+            K = K - Kf
+        return r, (Z.T @ K @ Z).tocsc(), np.linalg.norm(Z.T @ f)
+
+    def sensor(self, name: str, point: np.ndarray | str) -> Sensor:
+        """A sensor at ``"start"``, ``"end"`` or the axis point nearest ``[x, y]``."""
+        n = self.mesh.n_elements
+        if isinstance(point, str):
+            return Sensor(name, 0, 0.0) if point == "start" else Sensor(name, n - 1, 1.0)
+        element, t, _ = closest_point(self.reference.pieces, np.asarray(point, float))
+        return Sensor(name, element, t)
+
+    def positions(self, q: np.ndarray, sensors: list[Sensor]) -> np.ndarray:
+        """Axis positions ``(len(sensors), 2)`` of the sensors at ``q``."""
+        if not sensors:
+            return np.zeros((0, 2))
+        return np.array([self.mesh.point_operator(s.element, s.xi) @ q for s in sensors])
+
+    def nearest_node(self, point: np.ndarray | str) -> int:
+        """Node index of ``"start"``, ``"end"`` or the node nearest ``[x, y]``."""
+        n = self.mesh.n_elements
+        if isinstance(point, str):
+            return 0 if point == "start" else n
+        nodes = np.concatenate([self.reference.pieces[:, 0], self.reference.pieces[-1:, 3]])
+        return int(np.argmin(np.linalg.norm(nodes - np.asarray(point, float), axis=1)))
+
+    def energies(self, q: np.ndarray, v: np.ndarray | None = None) -> dict[str, float]:
+        """Kinetic, gravitational (zero at the reference) and strain energy."""
+        strain, _, _ = self.internal(q, tangent=False)
+        kinetic = 0.0 if v is None else 0.5 * float(v @ (self.M @ v))
+        gravity = -float(self.gravity_force @ (q - self.q0))
+        return {"kinetic": kinetic, "gravitational": gravity, "strain": float(strain),
+                "total": kinetic + gravity + float(strain)}

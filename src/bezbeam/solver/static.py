@@ -1,0 +1,94 @@
+"""Static equilibrium: Newton with load steps, damped corrections and step cutting."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .problem import Problem, SolverError
+
+
+@dataclass(frozen=True)
+class StaticState:
+    """A converged load step."""
+
+    factor: float
+    q: np.ndarray
+    iterations: int
+    residual: float
+
+
+def newton(
+    problem: Problem,
+    u: np.ndarray,
+    factor: float,
+    rtol: float = 1e-10,
+    max_iter: int = 25,
+) -> tuple[np.ndarray, int, float]:
+    """Full Newton iterations from ``u`` at load ``factor``.
+
+    Converged when the residual falls below ``rtol`` times the load (or internal
+    force) norm, or when the correction reaches round-off (``1e-12`` of ``|u|``)
+    with the residual below ``1e-6``: stiff axial terms leave a round-off floor on
+    the residual of slender beams. Corrections longer than a tenth of the beam are
+    scaled down (a damped step). Raises ``SolverError`` when it does not converge.
+    """
+    size = float(problem.mesh.lengths.sum())
+    r, K, f_norm = problem.static_residual(u, factor)
+    norm = np.linalg.norm(r)
+    scale = max(f_norm, 1e-30)
+    for it in range(1, max_iter + 1):
+        if not np.isfinite(norm):
+            break
+        du = spla.spsolve(K, -r)
+        if not np.all(np.isfinite(du)):
+            raise SolverError(f"singular tangent at load factor {factor:g} (a mechanism: add supports?)")
+        length = np.abs(du).max()
+        if length > 0.1 * size:
+            du *= 0.1 * size / length
+        u = u + du
+        r, K, f_norm = problem.static_residual(u, factor)
+        norm = np.linalg.norm(r)
+        scale = max(scale, f_norm)
+        small_step = np.linalg.norm(du) <= 1e-12 * max(np.linalg.norm(u), 1e-300)
+        if norm <= rtol * scale or (small_step and norm <= 1e-6 * scale):
+            return u, it, norm / scale
+    raise SolverError(f"Newton did not converge at load factor {factor:g} (residual {norm / scale:.3g})")
+
+
+def solve_static(
+    problem: Problem,
+    steps: int = 10,
+    rtol: float = 1e-10,
+    max_iter: int = 25,
+    min_increment: float = 1e-4,
+) -> Iterator[StaticState]:
+    """Yield the converged states of ``steps`` equal load increments up to factor 1.
+
+    A step whose Newton iteration fails is cut in half (down to ``min_increment``)
+    and the increments grow back after success. On final failure ``SolverError``
+    carries every converged state.
+    """
+    if steps < 1:
+        raise ValueError(f"steps must be at least 1, got {steps}")
+    elim = problem.elimination
+    u = elim.reduce(problem.q0)
+    factor, increment = 0.0, 1.0 / steps
+    done: list[StaticState] = []
+    while factor < 1.0 - 1e-14:
+        target = min(1.0, factor + increment)
+        try:
+            u_new, its, res = newton(problem, u, target, rtol, max_iter)
+        except SolverError as exc:
+            increment *= 0.5
+            if increment < min_increment:
+                raise SolverError(f"{exc}; gave up after cutting the load step to {increment:.2g}", done) from exc
+            continue
+        u, factor = u_new, target
+        state = StaticState(factor, elim.expand(u), its, res)
+        done.append(state)
+        yield state
+        increment = min(2 * increment, 1.0 / steps)

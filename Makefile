@@ -23,6 +23,7 @@ demo: $(STAMP)
 	$(VENV)/bin/bezbeam run samples/arch.toml -o results/arch
 	$(VENV)/bin/bezbeam convert samples/arch_net.json results/arch/ancf.json --to ancf
 	$(VENV)/bin/bezbeam convert results/arch/ancf.json results/arch/bezier.json --to bezier --check samples/arch_net.json
+	@tail -n 1 results/arch/sensors.csv
 
 clean:
 	rm -rf $(VENV) results

@@ -12,7 +12,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-COMMANDS = ["convert"]
+COMMANDS = ["run", "convert"]
 
 DESCRIPTION = """\
 bezbeam turns CAD curves into flexible-beam dynamics: Bézier / B-spline curves

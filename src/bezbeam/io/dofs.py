@@ -44,7 +44,6 @@ import json
 import math
 import os
 import re
-import secrets
 import zipfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
@@ -62,6 +61,7 @@ from ..isogeo import (
     nets_to_ancf,
 )
 from .errors import InputError
+from .files import atomic_write
 
 KINDS = ("ancf", "bezier")
 VECTORS = {"ancf": ("r", "r_x", "r_y"), "bezier": tuple(f"P{i}" for i in range(6))}
@@ -539,26 +539,7 @@ def write_dofs(path: str | os.PathLike[str], dofset: DofSet) -> None:
     """
     path = Path(path)
     _, writer = _format(path)
-    _atomic_write(path, writer(dofset))
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    temporary = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
-    # os.open with mode 0o666 lets the umask decide the permissions, like open() would.
-    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
-    try:
-        handle = os.open(temporary, flags, 0o666)
-    except OSError as exc:  # name the file the user asked for, not the temporary one
-        raise type(exc)(exc.errno, exc.strerror, str(path)) from None
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
+    atomic_write(path, writer(dofset))
 
 
 # --- conversion ---------------------------------------------------------------------

@@ -88,6 +88,7 @@ class Problem:
             loads or [],
             lambda g: gravity_force(self.mesh, section, material.rho, g, measure=self.measure),
         )
+        self.sensors: list[Sensor] = []
         self.gravity_force = sum((vec for vec, _ in self.loads.gravity), np.zeros(self.mesh.ndof))
 
     @property

@@ -79,7 +79,9 @@ def solve_static(
     factor, increment = 0.0, 1.0 / steps
     done: list[StaticState] = []
     while factor < 1.0 - 1e-14:
-        target = min(1.0, factor + increment)
+        target = factor + increment
+        if target > 1.0 - 1e-9:
+            target = 1.0
         try:
             u_new, its, res = newton(problem, u, target, rtol, max_iter)
         except SolverError as exc:

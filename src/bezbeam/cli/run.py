@@ -1,0 +1,51 @@
+"""``bezbeam run SCENARIO -o OUT``: solve a scenario and write its results."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "solve a scenario (static, modes or dynamic) and write its results"
+
+DESCRIPTION = """\
+Solve the scenario file (TOML, see docs/scenario.md) and write into OUT:
+
+  sensors.csv    t,<name>_x,<name>_y,<name>_ux,<name>_uy per sensor
+                 (static: t is the load factor; the last row is the full load)
+  modes.csv      mode,frequency_hz (modes analysis)
+  summary.json   element, elements, dofs, steps, newton_iterations, wall_time_s,
+                 status ok|failed|interrupted, message, energies
+
+Bad input writes nothing and exits 2; a solver failure keeps every converged
+step and exits 3; Ctrl-C keeps what was written and exits 130."""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "run", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml)")
+    p.add_argument("-o", "--output", metavar="OUT", default=None,
+                   help="output folder (default: results/<scenario name>)")
+    p.add_argument("--element", choices=("bezier", "ancf"), help="override mesh.element")
+    p.add_argument("--elements", type=int, metavar="N", help="override mesh.elements")
+    p.add_argument("--dt", type=float, help="override analysis.dt")
+    p.add_argument("--t-end", type=float, dest="t_end", help="override analysis.t_end")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ..io.errors import InputError
+    from ..io.scenario import read_scenario
+    from ..io.runner import execute
+
+    scenario = read_scenario(args.scenario)
+    if args.element == "ancf" and scenario.continuity == "C0":
+        raise InputError(args.scenario, "--element", "ancf is C1 only, the scenario asks for C0")
+    scenario = scenario.with_overrides(element=args.element, elements=args.elements, dt=args.dt,
+                                       t_end=args.t_end)
+    out = Path(args.output) if args.output else Path("results") / Path(args.scenario).stem
+    result = execute(scenario, out, quiet=args.quiet)
+    return result.exit_status

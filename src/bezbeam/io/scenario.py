@@ -39,6 +39,10 @@ class _Table:
         if not isinstance(data, dict):
             raise InputError(file, where, f"must be a table, got {_type(data)}")
         self.file, self.where, self.data, self.used = file, where, data, set()
+        known = _KNOWN.get(_schema_name(where))
+        for key in data if known is not None else ():
+            if key not in known:  # report a misspelt key before the missing one it hides
+                raise self.error(key, f"unknown key{_did_you_mean(key, known)}")
 
     def path(self, key: str) -> str:
         return f"{self.where}.{key}" if self.where else key

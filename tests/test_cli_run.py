@@ -1,0 +1,175 @@
+"""`bezbeam run` for static and modes analyses, and its handling of bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from bezbeam.cli import main
+from bezbeam.io.results import read_sensors
+
+CANTILEVER = """
+title = "cantilever"
+[geometry]
+line = {{ start = [0.0, 0.0], end = [1.0, 0.0] }}
+[section]
+height = 0.01
+width = 0.01
+[material]
+E = 2.1e11
+nu = 0.3
+rho = 7800.0
+[mesh]
+element = "{element}"
+elements = {elements}
+[[support]]
+at = "start"
+type = "clamp"
+[[load]]
+type = "point"
+at = "end"
+force = [0.0, {force}]
+[analysis]
+type = "{analysis}"
+steps = 4
+count = 3
+"""
+
+
+def write(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def scenario(tmp_path, element="bezier", elements=8, force=-100.0, analysis="static", name="s.toml"):
+    return write(tmp_path, CANTILEVER.format(element=element, elements=elements, force=force,
+                                             analysis=analysis), name)
+
+
+def test_static_run_writes_results(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(scenario(tmp_path)), "-o", str(out), "-q"]) == 0
+    data = read_sensors(out / "sensors.csv")
+    assert list(data) == ["t", "end_x", "end_y", "end_ux", "end_uy"]
+    assert data["t"][0] == 0.0 and data["t"][-1] == 1.0
+    assert np.all(np.diff(data["t"]) > 0)
+    assert data["end_uy"][0] == 0.0 and data["end_uy"][-1] < 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["element"] == "bezier"
+    assert summary["steps"] == 4 and summary["newton_iterations"] >= 4
+
+
+def test_bezier_and_ancf_runs_agree(tmp_path):
+    tips = {}
+    for element in ("bezier", "ancf"):
+        out = tmp_path / element
+        assert main(["run", str(scenario(tmp_path, element=element)), "-o", str(out), "-q"]) == 0
+        d = read_sensors(out / "sensors.csv")
+        tips[element] = np.array([d["end_x"][-1], d["end_y"][-1]])
+    assert np.abs(tips["bezier"] - tips["ancf"]).max() < 1e-9
+
+
+def test_overrides_and_modes(tmp_path):
+    out = tmp_path / "m"
+    assert main(["run", str(scenario(tmp_path, analysis="modes")), "-o", str(out), "--elements", "16",
+                 "--element", "ancf", "-q"]) == 0
+    lines = (out / "modes.csv").read_text().splitlines()
+    assert lines[0] == "mode,frequency_hz" and len(lines) == 4
+    f1 = float(lines[1].split(",")[1])
+    EI, rhoA = 2.1e11 * 0.01**4 / 12, 7800 * 1e-4
+    exact = 1.8751041**2 * np.sqrt(EI / rhoA) / (2 * np.pi)
+    assert f1 == pytest.approx(exact, rel=2e-3)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["elements"] == 16 and summary["element"] == "ancf"
+
+
+BAD = {
+    "unknown-key": ("[material]\nE = 2.1e11\nrho = 7800.0\nnuu = 0.3\n", "material.nuu", "did you mean 'nu'"),
+    "unknown-table": ("[materail]\nE = 1.0\n", "materail", "did you mean 'material'"),
+    "missing-key": ("[material]\nE = 2.1e11\n", "material", "missing key 'rho'"),
+    "wrong-type": ("[material]\nE = \"steel\"\nrho = 7800.0\n", "material.E", "must be a number"),
+    "negative-E": ("[material]\nE = -1.0\nrho = 7800.0\n", "material.E", "must be positive"),
+    "zero-E": ("[material]\nE = 0.0\nrho = 7800.0\n", "material.E", "must be positive"),
+    "nu-too-big": ("[material]\nE = 1.0\nnu = 0.5\nrho = 1.0\n", "material.nu", "must lie in"),
+    "nu-too-small": ("[material]\nE = 1.0\nnu = -1.0\nrho = 1.0\n", "material.nu", "must lie in"),
+    "boolean-number": ("[material]\nE = true\nrho = 1.0\n", "material.E", "must be a number"),
+}
+
+BASE_GEOMETRY = """
+[geometry]
+line = { start = [0.0, 0.0], end = [1.0, 0.0] }
+[section]
+height = 0.01
+width = 0.01
+[[support]]
+at = "start"
+type = "clamp"
+[analysis]
+type = "static"
+"""
+
+
+def check_bad(tmp_path, capsys, path, *fragments, status=2):
+    out = tmp_path / "out"
+    assert main(["run", str(path), "-o", str(out)]) == status
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith(f"bezbeam: error: {path}: ")
+    for f in fragments:
+        assert f in err[0]
+    assert "Traceback" not in err[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_material(tmp_path, capsys, case):
+    material, where, what = BAD[case]
+    check_bad(tmp_path, capsys, write(tmp_path, BASE_GEOMETRY + material), where, what)
+
+
+@pytest.mark.parametrize(
+    "text, fragments",
+    [
+        pytest.param("[geometry\n", ("TOML syntax",), id="toml-syntax"),
+        pytest.param(BASE_GEOMETRY.replace("height = 0.01", "height = 0.0") + "[material]\nE=1.0\nrho=1.0\n",
+                     ("section.height", "positive"), id="zero-section"),
+        pytest.param(BASE_GEOMETRY.replace('type = "clamp"', 'type = "clmp"') + "[material]\nE=1.0\nrho=1.0\n",
+                     ("support[0].type", "did you mean 'clamp'"), id="bad-support"),
+        pytest.param(BASE_GEOMETRY.replace("[0.0, 0.0], end", "[0.0], end") + "[material]\nE=1.0\nrho=1.0\n",
+                     ("geometry.line.start", "pair"), id="bad-point"),
+        pytest.param(BASE_GEOMETRY.replace("line = { start = [0.0, 0.0], end = [1.0, 0.0] }",
+                                           "bezier = [[0, 0], [1, 0], [2, 0]]") + "[material]\nE=1.0\nrho=1.0\n",
+                     ("geometry.bezier", "3n+1"), id="bezier-count"),
+        pytest.param(BASE_GEOMETRY.replace("line = { start = [0.0, 0.0], end = [1.0, 0.0] }",
+                                           "bezier = [[0, 0], [1, 0], [2, 0], [3, nan]]") + "[material]\nE=1.0\nrho=1.0\n",
+                     ("geometry.bezier[3][1]", "finite"), id="bezier-nan"),
+        pytest.param(BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[mesh]\nelement='ancf'\ncontinuity='C0'\n",
+                     ("mesh.continuity", "C0"), id="ancf-c0"),
+        pytest.param(BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[mesh]\nelements=0\n",
+                     ("mesh.elements", "at least 1"), id="zero-elements"),
+        pytest.param(BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[[load]]\ntype='point'\nat='end'\n",
+                     ("load[0]", "force"), id="empty-point-load"),
+    ],
+)
+def test_bad_scenarios(tmp_path, capsys, text, fragments):
+    check_bad(tmp_path, capsys, write(tmp_path, text), *fragments)
+
+
+def test_missing_file(tmp_path, capsys):
+    check_bad(tmp_path, capsys, tmp_path / "nope.toml", "No such file")
+
+
+def test_diverging_static_case_keeps_converged_steps(tmp_path, capsys):
+    # A pinned-pinned-free... a cantilever pinned only: a mechanism under load -> singular.
+    text = CANTILEVER.format(element="bezier", elements=4, force=-1e3, analysis="static").replace(
+        'type = "clamp"', 'type = "pin"')
+    path = write(tmp_path, text)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "-o", str(out), "-q"]) == 3
+    err = capsys.readouterr().err
+    assert "failed" in err and "Traceback" not in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["message"]
+    data = read_sensors(out / "sensors.csv")
+    assert data["t"][0] == 0.0  # the reference row: every converged step is kept

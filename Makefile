@@ -20,10 +20,11 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 demo: $(STAMP)
-	$(VENV)/bin/bezbeam run samples/arch.toml -o results/arch
+	$(VENV)/bin/bezbeam run samples/pendulum.toml -o results/pendulum
+	$(VENV)/bin/bezbeam compare samples/pendulum.toml samples/pendulum_ancf.toml -o results/figure2 -q
+	$(VENV)/bin/bezbeam run samples/arch.toml -o results/arch -q
 	$(VENV)/bin/bezbeam convert samples/arch_net.json results/arch/ancf.json --to ancf
 	$(VENV)/bin/bezbeam convert results/arch/ancf.json results/arch/bezier.json --to bezier --check samples/arch_net.json
-	@tail -n 1 results/arch/sensors.csv
 
 clean:
 	rm -rf $(VENV) results

@@ -12,7 +12,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-COMMANDS = ["run", "convert"]
+COMMANDS = ["run", "compare", "convert"]
 
 DESCRIPTION = """\
 bezbeam turns CAD curves into flexible-beam dynamics: Bézier / B-spline curves

@@ -65,7 +65,7 @@ def execute(scenario: Scenario, out: str | Path, quiet: bool = True) -> Result:
         elif scenario.analysis == "modes":
             _modes(scenario, problem, out, summary)
         else:
-            raise InputError(str(scenario.path), "analysis.type", "dynamic analysis is not available yet")
+            _dynamic(scenario, problem, out, summary, quiet)
     except SolverError as exc:
         status, message = "failed", str(exc)
     except KeyboardInterrupt:
@@ -73,6 +73,12 @@ def execute(scenario: Scenario, out: str | Path, quiet: bool = True) -> Result:
     summary["wall_time_s"] = time.perf_counter() - started
     summary["status"], summary["message"] = status, message
     write_json(out / "summary.json", summary)
+    if (out / "sensors.csv").exists():
+        from .plots import plot_sensors
+        from .results import read_sensors
+
+        plot_sensors(read_sensors(out / "sensors.csv"), out / "sensors.png",
+                     static=scenario.analysis == "static", title=scenario.title)
     if status != "ok":
         print(f"bezbeam: {status}: {message}", file=sys.stderr)
     return Result(status, message, out, summary)
@@ -97,6 +103,68 @@ def _static(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool) 
                           f" residual {state.residual:.2e}", file=sys.stderr)
         finally:
             summary["energies"] = problem.energies(q)
+
+
+ENERGY_COLUMNS = ("kinetic", "gravitational", "strain", "total")
+
+
+class Progress:
+    """A one-line progress bar on stderr, shown only once a run has taken ~2 s."""
+
+    def __init__(self, total: float, quiet: bool, delay: float = 2.0) -> None:
+        self.total, self.quiet, self.delay = total, quiet, delay
+        self.start = time.perf_counter()
+        self.last = 0.0
+        self.shown = False
+
+    def update(self, done: float, note: str = "") -> None:
+        now = time.perf_counter() - self.start
+        if self.quiet or now < self.delay or now - self.last < 0.2:
+            return
+        self.last, self.shown = now, True
+        frac = min(done / self.total, 1.0) if self.total > 0 else 1.0
+        bar = "#" * int(30 * frac)
+        eta = now * (1 - frac) / frac if frac > 0 else float("inf")
+        print(f"\r[{bar:<30}] {100 * frac:5.1f}%  {now:6.1f} s  eta {eta:6.1f} s  {note}",
+              end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.shown:
+            print(file=sys.stderr)
+
+
+def _dynamic(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool) -> None:
+    from ..solver.dynamics import generalized_alpha, solve_ivp_states
+
+    if scenario.integrator == "generalized-alpha":
+        states = generalized_alpha(problem, scenario.t_end, scenario.dt, scenario.rho_inf)
+    else:
+        method = {"radau": "Radau", "bdf": "BDF"}[scenario.integrator]
+        states = solve_ivp_states(problem, scenario.t_end, scenario.dt, method)
+    sensors = problem.sensors
+    reference = problem.positions(problem.q0, sensors)
+    extra = ENERGY_COLUMNS if scenario.energies else ()
+    progress = Progress(scenario.t_end, quiet)
+    energies = problem.energies(problem.q0)
+    initial_energy = None
+    try:
+        with SensorLog(out / "sensors.csv", [s.name for s in sensors], extra) as log:
+            for state in states:
+                if scenario.energies or state.step % scenario.every == 0:
+                    energies = problem.energies(state.q, state.v)
+                    initial_energy = energies if initial_energy is None else initial_energy
+                log.write(state.t, problem.positions(state.q, sensors), reference, energies)
+                summary["steps"] = state.step
+                summary["newton_iterations"] += state.iterations
+                summary["t"] = state.t
+                progress.update(state.t, f"t = {state.t:.4g} s")
+                last = state
+            energies = problem.energies(last.q, last.v)
+    finally:
+        progress.close()
+        summary["energies"] = energies
+        if initial_energy is not None:
+            summary["energies_initial"] = initial_energy
 
 
 def _modes(scenario: Scenario, problem, out: Path, summary: dict) -> None:

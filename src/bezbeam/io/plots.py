@@ -1,0 +1,73 @@
+"""Matplotlib plots (Agg, no display): sensor histories, energies, comparisons."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: str | os.PathLike[str]) -> None:
+    path = Path(path)
+    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fig.savefig(temporary, dpi=110)
+    os.replace(temporary, path)
+
+
+def plot_sensors(columns: dict[str, np.ndarray], path: str | os.PathLike[str], static: bool = False,
+                 title: str = "") -> None:
+    """Displacements of every sensor against time (or load factor): ``OUT/sensors.png``."""
+    plt = _pyplot()
+    names = [c[:-3] for c in columns if c.endswith("_ux")]
+    energies = [k for k in ("kinetic", "gravitational", "strain", "total") if k in columns]
+    rows = 2 if energies else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(7, 3.2 * rows), sharex=True, squeeze=False)
+    ax = axes[0, 0]
+    for name in names:
+        ax.plot(columns["t"], columns[f"{name}_ux"], label=f"{name} u_x")
+        ax.plot(columns["t"], columns[f"{name}_uy"], label=f"{name} u_y")
+    ax.set_ylabel("displacement [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
+    if energies:
+        ax = axes[1, 0]
+        for k in energies:
+            ax.plot(columns["t"], columns[k], label=k)
+        ax.set_ylabel("energy [J]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[-1, 0].set_xlabel("load factor" if static else "t [s]")
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def plot_compare(series: list[tuple[str, np.ndarray, np.ndarray]], path: str | os.PathLike[str],
+                 ylabel: str = "tip vertical displacement [m]", title: str = "") -> None:
+    """Several ``(label, t, y)`` curves on one axis, e.g. the paper's Figure 2."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    styles = ["-", "--", ":", "-."]
+    for i, (label, t, y) in enumerate(series):
+        ax.plot(t, y, styles[i % len(styles)], label=label, lw=1.6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)

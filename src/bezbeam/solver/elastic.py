@@ -14,8 +14,20 @@ Models
     Elastic line (Gerstmayr, Matikainen, Mikkola 2008) on the axis ``y = 0``, with
     ``t2 = r_y/|r_y|`` and ``t1`` = ``t2`` turned by -90 degrees:
     axial ``Gamma1 = t1.r_x/s0' - Gamma1_0``, shear ``Gamma2 = t2.r_x/s0' - Gamma2_0``
-    (``s0' = |r0_x|``: per unit reference arc length), at ``points`` Gauss points
-    (3 by default: 2 leave a zero-energy mode). Bending (``curvature``):
+    (``s0' = |r0_x|``: per unit reference arc length), both at ``points`` Gauss
+    points (3; 2 leave a zero-energy mode). The axial term locks mildly when a
+    slender element curves strongly (membrane locking: a cubic arc cannot keep a
+    constant speed, and the quadratic part of its axial strain costs ``EA``); the
+    error grows like ``(L/h)^2`` times a high power of the element's bend angle, so
+    refinement removes it fast. ``axial_stabilization = c`` integrates the axial
+    term selectively instead: ``1 - beta`` at 2 Gauss points (blind to that
+    quadratic part) and ``beta = min(1, c (h/L0)^2)`` at the full points, which gives
+    the one global zero-energy mode of the 2-point part (every nodal ``r_x``
+    stretched alike) the stiffness ``12 c EI/L0^2``, as hourglass control does. It
+    cures the locking of slender beams in bending, but under axial strains larger
+    than ``beta`` the compressive geometric stiffness overcomes it (the flexible
+    pendulum fails), so it is off by default.
+    Bending (``curvature``):
 
     * ``"mean"`` (default): the element-mean curvature
       ``(dtheta - dtheta0)/L0``, ``dtheta`` the angle between the nodal directors,
@@ -83,15 +95,16 @@ def energy_terms(
     """Energy, force and tangent of ``1/2 sum dV gamma^T D gamma`` with ``z = N e``.
 
     Shapes: ``N (n, q, k, 12)``, ``gamma (n, q, m)``, ``grad (n, q, m, k)``,
-    ``hess (n, q, m, k, k)``, ``D (m, m)``, ``dv (n, q)``.
+    ``hess (n, q, m, k, k)``, ``D (m, m)`` or per element ``(n, 1, m, m)``, ``dv (n, q)``.
     """
-    stress = gamma @ D
+    D = np.broadcast_to(D, gamma.shape[:2] + D.shape[-2:])
+    stress = np.einsum("eqm,eqmp->eqp", gamma, D)
     energy = 0.5 * float(np.sum(dv * np.sum(gamma * stress, axis=-1)))
     dw_dz = np.einsum("eqm,eqmk->eqk", stress, grad)
     force = np.einsum("eq,eqk,eqkj->ej", dv, dw_dz, N)
     if not tangent:
         return ElementForces(energy, force, None)
-    kz = np.einsum("eqmk,mp,eqpl->eqkl", grad, D, grad) + np.einsum("eqm,eqmkl->eqkl", stress, hess)
+    kz = np.einsum("eqmk,eqmp,eqpl->eqkl", grad, D, grad) + np.einsum("eqm,eqmkl->eqkl", stress, hess)
     kn = np.einsum("eq,eqkl,eqlj->eqkj", dv, kz, N)
     stiffness = np.einsum("eqki,eqkj->eij", N, kn)
     return ElementForces(energy, force, stiffness)
@@ -154,6 +167,7 @@ class StructuralModel:
         curvature: str = "mean",
         bending_points: int = 2,
         penalty: float = 1.0,
+        axial_stabilization: float | None = None,
     ) -> None:
         if curvature not in CURVATURES:
             raise ValueError(f"unknown curvature {curvature!r}; use one of {CURVATURES}")
@@ -163,20 +177,24 @@ class StructuralModel:
         self.EI = material.E * I
         self.k_penalty = penalty * material.E * A
         l, e0 = mesh.lengths, mesh.e0
-        # Axial and shear points on the axis.
-        xg, wg = gauss(points)
-        s = mesh.shapes(xg, 0.0 * xg)
-        self.N_line = interpolation(s.Sx, s.Sy)
-        r0x = np.einsum("eqi,eic->eqc", s.Sx, e0)
-        d0 = np.einsum("eqi,eic->eqc", s.Sy, e0)
-        self.ds_line = np.linalg.norm(r0x, axis=-1)
-        self.dv_line = wg[None, :] * l[:, None] * self.ds_line
-        self.gamma0 = self._line_strain(r0x, d0, subtract=False)[0]
+        # Shear and a fraction beta of the axial stiffness at `points` Gauss points; the
+        # rest of the axial stiffness at 2 points (see the module docstring).
+        ea, kga = self.D_line[0, 0], self.D_line[1, 1]
+        self.line_sets = [self._line_set(points, np.diag([ea, kga]))]
+        self.length0 = np.sum(self.line_sets[0]["dv"], axis=1)  # reference arc length of each element
+        if axial_stabilization is not None:
+            beta = np.minimum(1.0, axial_stabilization * (section.height / self.length0) ** 2)
+            self.axial_beta = beta
+            full = np.zeros((len(beta), 1, 2, 2))
+            full[:, 0, 0, 0], full[:, 0, 1, 1] = beta * ea, kga
+            reduced = np.zeros_like(full)
+            reduced[:, 0, 0, 0] = (1.0 - beta) * ea
+            self.line_sets[0]["D"] = full
+            self.line_sets.append(self._line_set(2, reduced))
         # Nodal directors (bending "mean", penalty).
         ends = mesh.shapes(np.array([0.0, 1.0]), np.zeros(2))
         self.N_nodes = interpolation(ends.Sy[:, :1], ends.Sy[:, 1:])  # z = (dA, dB), (n, 1, 4, 12)
         dn = np.einsum("eqi,eic->eqc", ends.Sy, e0)
-        self.length0 = np.sum(self.dv_line, axis=1)  # reference arc length of each element
         self.theta0 = director_angle_change(dn[:, 0], dn[:, 1])
         self.dir2_0 = dot2(dn, dn)  # (n, 2)
         if curvature == "gauss":
@@ -188,12 +206,23 @@ class StructuralModel:
             z0 = np.einsum("eqkj,ej->eqk", self.N_bend, e0.reshape(-1, 12))
             self.kappa0 = self._gauss_curvature(z0[..., :2], z0[..., 2:])[0]
 
-    def _line_strain(self, a: np.ndarray, d: np.ndarray, subtract: bool = True):
-        f1, g1, h1 = _bilinear_over_norm(a, d, _B_CROSS, self.ds_line)
-        f2, g2, h2 = _bilinear_over_norm(a, d, _I2, self.ds_line)
-        gamma = np.stack([f1, f2], axis=-1)
-        if subtract:
-            gamma = gamma - self.gamma0
+    def _line_set(self, points: int, D: np.ndarray) -> dict:
+        """Gauss points on the axis with their interpolation, weights and reference strains."""
+        xg, wg = gauss(points)
+        s = self.mesh.shapes(xg, 0.0 * xg)
+        r0x = np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0)
+        d0 = np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)
+        ds = np.linalg.norm(r0x, axis=-1)
+        out = {"N": interpolation(s.Sx, s.Sy), "ds": ds, "dv": wg[None, :] * self.mesh.lengths[:, None] * ds,
+               "D": D, "gamma0": 0.0}
+        out["gamma0"] = self._line_strain(r0x, d0, out)[0]
+        return out
+
+    @staticmethod
+    def _line_strain(a: np.ndarray, d: np.ndarray, where: dict):
+        f1, g1, h1 = _bilinear_over_norm(a, d, _B_CROSS, where["ds"])
+        f2, g2, h2 = _bilinear_over_norm(a, d, _I2, where["ds"])
+        gamma = np.stack([f1, f2], axis=-1) - where["gamma0"]
         return gamma, np.stack([g1, g2], axis=-2), np.stack([h1, h2], axis=-3)
 
     def _gauss_curvature(self, d: np.ndarray, dx: np.ndarray):
@@ -220,12 +249,43 @@ class StructuralModel:
         hess[..., 2:, :2] = np.swapaxes(h_dx, -1, -2)
         return f, np.concatenate([gd, gx], axis=-1), hess
 
+    def strains_at(self, e: np.ndarray, xi: np.ndarray) -> dict[str, np.ndarray]:
+        """Axial strain, shear strain and curvature at axis points ``xi``, each ``(n, len(xi))``.
+
+        The curvature is the one the model uses: the element mean for ``"mean"``, the
+        pointwise value for ``"gauss"`` (both minus the reference).
+        """
+        xi = np.asarray(xi, dtype=float)
+        s = self.mesh.shapes(xi, 0.0 * xi)
+        r0x = np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0)
+        d0 = np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)
+        where = {"ds": np.linalg.norm(r0x, axis=-1), "gamma0": 0.0}
+        where["gamma0"] = self._line_strain(r0x, d0, where)[0]
+        a = np.einsum("eqi,eic->eqc", s.Sx, e)
+        d = np.einsum("eqi,eic->eqc", s.Sy, e)
+        gamma = self._line_strain(a, d, where)[0]
+        if self.curvature == "mean":
+            ends = self.mesh.shapes(np.array([0.0, 1.0]), np.zeros(2))
+            dn = np.einsum("eqi,eic->eqc", ends.Sy, e)
+            kappa = (director_angle_change(dn[:, 0], dn[:, 1]) - self.theta0) / self.length0
+            kappa = np.repeat(kappa[:, None], len(xi), axis=1)
+        else:
+            dx = np.einsum("eqi,eic->eqc", s.Sxy, e)
+            dx0 = np.einsum("eqi,eic->eqc", s.Sxy, self.mesh.e0)
+            rho2, rho2_0 = dot2(d, d), dot2(d0, d0)
+            kappa = (cross2(d, dx) / rho2 - cross2(d0, dx0) / rho2_0) / where["ds"]
+        return {"axial_strain": gamma[..., 0], "shear_strain": gamma[..., 1], "curvature": kappa}
+
     def element_forces(self, e: np.ndarray, tangent: bool = True) -> ElementForces:
         """Energy, forces and tangents of all elements at element DOFs ``e`` ``(n, 6, 2)``."""
         flat = e.reshape(-1, 12)
-        z = np.einsum("eqkj,ej->eqk", self.N_line, flat)
-        gamma, grad, hess = self._line_strain(z[..., :2], z[..., 2:])
-        out = energy_terms(self.N_line, gamma, grad, hess, self.D_line, self.dv_line, tangent)
+        out = None
+        for ls in self.line_sets:
+            z = np.einsum("eqkj,ej->eqk", ls["N"], flat)
+            gamma, grad, hess = self._line_strain(z[..., :2], z[..., 2:], ls)
+            part = energy_terms(ls["N"], gamma, grad, hess, ls["D"], ls["dv"], tangent)
+            out = part if out is None else _add(out, part)
+        assert out is not None
         zn = np.einsum("eqkj,ej->eqk", self.N_nodes, flat)[:, 0]  # (n, 4): dA, dB
         d_a, d_b = zn[:, :2], zn[:, 2:]
         if self.curvature == "mean":
@@ -278,6 +338,7 @@ class ContinuumModel:
         self.mesh = mesh
         E, nu = material.E, material.nu
         plane = E / (1 - nu * nu) * np.array([[1, nu, 0], [nu, 1, 0], [0, 0, (1 - nu) / 2]])
+        self.plane = plane
         terms = []
         if poisson_split:
             free = np.diag([E, E, material.G])
@@ -321,6 +382,18 @@ class ContinuumModel:
 
         hess = np.stack([h(G1, G1), h(G2, G2), h(G1, G2) + h(G2, G1)], axis=-3)
         return gamma, grad, hess
+
+    def strains_at(self, e: np.ndarray, xi: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
+        """Green-Lagrange ``E11, E22, E12`` and the von Mises value of the plane-stress
+        second Piola-Kirchhoff stress at points ``(xi, y)``, each ``(n, len(xi))``."""
+        s = self.mesh.shapes(xi, y)
+        J0 = np.stack([np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0),
+                       np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)], axis=-1)
+        z = np.concatenate([np.einsum("eqi,eic->eqc", s.Sx, e), np.einsum("eqi,eic->eqc", s.Sy, e)], axis=-1)
+        gamma = self._strain(z, np.linalg.inv(J0))[0]
+        S = gamma @ self.plane.T
+        mises = np.sqrt(S[..., 0] ** 2 - S[..., 0] * S[..., 1] + S[..., 1] ** 2 + 3 * S[..., 2] ** 2)
+        return {"E11": gamma[..., 0], "E22": gamma[..., 1], "E12": 0.5 * gamma[..., 2], "von_mises": mises}
 
     def element_forces(self, e: np.ndarray, tangent: bool = True) -> ElementForces:
         """Energy, forces and tangents of all elements at element DOFs ``e`` ``(n, 6, 2)``."""

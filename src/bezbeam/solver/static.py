@@ -30,15 +30,17 @@ def newton(
 ) -> tuple[np.ndarray, int, float]:
     """Full Newton iterations from ``u`` at load ``factor``.
 
-    Converged when the residual falls below ``rtol`` times the load (or internal
-    force) norm, or when the correction reaches round-off (``1e-12`` of ``|u|``)
-    with the residual below ``1e-6``: stiff axial terms leave a round-off floor on
-    the residual of slender beams. Corrections longer than a tenth of the beam are
+    Converged when the residual falls below ``rtol`` times the load norm, or when
+    the correction is below ``1e-10`` of this step's displacement (or at round-off
+    of the coordinates) with a residual below the first one: the stiff axial terms
+    of slender beams leave a round-off floor on the residual that can exceed
+    ``rtol`` times a small load. Corrections longer than a tenth of the beam are
     scaled down (a damped step). Raises ``SolverError`` when it does not converge.
     """
     size = float(problem.mesh.lengths.sum())
+    u_start = u.copy()
     r, K, f_norm = problem.static_residual(u, factor)
-    norm = np.linalg.norm(r)
+    norm = first = np.linalg.norm(r)
     scale = max(f_norm, 1e-30)
     for it in range(1, max_iter + 1):
         if not np.isfinite(norm):
@@ -53,8 +55,8 @@ def newton(
         r, K, f_norm = problem.static_residual(u, factor)
         norm = np.linalg.norm(r)
         scale = max(scale, f_norm)
-        small_step = np.linalg.norm(du) <= 1e-12 * max(np.linalg.norm(u), 1e-300)
-        if norm <= rtol * scale or (small_step and norm <= 1e-6 * scale):
+        small_step = np.linalg.norm(du) <= max(1e-10 * np.linalg.norm(u - u_start), 1e-13 * np.linalg.norm(u))
+        if norm <= rtol * scale or (small_step and norm < first):
             return u, it, norm / scale
     raise SolverError(f"Newton did not converge at load factor {factor:g} (residual {norm / scale:.3g})")
 

@@ -1,0 +1,166 @@
+"""Static solutions against analytic and literature values.
+
+Reference values are those of DESIGN.md ("References for the tests"). Run with
+``-s`` to see the measured numbers.
+"""
+
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from bezbeam.isogeo import chain_from_line, mesh_chain
+from bezbeam.solver.loads import PointLoad
+from bezbeam.solver.problem import Problem, Support
+from bezbeam.solver.section import Material, Section
+from bezbeam.solver.static import solve_static
+
+from conftest import quarter_circle_chain
+
+E, NU, RHO = 2.1e11, 0.3, 7800.0
+MATERIAL = Material(E, NU, RHO)
+L = 1.0
+
+
+def cantilever(elements, section, loads, element="bezier", model="structural", options=None):
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [L, 0.0]), elements=elements)
+    return Problem(ref, element, section, MATERIAL, model, options or {}, [Support(0, "clamp")], loads)
+
+
+def tip(pr, q):
+    return pr.positions(q, [pr.sensor("end", "end")])[0]
+
+
+def solve(pr, steps):
+    states = list(solve_static(pr, steps=steps))
+    assert states[-1].factor == pytest.approx(1.0)
+    return states[-1].q
+
+
+# --- Bézier and ANCF: one space, one solution ---------------------------------------
+
+
+@pytest.mark.parametrize("model", ["structural", "continuum"])
+def test_bezier_and_ancf_give_the_same_static_solution(model):
+    section = Section(0.05, 0.02)
+    EI = E * section.inertia
+    n = 6
+    out = {}
+    for element in ("bezier", "ancf"):
+        ref = mesh_chain(quarter_circle_chain(1.0, 2), elements=n)
+        pr = Problem(ref, element, section, MATERIAL, model, {}, [Support(0, "clamp")],
+                     [PointLoad(n, (-2.0 * EI, -1.0 * EI))])
+        q = solve(pr, 4)
+        out[element] = (tip(pr, q), pr.mesh.nets(q), pr.mesh.nets(pr.q0))
+    (tb, nb, n0), (ta, na, _) = out["bezier"], out["ancf"]
+    displacement = np.abs(nb - n0).max()
+    print(f"\n{model}: tip {tb}, max net displacement {displacement:.3f}, "
+          f"tip diff {np.linalg.norm(tb - ta):.2e}, net diff {np.abs(nb - na).max():.2e}")
+    assert displacement > 0.3  # properly nonlinear
+    assert np.linalg.norm(tb - ta) < 1e-9 * np.linalg.norm(tb - n0[-1, 5])
+    assert np.abs(nb - na).max() < 1e-9 * displacement
+
+
+# --- Mattiasson (1981): cantilever under a dead tip load --------------------------------
+
+MATTIASSON = {1: (0.05643, 0.30172), 2: (0.16064, 0.49346), 5: (0.38763, 0.71379), 10: (0.55500, 0.81061)}
+MATTIASSON_SECTION = Section(0.01, 0.01)  # L/h = 100
+
+
+@lru_cache(maxsize=None)
+def mattiasson(lam, elements):
+    """``(u/L, w/L)`` of the tip under ``P = lam EI/L^2`` normal to the axis."""
+    EI = E * MATTIASSON_SECTION.inertia
+    pr = cantilever(elements, MATTIASSON_SECTION, [PointLoad(elements, (0.0, -lam * EI / L**2))])
+    r = tip(pr, solve(pr, 2 * lam))
+    return (L - r[0]) / L, -r[1] / L
+
+
+def mattiasson_error(lam, elements):
+    u, w = mattiasson(lam, elements)
+    return max(abs(u - MATTIASSON[lam][0]), abs(w - MATTIASSON[lam][1]))
+
+
+@pytest.mark.parametrize("lam", [1, 2, 5, 10])
+def test_mattiasson_tip_displacements(lam):
+    u, w = mattiasson(lam, 16)
+    print(f"\nMattiasson lambda={lam}, 16 elements: u/L {u:.5f} (table {MATTIASSON[lam][0]}), "
+          f"w/L {w:.5f} (table {MATTIASSON[lam][1]}), max error {mattiasson_error(lam, 16):.2e}")
+    assert abs(u - MATTIASSON[lam][0]) < 2e-3
+    assert abs(w - MATTIASSON[lam][1]) < 2e-3
+
+
+def test_mattiasson_converges_under_refinement():
+    lam, counts = 10, np.array([4, 8, 16])
+    errors = np.array([mattiasson_error(lam, n) for n in counts])
+    rate = np.polyfit(np.log(1.0 / counts), np.log(errors), 1)[0]
+    print(f"\nMattiasson lambda=10 errors {errors} at {counts} elements, fitted rate {rate:.2f}")
+    assert np.all(np.diff(errors) < 0)
+    assert rate >= 1.8
+
+
+# --- End moment: the cantilever rolls into an arc of radius EI/M -------------------------
+
+# Fully integrated axial strain locks mildly in a strongly curved slender element (error
+# ~ (L/h)^2 times a high power of the bend angle per element): 16 elements leave the circle
+# open by 2.2e-3 L at L/h = 100 and 0.13 L at L/h = 1000; 32 elements by 3.5e-5 L at
+# L/h = 100. The selective axial integration (axial_stabilization) removes it.
+MOMENT_CASES = {
+    "L/h=100-full-32": (100, 32, None),
+    "L/h=100-selective-16": (100, 16, 0.01),
+    "L/h=1000-selective-16": (1000, 16, 0.01),
+}
+
+
+def end_moment(case, moment_factor, steps):
+    slenderness, elements, stabilization = MOMENT_CASES[case]
+    section = Section(L / slenderness, 0.01)
+    EI = E * section.inertia
+    M = moment_factor * EI / L
+    options = {} if stabilization is None else {"axial_stabilization": stabilization}
+    pr = cantilever(elements, section, [PointLoad(elements, moment=M)], options=options)
+    q = solve(pr, steps)
+    nodes = np.array([pr.positions(q, [pr.sensor("n", "start")])[0]] + [
+        pr.mesh.point_operator(e, 1.0) @ q for e in range(elements)])
+    return EI / M, nodes
+
+
+@pytest.mark.parametrize("case", sorted(MOMENT_CASES))
+def test_end_moment_rolls_a_quarter_arc(case):
+    R, nodes = end_moment(case, np.pi / 2, steps=5)
+    exact_tip = np.array([R * np.sin(L / R), R * (1 - np.cos(L / R))])
+    tip_error = np.linalg.norm(nodes[-1] - exact_tip) / L
+    radius_error = np.abs(np.linalg.norm(nodes - np.array([0.0, R]), axis=1) - R).max() / L
+    print(f"\nend moment pi EI/(2L), {case}: tip {nodes[-1]}, "
+          f"arc {exact_tip}, tip error {tip_error:.2e} L, max node off-circle {radius_error:.2e} L")
+    assert tip_error < 1e-4
+    assert radius_error < 1e-4
+
+
+@pytest.mark.parametrize("case", sorted(MOMENT_CASES))
+def test_end_moment_closes_a_circle(case):
+    R, nodes = end_moment(case, 2 * np.pi, steps=20)
+    tip_error = np.linalg.norm(nodes[-1]) / L
+    radius_error = np.abs(np.linalg.norm(nodes - np.array([0.0, R]), axis=1) - R).max() / L
+    print(f"\nend moment 2 pi EI/L, {case}: tip {nodes[-1]}, "
+          f"distance from root {tip_error:.2e} L, max node off-circle {radius_error:.2e} L")
+    assert tip_error < 1e-3
+
+
+# --- Timoshenko: linear tip deflection with shear ------------------------------------------
+
+
+@pytest.mark.parametrize("deflection", [1e-3, 1e-6], ids=["w=1e-3L", "w=1e-6L"])
+@pytest.mark.parametrize("slenderness", [5, 100], ids=["L/h=5", "L/h=100"])
+def test_timoshenko_tip_deflection(slenderness, deflection):
+    section = Section(L / slenderness, 0.01)
+    EI, GA = E * section.inertia, MATERIAL.G * section.area
+    k = 10 * (1 + NU) / (12 + 11 * NU)
+    P = deflection * 3 * EI / L**3  # bending part of the tip deflection = deflection
+    n = 16
+    pr = cantilever(n, section, [PointLoad(n, (0.0, -P))])
+    w = -tip(pr, solve(pr, 1))[1]
+    exact = P * L**3 / (3 * EI) + P * L / (k * GA)
+    print(f"\nTimoshenko L/h={slenderness}, load for {deflection:g} L: w {w:.6e}, exact {exact:.6e}, "
+          f"relative error {w / exact - 1:+.2e}")
+    assert w == pytest.approx(exact, rel=5e-3)

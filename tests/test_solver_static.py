@@ -101,23 +101,22 @@ def test_mattiasson_converges_under_refinement():
 
 # --- End moment: the cantilever rolls into an arc of radius EI/M -------------------------
 
-# Fully integrated axial strain locks mildly in a strongly curved slender element (error
-# ~ (L/h)^2 times a high power of the bend angle per element): 16 elements leave the circle
-# open by 2.2e-3 L at L/h = 100 and 0.13 L at L/h = 1000; 32 elements by 3.5e-5 L at
-# L/h = 100. The selective axial integration (axial_stabilization) removes it.
+# Without the arc-strain correction the strongly curved slender elements lock (16 elements
+# leave the circle open by 2.2e-3 L at L/h = 100 and 0.13 L at L/h = 1000); the default
+# (membrane_correction) and the selective axial integration both cure it.
 MOMENT_CASES = {
-    "L/h=100-full-32": (100, 32, None),
-    "L/h=100-selective-16": (100, 16, 0.01),
-    "L/h=1000-selective-16": (1000, 16, 0.01),
+    "L/h=100-default-16": (100, 16, {}),
+    "L/h=1000-default-16": (1000, 16, {}),
+    "L/h=100-uncorrected-32": (100, 32, {"membrane_correction": False}),
+    "L/h=1000-selective-16": (1000, 16, {"membrane_correction": False, "axial_stabilization": 0.01}),
 }
 
 
 def end_moment(case, moment_factor, steps):
-    slenderness, elements, stabilization = MOMENT_CASES[case]
+    slenderness, elements, options = MOMENT_CASES[case]
     section = Section(L / slenderness, 0.01)
     EI = E * section.inertia
     M = moment_factor * EI / L
-    options = {} if stabilization is None else {"axial_stabilization": stabilization}
     pr = cantilever(elements, section, [PointLoad(elements, moment=M)], options=options)
     q = solve(pr, steps)
     nodes = np.array([pr.positions(q, [pr.sensor("n", "start")])[0]] + [

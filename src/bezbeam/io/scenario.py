@@ -13,6 +13,7 @@ import csv
 import difflib
 import math
 import os
+import re
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -133,7 +134,8 @@ class _Table:
 
 
 def _schema_name(where: str) -> str:
-    return where.split("[")[0]
+    """``load[2].time`` -> ``load.time``."""
+    return re.sub(r"\[\d+\]", "", where)
 
 
 _KNOWN: dict[str, tuple[str, ...]] = {

@@ -15,11 +15,19 @@ Models
     ``t2 = r_y/|r_y|`` and ``t1`` = ``t2`` turned by -90 degrees:
     axial ``Gamma1 = t1.r_x/s0' - Gamma1_0``, shear ``Gamma2 = t2.r_x/s0' - Gamma2_0``
     (``s0' = |r0_x|``: per unit reference arc length), both at ``points`` Gauss
-    points (3; 2 leave a zero-energy mode). The axial term locks mildly when a
-    slender element curves strongly (membrane locking: a cubic arc cannot keep a
-    constant speed, and the quadratic part of its axial strain costs ``EA``); the
-    error grows like ``(L/h)^2`` times a high power of the element's bend angle, so
-    refinement removes it fast. ``axial_stabilization = c`` integrates the axial
+    points (3; 2 leave a zero-energy mode).
+
+    Membrane and shear locking in curved states: a cubic element bent into a
+    circular arc cannot keep a constant speed, nor its tangent exactly normal to the
+    linearly interpolated director, so pure bending carries a spurious quadratic
+    axial strain (``phi^2/48 P2``, ``phi`` the element's bend angle) and a linear
+    shear strain (``-3 phi^3/160 P1``) that cost ``EA`` and ``kGA``: a slender
+    cantilever rolled up by an end moment stays open by 0.13 L at L/h = 1000 with 16
+    elements. With ``membrane_correction`` (default) these arc strains, functions of
+    the nodal director angle change, are subtracted from the axial and shear
+    strains at the Gauss points (an assumed-strain correction with its exact
+    tangent): the roll-up closes to 3e-6 L, and no zero-energy mode appears because
+    every strain stays fully integrated. ``axial_stabilization = c`` integrates the axial
     term selectively instead: ``1 - beta`` at 2 Gauss points (blind to that
     quadratic part) and ``beta = min(1, c (h/L0)^2)`` at the full points, which gives
     the one global zero-energy mode of the 2-point part (every nodal ``r_x``
@@ -168,10 +176,12 @@ class StructuralModel:
         bending_points: int = 2,
         penalty: float = 1.0,
         axial_stabilization: float | None = None,
+        membrane_correction: bool = True,
     ) -> None:
         if curvature not in CURVATURES:
             raise ValueError(f"unknown curvature {curvature!r}; use one of {CURVATURES}")
         self.mesh, self.curvature = mesh, curvature
+        self.membrane_correction = membrane_correction
         A, I = section.area, section.inertia
         self.D_line = np.diag([material.E * A, section.shear_factor(material.nu) * material.G * A])
         self.EI = material.E * I
@@ -214,7 +224,7 @@ class StructuralModel:
         d0 = np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)
         ds = np.linalg.norm(r0x, axis=-1)
         out = {"N": interpolation(s.Sx, s.Sy), "ds": ds, "dv": wg[None, :] * self.mesh.lengths[:, None] * ds,
-               "D": D, "gamma0": 0.0}
+               "D": D, "gamma0": 0.0, "P2": 1.0 - 6.0 * xg + 6.0 * xg * xg, "P1": 2.0 * xg - 1.0}
         out["gamma0"] = self._line_strain(r0x, d0, out)[0]
         return out
 
@@ -249,6 +259,47 @@ class StructuralModel:
         hess[..., 2:, :2] = np.swapaxes(h_dx, -1, -2)
         return f, np.concatenate([gd, gx], axis=-1), hess
 
+    @staticmethod
+    def arc_strains(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Spurious strains of a cubic element bent into a circular arc of angle ``phi``.
+
+        Returns ``(c, c', c'')``, each ``(2, ...)``: the shifted-Legendre ``P2``
+        coefficient of the axial strain and the ``P1`` coefficient of the shear strain
+        of the Hermite cubic through the arc's end points, with end tangents along the
+        arc and of the length that makes the mean axial strain zero, and the director
+        interpolated linearly between the nodal normals (the pure-bending state the
+        element should reach without strain). Series fitted to dense Gauss sums
+        (tests/test_solver_arc_strain.py): ``phi^2/48 + phi^4/1300`` and
+        ``-(3 phi^3/160 + phi^5/4320)``, within 0.2 % for ``|phi| <= 0.8``.
+        """
+        p = np.stack([phi**2 / 48.0 + phi**4 / 1300.0, -(3.0 * phi**3 / 160.0 + phi**5 / 4320.0)])
+        dp = np.stack([phi / 24.0 + phi**3 / 325.0, -(9.0 * phi**2 / 160.0 + phi**4 / 864.0)])
+        ddp = np.stack([1.0 / 24.0 + 3.0 * phi**2 / 325.0 + 0 * phi, -(9.0 * phi / 80.0 + phi**3 / 216.0)])
+        return p, dp, ddp
+
+    def _correct_membrane(self, ls, N, gamma, grad, hess, d_a, d_b):
+        """Subtract the strains a circular arc must carry (see :meth:`arc_strains`)."""
+        n, q = gamma.shape[:2]
+        phi = director_angle_change(d_a, d_b)
+        p, dp, ddp = self.arc_strains(phi)
+        p0 = self.arc_strains(self.theta0)[0]
+        ga, ha = _angle_gradient(d_a)
+        gb, hb = _angle_gradient(d_b)
+        gphi = np.concatenate([-ga, gb], axis=-1)  # (n, 4)
+        hphi = np.zeros((n, 4, 4))
+        hphi[:, :2, :2], hphi[:, 2:, 2:] = -ha, hb
+        shape = np.stack([ls["P2"], ls["P1"]])  # (2, q): axial P2, shear P1
+        gamma = gamma - np.einsum("me,mq->eqm", p - p0, shape)
+        grad8 = np.zeros((n, q, 2, 8))
+        grad8[..., :4] = grad
+        grad8[..., 4:] = -np.einsum("me,mq,ek->eqmk", dp, shape, gphi)
+        hess8 = np.zeros((n, q, 2, 8, 8))
+        hess8[..., :4, :4] = hess
+        h_nodes = np.einsum("me,ek,el->mekl", ddp, gphi, gphi) + np.einsum("me,ekl->mekl", dp, hphi)
+        hess8[..., 4:, 4:] = -np.einsum("mekl,mq->eqmkl", h_nodes, shape)
+        N8 = np.concatenate([N, np.broadcast_to(self.N_nodes, (n, q, 4, 12))], axis=2)
+        return N8, gamma, grad8, hess8
+
     def strains_at(self, e: np.ndarray, xi: np.ndarray) -> dict[str, np.ndarray]:
         """Axial strain, shear strain and curvature at axis points ``xi``, each ``(n, len(xi))``.
 
@@ -280,14 +331,17 @@ class StructuralModel:
         """Energy, forces and tangents of all elements at element DOFs ``e`` ``(n, 6, 2)``."""
         flat = e.reshape(-1, 12)
         out = None
-        for ls in self.line_sets:
-            z = np.einsum("eqkj,ej->eqk", ls["N"], flat)
-            gamma, grad, hess = self._line_strain(z[..., :2], z[..., 2:], ls)
-            part = energy_terms(ls["N"], gamma, grad, hess, ls["D"], ls["dv"], tangent)
-            out = part if out is None else _add(out, part)
-        assert out is not None
         zn = np.einsum("eqkj,ej->eqk", self.N_nodes, flat)[:, 0]  # (n, 4): dA, dB
         d_a, d_b = zn[:, :2], zn[:, 2:]
+        for i, ls in enumerate(self.line_sets):
+            z = np.einsum("eqkj,ej->eqk", ls["N"], flat)
+            gamma, grad, hess = self._line_strain(z[..., :2], z[..., 2:], ls)
+            N = ls["N"]
+            if i == 0 and self.membrane_correction:
+                N, gamma, grad, hess = self._correct_membrane(ls, N, gamma, grad, hess, d_a, d_b)
+            part = energy_terms(N, gamma, grad, hess, ls["D"], ls["dv"], tangent)
+            out = part if out is None else _add(out, part)
+        assert out is not None
         if self.curvature == "mean":
             ga, ha = _angle_gradient(d_a)
             gb, hb = _angle_gradient(d_b)

@@ -1,0 +1,161 @@
+"""`bezbeam run` for dynamic analyses: results, solver failure (exit 3), interrupt (exit 130)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bezbeam.io.runner as runner
+from bezbeam.cli import main
+from bezbeam.io.results import read_sensors
+from bezbeam.io.scenario import read_scenario
+from bezbeam.solver.dynamics import generalized_alpha
+
+PENDULUM = Path(__file__).resolve().parents[1] / "samples" / "pendulum.toml"
+ENERGY_COLUMNS = ["kinetic", "gravitational", "strain", "total"]
+
+# The Berzeri-Shabana pendulum with a point force at the tip that jumps from 0 to
+# 1e12 N between t = 0.05 and 0.0505 s: no step across the jump can converge.
+FAILING = """
+title = "pendulum hit by an absurd force"
+[geometry]
+line = { start = [0.0, 0.0], end = [1.2, 0.0] }
+[section]
+height = 0.009
+width = 0.2
+[material]
+E = 0.7e6
+nu = 0.3
+rho = 5540.0
+[mesh]
+elements = 4
+[[support]]
+at = "start"
+type = "pin"
+[[load]]
+type = "gravity"
+g = [0.0, -9.81]
+[[load]]
+type = "point"
+at = "end"
+force = [0.0, -1.0]
+time = { type = "table", file = "f.csv" }
+[analysis]
+type = "dynamic"
+t_end = 0.2
+dt = 1e-3
+rho_inf = 0.8
+[output]
+sensors = ["end"]
+"""
+
+
+def summary_of(out):
+    return json.loads((out / "summary.json").read_text())
+
+
+def test_dynamic_run_of_the_pendulum_sample(tmp_path):
+    out = tmp_path / "out"
+    code = main(["run", str(PENDULUM), "--t-end", "0.05", "--elements", "4", "-q", "-o", str(out)])
+    assert code == 0
+    data = read_sensors(out / "sensors.csv")
+    assert list(data) == ["t", "end_x", "end_y", "end_ux", "end_uy"] + ENERGY_COLUMNS
+    assert len(data["t"]) == 51
+    np.testing.assert_allclose(data["t"], np.arange(51) * 1e-3, rtol=0, atol=1e-12)
+    assert data["t"][-1] == pytest.approx(0.05)
+    # Displacements relative to the reference tip (1.2, 0); the tip falls.
+    np.testing.assert_allclose(data["end_x"] - data["end_ux"], 1.2, atol=1e-12)
+    np.testing.assert_allclose(data["end_y"] - data["end_uy"], 0.0, atol=1e-12)
+    assert data["end_uy"][0] == 0.0 and np.all(np.diff(data["end_uy"]) < 0)
+    # Energies: zero at the release, gravity turned into motion, nearly conserved.
+    for name in ENERGY_COLUMNS:
+        assert data[name][0] == pytest.approx(0.0, abs=1e-12)
+    assert data["kinetic"][-1] > 0 and data["gravitational"][-1] < 0
+    assert np.abs(data["total"]).max() < 1e-2 * data["kinetic"].max()
+    summary = summary_of(out)
+    assert summary["status"] == "ok" and summary["message"] == ""
+    assert summary["steps"] == 50
+    assert summary["elements"] == 4
+    assert summary["newton_iterations"] >= 50
+    assert set(ENERGY_COLUMNS) <= set(summary["energies"])
+    # The CLI writes what the engine computes with the scenario's settings.
+    pr = read_scenario(PENDULUM).with_overrides(elements=4).problem()
+    for st in generalized_alpha(pr, 0.05, 1e-3, 0.8):
+        pass
+    tip = pr.positions(st.q, pr.sensors)[0]
+    assert data["end_x"][-1] == pytest.approx(tip[0], abs=1e-12)
+    assert data["end_y"][-1] == pytest.approx(tip[1], abs=1e-12)
+
+
+def test_solver_failure_keeps_converged_steps(tmp_path, capsys):
+    (tmp_path / "f.csv").write_text("t,f\n0.0,0.0\n0.05,0.0\n0.0505,1e12\n")
+    scenario = tmp_path / "fail.toml"
+    scenario.write_text(FAILING)
+    out = tmp_path / "out"
+    code = main(["run", str(scenario), "-q", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 3, err
+    assert "failed" in err and "Traceback" not in err
+    summary = summary_of(out)
+    assert summary["status"] == "failed"
+    assert "Newton failed" in summary["message"]
+    data = read_sensors(out / "sensors.csv")
+    t = data["t"]
+    print(f"\nCLI failure: exit {code}, {len(t)} rows kept, last t = {t[-1]:.4f} s, message: {summary['message']}")
+    # Every converged step is there: t = 0, dt, ..., up to the jump, nothing after it.
+    assert t[0] == 0.0 and len(t) > 1
+    assert np.all(np.diff(t) > 0)
+    np.testing.assert_allclose(t, np.arange(len(t)) * 1e-3, rtol=0, atol=1e-12)
+    assert 0.04 < t[-1] < 0.0505
+    assert summary["steps"] == len(t) - 1
+    assert np.all(np.isfinite(data["end_x"])) and np.all(np.isfinite(data["end_y"]))
+
+
+def test_injected_newton_failure_mid_run(tmp_path, monkeypatch, capsys):
+    """Every Newton solve from t >= 0.02 s fails: halving gives up, the run exits 3."""
+    import bezbeam.solver.dynamics as dynamics
+
+    original = dynamics._step
+
+    def step(forces, M, par, state, h, *args):
+        if state[4] >= 0.02 - 1e-12:  # state = (u, v, a, qdd, t, lu, lu_h)
+            return None
+        return original(forces, M, par, state, h, *args)
+
+    monkeypatch.setattr(dynamics, "_step", step)
+    out = tmp_path / "out"
+    code = main(["run", str(PENDULUM), "--t-end", "0.05", "--elements", "4", "-q", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 3, err
+    assert "failed" in err
+    summary = summary_of(out)
+    assert summary["status"] == "failed" and "Newton failed at t = 0.02" in summary["message"]
+    data = read_sensors(out / "sensors.csv")
+    # The converged steps t = 0 ... 0.02 are all kept, with their energies.
+    np.testing.assert_allclose(data["t"], np.arange(21) * 1e-3, rtol=0, atol=1e-12)
+    assert summary["steps"] == 20
+    assert np.all(np.isfinite(data["total"])) and data["kinetic"][-1] > 0
+
+
+def test_interrupt_keeps_rows_and_exits_130(tmp_path, monkeypatch, capsys):
+    original = runner.SensorLog.write
+    calls = {"n": 0}
+
+    def write(self, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 10:
+            raise KeyboardInterrupt
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(runner.SensorLog, "write", write)
+    out = tmp_path / "out"
+    code = main(["run", str(PENDULUM), "--t-end", "0.05", "--elements", "4", "-q", "-o", str(out)])
+    assert code == 130
+    assert "interrupted" in capsys.readouterr().err
+    summary = summary_of(out)
+    assert summary["status"] == "interrupted"
+    data = read_sensors(out / "sensors.csv")
+    assert len(data["t"]) == 9  # rows 1..9 written, the 10th interrupted
+    np.testing.assert_allclose(data["t"], np.arange(9) * 1e-3, rtol=0, atol=1e-12)
+    assert summary["steps"] == 8

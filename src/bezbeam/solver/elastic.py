@@ -95,7 +95,7 @@ def energy_terms(
     N: np.ndarray,
     gamma: np.ndarray,
     grad: np.ndarray,
-    hess: np.ndarray,
+    hess: np.ndarray | None,
     D: np.ndarray,
     dv: np.ndarray,
     tangent: bool = True,
@@ -123,7 +123,7 @@ def _add(a: ElementForces, b: ElementForces) -> ElementForces:
     return ElementForces(a.energy + b.energy, a.force + b.force, t)
 
 
-def _bilinear_over_norm(a: np.ndarray, d: np.ndarray, B: np.ndarray, scale: np.ndarray):
+def _bilinear_over_norm(a: np.ndarray, d: np.ndarray, B: np.ndarray, scale: np.ndarray, hessian: bool = True):
     """``f = a^T B d / (|d| scale)``, its gradient and Hessian w.r.t. ``z = (a, d)``."""
     Bd = d @ B.T
     Bta = a @ B
@@ -135,6 +135,8 @@ def _bilinear_over_norm(a: np.ndarray, d: np.ndarray, B: np.ndarray, scale: np.n
     ga = Bd * inv[..., None]
     gd = (Bta - (u / rho2)[..., None] * d) * inv[..., None]
     grad = np.concatenate([ga, gd], axis=-1)
+    if not hessian:
+        return f, grad, None
     i3 = inv / rho2
     dd = d[..., :, None] * d[..., None, :]
     h_ad = B * inv[..., None, None] - Bd[..., :, None] * d[..., None, :] * i3[..., None, None]
@@ -229,11 +231,12 @@ class StructuralModel:
         return out
 
     @staticmethod
-    def _line_strain(a: np.ndarray, d: np.ndarray, where: dict):
-        f1, g1, h1 = _bilinear_over_norm(a, d, _B_CROSS, where["ds"])
-        f2, g2, h2 = _bilinear_over_norm(a, d, _I2, where["ds"])
+    def _line_strain(a: np.ndarray, d: np.ndarray, where: dict, hessian: bool = True):
+        f1, g1, h1 = _bilinear_over_norm(a, d, _B_CROSS, where["ds"], hessian)
+        f2, g2, h2 = _bilinear_over_norm(a, d, _I2, where["ds"], hessian)
         gamma = np.stack([f1, f2], axis=-1) - where["gamma0"]
-        return gamma, np.stack([g1, g2], axis=-2), np.stack([h1, h2], axis=-3)
+        hess = np.stack([h1, h2], axis=-3) if hessian else None
+        return gamma, np.stack([g1, g2], axis=-2), hess
 
     def _gauss_curvature(self, d: np.ndarray, dx: np.ndarray):
         """``kappa = (d x d_x) / (|d|^2 s0')`` with gradient and Hessian w.r.t. ``(d, d_x)``."""
@@ -293,11 +296,13 @@ class StructuralModel:
         grad8 = np.zeros((n, q, 2, 8))
         grad8[..., :4] = grad
         grad8[..., 4:] = -np.einsum("me,mq,ek->eqmk", dp, shape, gphi)
+        N8 = np.concatenate([N, np.broadcast_to(self.N_nodes, (n, q, 4, 12))], axis=2)
+        if hess is None:
+            return N8, gamma, grad8, None
         hess8 = np.zeros((n, q, 2, 8, 8))
         hess8[..., :4, :4] = hess
         h_nodes = np.einsum("me,ek,el->mekl", ddp, gphi, gphi) + np.einsum("me,ekl->mekl", dp, hphi)
         hess8[..., 4:, 4:] = -np.einsum("mekl,mq->eqmkl", h_nodes, shape)
-        N8 = np.concatenate([N, np.broadcast_to(self.N_nodes, (n, q, 4, 12))], axis=2)
         return N8, gamma, grad8, hess8
 
     def strains_at(self, e: np.ndarray, xi: np.ndarray) -> dict[str, np.ndarray]:
@@ -335,7 +340,7 @@ class StructuralModel:
         d_a, d_b = zn[:, :2], zn[:, 2:]
         for i, ls in enumerate(self.line_sets):
             z = np.einsum("eqkj,ej->eqk", ls["N"], flat)
-            gamma, grad, hess = self._line_strain(z[..., :2], z[..., 2:], ls)
+            gamma, grad, hess = self._line_strain(z[..., :2], z[..., 2:], ls, tangent)
             N = ls["N"]
             if i == 0 and self.membrane_correction:
                 N, gamma, grad, hess = self._correct_membrane(ls, N, gamma, grad, hess, d_a, d_b)

@@ -173,3 +173,22 @@ def test_diverging_static_case_keeps_converged_steps(tmp_path, capsys):
     assert summary["status"] == "failed" and summary["message"]
     data = read_sensors(out / "sensors.csv")
     assert data["t"][0] == 0.0  # the reference row: every converged step is kept
+
+
+def test_compare_writes_figure_series_and_wall_times(tmp_path, capsys):
+    from pathlib import Path
+
+    samples = Path(__file__).resolve().parents[1] / "samples"
+    out = tmp_path / "fig2"
+    status = main(["compare", str(samples / "pendulum.toml"), str(samples / "pendulum_ancf.toml"),
+                   "-o", str(out), "--elements", "4", "--t-end", "0.05", "-q"])
+    assert status == 0
+    info = json.loads((out / "compare.json").read_text())
+    assert info["pendulum"]["element"] == "bezier" and info["pendulum_ancf"]["element"] == "ancf"
+    assert info["pendulum"]["wall_time_s"] > 0 and info["pendulum_ancf"]["wall_time_s"] > 0
+    # Bézier C1 and ANCF span the same space: the two series agree to the Newton tolerance.
+    assert info["max_abs_difference_m"] < 1e-8
+    lines = (out / "compare.csv").read_text().splitlines()
+    assert lines[0] == "t,pendulum_uy,pendulum_ancf_uy" and len(lines) == 52
+    assert (out / "compare.png").stat().st_size > 10_000
+    assert "wall" in capsys.readouterr().out

@@ -18,7 +18,8 @@ from .section import Material, Section
 
 
 class SolverError(RuntimeError):
-    """A solver gave up; ``states`` holds every converged state before that."""
+    """A solver gave up. ``states`` holds the converged states when the solver collected
+    them (the static solver does; the time integrators have already yielded theirs)."""
 
     def __init__(self, message: str, states: list | None = None) -> None:
         super().__init__(message)

@@ -73,6 +73,7 @@ class _Forces:
         self.p = problem
         self.Z = problem.elimination.Z
         self.Zt = self.Z.T.tocsr()
+        self.to_nets = self.Z  # set by the integrator: free coordinates -> control nets
 
     def __call__(self, u: np.ndarray, t: float, tangent: bool = True):
         q = self.p.elimination.expand(u)
@@ -107,7 +108,10 @@ def generalized_alpha(
     """Yield the state after every accepted step from ``t = 0`` to ``t_end``.
 
     The first state yielded is the initial one (``step = 0``). Newton stops when the
-    correction is below ``tol`` times the structure's size (max norm). On failure
+    correction moves no control point by more than ``tol`` times the structure's size:
+    measured on the Bézier nets whatever the element, so the test does not depend on
+    the basis (ANCF gradients are not lengths) and both elements take the same
+    iterations, Newton being affine invariant. On failure
     after ``max_halvings`` halvings ``SolverError`` is raised; the states already
     yielded are all converged.
     """
@@ -116,6 +120,7 @@ def generalized_alpha(
     elim = problem.elimination
     forces = _Forces(problem)
     M = problem.M_free
+    forces.to_nets = (problem.mesh.nets_map @ elim.Z).tocsr()
     par = AlphaParameters.from_rho(rho_inf)
     size = float(problem.mesh.lengths.sum())
     u = elim.reduce(problem.q0 if q0 is None else q0)
@@ -188,7 +193,7 @@ def _step(forces: _Forces, M, par: AlphaParameters, state, h: float, tol: float,
         du = c * dqdd
         qdd1 += dqdd
         u1 += du
-        change = float(np.abs(du).max())
+        change = float(np.abs(forces.to_nets @ du).max())
         if not np.isfinite(change):
             return None
         if change <= tol:

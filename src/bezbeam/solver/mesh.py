@@ -69,11 +69,14 @@ class BeamMesh:
         """Element DOFs ``(n, 6, 2)`` of a global vector."""
         return self.assembler.gather(q)
 
+    @cached_property
+    def nets_map(self) -> sp.csr_matrix:
+        """Sparse map from global DOFs to the stacked Bézier control nets (``12 n``)."""
+        return self.E if self.element == "bezier" else ancf_to_nets(self.lengths)
+
     def nets(self, q: np.ndarray) -> np.ndarray:
         """Bézier control nets ``(n, 6, 2)`` of a global vector (either element kind)."""
-        if self.element == "bezier":
-            return self.element_dofs(q)
-        return (ancf_to_nets(self.lengths) @ q).reshape(-1, 6, 2)
+        return (self.nets_map @ q).reshape(-1, 6, 2)
 
     def point_operator(self, element: int, xi: float, field: str = "S", y: float = 0.0) -> sp.csr_matrix:
         """Sparse ``(2, ndof)`` map from global DOFs to ``r`` (``field="S"``), ``r_x``

@@ -20,7 +20,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 demo: $(STAMP)
-	$(VENV)/bin/bezbeam run samples/pendulum.toml -o results/pendulum
+	$(VENV)/bin/bezbeam run samples/pendulum.toml -o results/pendulum --render
 	$(VENV)/bin/bezbeam compare samples/pendulum.toml samples/pendulum_ancf.toml -o results/figure2 -q
 	$(VENV)/bin/bezbeam run samples/arch.toml -o results/arch -q
 	$(VENV)/bin/bezbeam convert samples/arch_net.json results/arch/ancf.json --to ancf

@@ -12,7 +12,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-COMMANDS = ["run", "compare", "convert"]
+COMMANDS = ["run", "compare", "convert", "render"]
 
 DESCRIPTION = """\
 bezbeam turns CAD curves into flexible-beam dynamics: Bézier / B-spline curves
@@ -68,14 +68,16 @@ def _error_line(exc: BaseException) -> str:
 
 
 def _is_user_error(exc: BaseException) -> bool:
-    """Bad input (a file's fault, not bezbeam's): InputError, GeometryError or OSError."""
+    """Bad input (a file's fault, not bezbeam's): InputError, GeometryError or OSError;
+    or a machine that cannot render off-screen (RenderError)."""
     if isinstance(exc, OSError):
         return True
-    # Both are ValueErrors; import them only now, so --help needs neither numpy nor scipy.
+    # Import them only now, so --help needs neither numpy nor scipy.
     from bezbeam.io.errors import InputError
+    from bezbeam.io.render import RenderError
     from bezbeam.isogeo.errors import GeometryError
 
-    return isinstance(exc, (InputError, GeometryError))
+    return isinstance(exc, (InputError, GeometryError, RenderError))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -101,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("bezbeam: interrupted", file=sys.stderr)
         return 130
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, RuntimeError) as exc:
         if not _is_user_error(exc):
             raise
         print(f"bezbeam: error: {_error_line(exc)}", file=sys.stderr)

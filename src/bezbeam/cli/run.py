@@ -14,6 +14,13 @@ Solve the scenario file (TOML, see docs/scenario.md) and write into OUT:
   modes.csv      mode,frequency_hz (modes analysis)
   summary.json   element, elements, dofs, steps, newton_iterations, wall_time_s,
                  status ok|failed|interrupted, message, energies
+  sensors.png    sensor displacements (and energies) against time
+  beam.pvd       VTK time series (ParaView) of the beam body, every output.every
+  beam/*.vtu     steps plus the first and last: displacement, velocity, strains
+  control.pvd    the control polygon, with its displacement (control/*.vtu)
+  beam.xdmf      with --xdmf: the same fields as XDMF + HDF5 (also control.xdmf)
+  frames/, animation.mp4
+                 with --render (or [output] render = true): PNG frames and MP4
 
 Bad input writes nothing and exits 2; a solver failure keeps every converged
 step and exits 3; Ctrl-C keeps what was written and exits 130."""
@@ -31,6 +38,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--dt", type=float, help="override analysis.dt")
     p.add_argument("--t-end", type=float, dest="t_end", help="override analysis.t_end")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.add_argument("--render", action="store_true",
+                   help="render frames/*.png and animation.mp4 after the run (as [output] render = true)")
+    p.add_argument("--no-vtk", action="store_true", dest="no_vtk",
+                   help="write no VTK series (beam.pvd, control.pvd)")
+    p.add_argument("--samples", type=int, metavar="N", default=8,
+                   help="stations per element in the VTK beam body (default: 8)")
+    p.add_argument("--xdmf", action="store_true",
+                   help="also write beam.xdmf / control.xdmf with HDF5 data (.h5)")
     p.set_defaults(func=run)
 
 
@@ -44,8 +59,13 @@ def run(args: argparse.Namespace) -> int:
     scenario = read_scenario(args.scenario)
     if args.element == "ancf" and scenario.continuity == "C0":
         raise InputError(args.scenario, "--element", "ancf is C1 only, the scenario asks for C0")
+    if args.samples < 1:
+        raise InputError("", "--samples", f"must be at least 1, got {args.samples}")
+    if args.render and args.no_vtk:
+        raise InputError("", "--render", "rendering needs the VTK series; drop --no-vtk")
     scenario = scenario.with_overrides(element=args.element, elements=args.elements, dt=args.dt,
-                                       t_end=args.t_end)
+                                       t_end=args.t_end, vtk=False if args.no_vtk else None)
     out = Path(args.output) if args.output else Path("results") / Path(args.scenario).stem
-    result = execute(scenario, out, quiet=args.quiet)
+    result = execute(scenario, out, quiet=args.quiet, render=True if args.render else None,
+                     samples=args.samples, xdmf=args.xdmf)
     return result.exit_status

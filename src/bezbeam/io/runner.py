@@ -35,15 +35,32 @@ def _prepare(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
 
 
-def execute(scenario: Scenario, out: str | Path, quiet: bool = True) -> Result:
+def execute(scenario: Scenario, out: str | Path, quiet: bool = True, *, render: bool | None = None,
+            samples: int = 8, xdmf: bool = False) -> Result:
     """Build the problem, solve, and write ``sensors.csv`` / ``modes.csv`` and ``summary.json``.
 
-    Input errors are raised before anything is written.
+    Static and dynamic runs also write the VTK series ``beam.pvd`` / ``control.pvd``
+    (unless ``scenario.vtk`` is false; ``samples`` stations per element, XDMF too with
+    ``xdmf``) and, with ``render`` (``None``: ``scenario.render``), the frames and
+    ``animation.mp4`` of :func:`bezbeam.io.render.render_series` after the run.
+    Input errors (and a missing OpenGL context when rendering) are raised before
+    anything is written.
     """
     from ..solver.problem import SolverError
 
     out = Path(out)
     problem = scenario.problem()  # raises InputError before the folder exists
+    render = scenario.render if render is None else render
+    render = render and scenario.analysis != "modes"
+    if render and not scenario.vtk:
+        raise InputError(str(scenario.path), "output.render", "rendering needs the VTK series (output.vtk = true)")
+    if samples < 1:
+        raise InputError(str(scenario.path), "samples", f"must be at least 1, got {samples}")
+    if render:
+        from .render import require_gl
+
+        require_gl()  # fail before a long run, not after it
+    output = {"samples": samples, "xdmf": xdmf} if scenario.vtk else None
     _prepare(out)
     summary: dict[str, Any] = {
         "title": scenario.title,
@@ -61,11 +78,11 @@ def execute(scenario: Scenario, out: str | Path, quiet: bool = True) -> Result:
     status, message = "ok", ""
     try:
         if scenario.analysis == "static":
-            _static(scenario, problem, out, summary, quiet)
+            _static(scenario, problem, out, summary, quiet, output)
         elif scenario.analysis == "modes":
             _modes(scenario, problem, out, summary)
         else:
-            _dynamic(scenario, problem, out, summary, quiet)
+            _dynamic(scenario, problem, out, summary, quiet, output)
     except SolverError as exc:
         status, message = "failed", str(exc)
     except KeyboardInterrupt:
@@ -81,21 +98,42 @@ def execute(scenario: Scenario, out: str | Path, quiet: bool = True) -> Result:
                      static=scenario.analysis == "static", title=scenario.title)
     if status != "ok":
         print(f"bezbeam: {status}: {message}", file=sys.stderr)
+    if render and status != "interrupted" and (out / "beam.pvd").exists():
+        from .render import render_series
+
+        label = "load factor {:.3f}" if scenario.analysis == "static" else "t = {:.3f} s"
+        render_series(out / "beam.pvd", out, progress=not quiet, label=label)
     return Result(status, message, out, summary)
 
 
-def _static(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool) -> None:
+def _vtk_output(scenario: Scenario, problem, out: Path, output: dict | None):
+    """The VTK series writer of a run (a do-nothing context when VTK is off)."""
+    from contextlib import nullcontext
+
+    from .vtk import RunOutput
+
+    if output is None:
+        return nullcontext(None)
+    return RunOutput(problem, out, every=scenario.every, samples=output["samples"], xdmf=output["xdmf"])
+
+
+def _static(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool, output: dict | None = None) -> None:
     from ..solver.static import solve_static
 
     sensors = problem.sensors
     reference = problem.positions(problem.q0, sensors)
-    with SensorLog(out / "sensors.csv", [s.name for s in sensors]) as log:
+    with SensorLog(out / "sensors.csv", [s.name for s in sensors]) as log, \
+            _vtk_output(scenario, problem, out, output) as vtk:
         log.write(0.0, reference, reference)
         q = problem.q0
+        if vtk:
+            vtk.offer(0, 0.0, q)
         try:
-            for state in solve_static(problem, steps=scenario.steps):
+            for step, state in enumerate(solve_static(problem, steps=scenario.steps), start=1):
                 q = state.q
                 log.write(state.factor, problem.positions(q, sensors), reference)
+                if vtk:
+                    vtk.offer(step, state.factor, q)
                 summary["steps"] += 1
                 summary["newton_iterations"] += state.iterations
                 if not quiet:
@@ -133,7 +171,7 @@ class Progress:
             print(file=sys.stderr)
 
 
-def _dynamic(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool) -> None:
+def _dynamic(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool, output: dict | None = None) -> None:
     from ..solver.dynamics import generalized_alpha, solve_ivp_states
 
     if scenario.integrator == "generalized-alpha":
@@ -148,12 +186,15 @@ def _dynamic(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool)
     energies = problem.energies(problem.q0)
     initial_energy = None
     try:
-        with SensorLog(out / "sensors.csv", [s.name for s in sensors], extra) as log:
+        with SensorLog(out / "sensors.csv", [s.name for s in sensors], extra) as log, \
+                _vtk_output(scenario, problem, out, output) as vtk:
             for state in states:
                 if scenario.energies or state.step % scenario.every == 0:
                     energies = problem.energies(state.q, state.v)
                     initial_energy = energies if initial_energy is None else initial_energy
                 log.write(state.t, problem.positions(state.q, sensors), reference, energies)
+                if vtk:
+                    vtk.offer(state.step, state.t, state.q, state.v)
                 summary["steps"] = state.step
                 summary["newton_iterations"] += state.iterations
                 summary["t"] = state.t

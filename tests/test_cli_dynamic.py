@@ -81,8 +81,7 @@ def test_dynamic_run_of_the_pendulum_sample(tmp_path):
     assert set(ENERGY_COLUMNS) <= set(summary["energies"])
     # The CLI writes what the engine computes with the scenario's settings.
     pr = read_scenario(PENDULUM).with_overrides(elements=4).problem()
-    for st in generalized_alpha(pr, 0.05, 1e-3, 0.8):
-        pass
+    *_, st = generalized_alpha(pr, 0.05, 1e-3, 0.8)
     tip = pr.positions(st.q, pr.sensors)[0]
     assert data["end_x"][-1] == pytest.approx(tip[0], abs=1e-12)
     assert data["end_y"][-1] == pytest.approx(tip[1], abs=1e-12)

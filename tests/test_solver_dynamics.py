@@ -175,8 +175,7 @@ def test_second_order_in_dt(pendulum):
     t_end, h = 0.1, 4e-3
 
     def tip_at_end(dt):
-        for st in generalized_alpha(pr, t_end, dt, rho_inf=0.8, tol=1e-13, modified=False):
-            pass
+        *_, st = generalized_alpha(pr, t_end, dt, rho_inf=0.8, tol=1e-13, modified=False)
         assert st.t == pytest.approx(t_end)
         return pr.positions(st.q, pr.sensors)[0]
 

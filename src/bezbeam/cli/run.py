@@ -53,8 +53,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..io.errors import InputError
-    from ..io.scenario import read_scenario
     from ..io.runner import execute
+    from ..io.scenario import read_scenario
 
     scenario = read_scenario(args.scenario)
     if args.element == "ancf" and scenario.continuity == "C0":

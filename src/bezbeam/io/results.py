@@ -42,7 +42,7 @@ class SensorLog:
     def close(self) -> None:
         self._stream.close()
 
-    def __enter__(self) -> "SensorLog":
+    def __enter__(self) -> SensorLog:
         return self
 
     def __exit__(self, *exc: object) -> None:

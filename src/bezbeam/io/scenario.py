@@ -115,10 +115,10 @@ class _Table:
             raise self.error(key, "must be a non-empty list of [x, y] points")
         return np.array([_vector(self, f"{key}[{i}]", p) for i, p in enumerate(value)])
 
-    def table(self, key: str, default: Any = _REQUIRED) -> "_Table":
+    def table(self, key: str, default: Any = _REQUIRED) -> _Table:
         return _Table(self.file, self.path(key), self.raw(key, default))
 
-    def tables(self, key: str) -> list["_Table"]:
+    def tables(self, key: str) -> list[_Table]:
         value = self.raw(key, [])
         if isinstance(value, dict):
             value = [value]
@@ -236,7 +236,7 @@ class Scenario:
     render: bool = False
     energies: bool = False
 
-    def with_overrides(self, **changes: Any) -> "Scenario":
+    def with_overrides(self, **changes: Any) -> Scenario:
         """A copy with command-line overrides (``None`` values are ignored), re-checked."""
         changes = {k: v for k, v in changes.items() if v is not None}
         if "elements" in changes:

@@ -239,7 +239,7 @@ class RunOutput:
                 writer.close()
             self._xdmf = []
 
-    def __enter__(self) -> "RunOutput":
+    def __enter__(self) -> RunOutput:
         return self
 
     def __exit__(self, *exc: object) -> None:

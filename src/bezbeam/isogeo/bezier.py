@@ -23,7 +23,7 @@ _POWER = np.array(
 )
 
 
-def bernstein(t: np.ndarray, derivative: int = 0) -> np.ndarray:
+def bernstein(t: np.ndarray | float, derivative: int = 0) -> np.ndarray:
     """Cubic Bernstein polynomials (or a derivative of them) at ``t``.
 
     Parameters
@@ -49,7 +49,7 @@ def bernstein(t: np.ndarray, derivative: int = 0) -> np.ndarray:
     return np.stack(monomials, axis=-1) @ _POWER.T
 
 
-def evaluate(segment: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.ndarray:
+def evaluate(segment: np.ndarray, t: np.ndarray | float, derivative: int = 0) -> np.ndarray:
     """Point (or derivative) of one cubic segment at parameters ``t``; shape ``t.shape + (2,)``."""
     return bernstein(t, derivative) @ np.asarray(segment, dtype=float)
 

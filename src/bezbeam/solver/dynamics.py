@@ -24,8 +24,8 @@ progress bars consume states as they come.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 import scipy.sparse as sp
@@ -57,7 +57,7 @@ class AlphaParameters:
     beta: float
 
     @classmethod
-    def from_rho(cls, rho_inf: float) -> "AlphaParameters":
+    def from_rho(cls, rho_inf: float) -> AlphaParameters:
         if not 0.0 <= rho_inf <= 1.0:
             raise ValueError(f"rho_inf must lie in [0, 1], got {rho_inf}")
         am = (2 * rho_inf - 1) / (rho_inf + 1)
@@ -75,7 +75,7 @@ class _Forces:
         self.Zt = self.Z.T.tocsr()
         self.to_nets = self.Z  # set by the integrator: free coordinates -> control nets
 
-    def __call__(self, u: np.ndarray, t: float, tangent: bool = True):
+    def __call__(self, u: np.ndarray, t: float, tangent: bool = True) -> tuple[np.ndarray, sp.csc_matrix | None]:
         q = self.p.elimination.expand(u)
         _, Q, K = self.p.internal(q, tangent)
         f, Kf = self.p.loads.force(q, t, 1.0, tangent)
@@ -164,7 +164,16 @@ def generalized_alpha(
         yield DynamicState(t, elim.expand(u), elim.Z @ v, elim.Z @ qdd, total_its, step, h_nominal)
 
 
-def _step(forces: _Forces, M, par: AlphaParameters, state, h: float, tol: float, max_iter: int, modified: bool):
+def _step(
+    forces: _Forces,
+    M: sp.csc_matrix,
+    par: AlphaParameters,
+    state: tuple,
+    h: float,
+    tol: float,
+    max_iter: int,
+    modified: bool,
+) -> tuple[tuple, int] | None:
     """One generalized-alpha step; ``None`` when Newton fails."""
     u, v, a, qdd, t, lu, lu_h = state
     am, af, gamma, beta = par.alpha_m, par.alpha_f, par.gamma, par.beta
@@ -183,6 +192,7 @@ def _step(forces: _Forces, M, par: AlphaParameters, state, h: float, tol: float,
         if not np.all(np.isfinite(r)):
             return None
         if lu is None or not modified:
+            assert K is not None
             S = (M + c * K).tocsc()
             try:
                 lu = spla.splu(S)
@@ -236,8 +246,9 @@ def solve_ivp_states(
         g, _ = forces(y[:n], t, tangent=False)
         return np.concatenate([y[n:], lu.solve(g)])
 
-    def jac(t: float, y: np.ndarray):
+    def jac(t: float, y: np.ndarray) -> sp.csc_matrix:
         _, K = forces(y[:n], t)
+        assert K is not None
         block = sp.csc_matrix(lu.solve(-K.toarray()))
         return sp.bmat([[None, sp.identity(n)], [block, None]], format="csc")
 

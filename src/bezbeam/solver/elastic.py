@@ -68,6 +68,8 @@ from .quadrature import gauss, gauss_2d
 from .section import Material, Section
 
 MODELS = ("structural", "continuum")
+# A strain with its gradient and (optional) Hessian w.r.t. the kinematic vector z.
+Strain = tuple[np.ndarray, np.ndarray, "np.ndarray | None"]
 CURVATURES = ("mean", "gauss")
 
 # a x d = a^T B d (B turns d by -90 degrees); a . d = a^T I d.
@@ -112,6 +114,7 @@ def energy_terms(
     force = np.einsum("eq,eqk,eqkj->ej", dv, dw_dz, N)
     if not tangent:
         return ElementForces(energy, force, None)
+    assert hess is not None, "the tangent needs the strain Hessian"
     kz = np.einsum("eqmk,eqmp,eqpl->eqkl", grad, D, grad) + np.einsum("eqm,eqmkl->eqkl", stress, hess)
     kn = np.einsum("eq,eqkl,eqlj->eqkj", dv, kz, N)
     stiffness = np.einsum("eqki,eqkj->eij", N, kn)
@@ -123,7 +126,9 @@ def _add(a: ElementForces, b: ElementForces) -> ElementForces:
     return ElementForces(a.energy + b.energy, a.force + b.force, t)
 
 
-def _bilinear_over_norm(a: np.ndarray, d: np.ndarray, B: np.ndarray, scale: np.ndarray, hessian: bool = True):
+def _bilinear_over_norm(
+    a: np.ndarray, d: np.ndarray, B: np.ndarray, scale: np.ndarray, hessian: bool = True
+) -> Strain:
     """``f = a^T B d / (|d| scale)``, its gradient and Hessian w.r.t. ``z = (a, d)``."""
     Bd = d @ B.T
     Bta = a @ B
@@ -231,14 +236,14 @@ class StructuralModel:
         return out
 
     @staticmethod
-    def _line_strain(a: np.ndarray, d: np.ndarray, where: dict, hessian: bool = True):
+    def _line_strain(a: np.ndarray, d: np.ndarray, where: dict, hessian: bool = True) -> Strain:
         f1, g1, h1 = _bilinear_over_norm(a, d, _B_CROSS, where["ds"], hessian)
         f2, g2, h2 = _bilinear_over_norm(a, d, _I2, where["ds"], hessian)
         gamma = np.stack([f1, f2], axis=-1) - where["gamma0"]
-        hess = np.stack([h1, h2], axis=-3) if hessian else None
+        hess = np.stack([h1, h2], axis=-3) if h1 is not None and h2 is not None else None
         return gamma, np.stack([g1, g2], axis=-2), hess
 
-    def _gauss_curvature(self, d: np.ndarray, dx: np.ndarray):
+    def _gauss_curvature(self, d: np.ndarray, dx: np.ndarray) -> Strain:
         """``kappa = (d x d_x) / (|d|^2 s0')`` with gradient and Hessian w.r.t. ``(d, d_x)``."""
         Bdx = dx @ _B_CROSS.T
         Btd = d @ _B_CROSS
@@ -280,7 +285,16 @@ class StructuralModel:
         ddp = np.stack([1.0 / 24.0 + 3.0 * phi**2 / 325.0 + 0 * phi, -(9.0 * phi / 80.0 + phi**3 / 216.0)])
         return p, dp, ddp
 
-    def _correct_membrane(self, ls, N, gamma, grad, hess, d_a, d_b):
+    def _correct_membrane(
+        self,
+        ls: dict,
+        N: np.ndarray,
+        gamma: np.ndarray,
+        grad: np.ndarray,
+        hess: np.ndarray | None,
+        d_a: np.ndarray,
+        d_b: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
         """Subtract the strains a circular arc must carry (see :meth:`arc_strains`)."""
         n, q = gamma.shape[:2]
         phi = director_angle_change(d_a, d_b)
@@ -362,6 +376,7 @@ class StructuralModel:
         else:
             zb = np.einsum("eqkj,ej->eqk", self.N_bend, flat)
             kappa, gk, hk = self._gauss_curvature(zb[..., :2], zb[..., 2:])
+            assert hk is not None
             bend = energy_terms(
                 self.N_bend, (kappa - self.kappa0)[..., None], gk[..., None, :], hk[..., None, :, :],
                 np.array([[self.EI]]), self.dv_bend, tangent,
@@ -420,7 +435,7 @@ class ContinuumModel:
             self.terms.append((D, interpolation(s.Sx, s.Sy), G, dv))
 
     @staticmethod
-    def _strain(z: np.ndarray, G: np.ndarray):
+    def _strain(z: np.ndarray, G: np.ndarray) -> Strain:
         """Green-Lagrange ``(E11, E22, 2 E12)`` and derivatives w.r.t. ``z = (r_x, r_y)``."""
         J = np.stack([z[..., :2], z[..., 2:]], axis=-1)  # (n, q, 2 comps, 2 cols)
         F = J @ G
@@ -430,12 +445,12 @@ class ContinuumModel:
         F1, F2 = F[..., :, 0], F[..., :, 1]
         G1, G2 = G[..., :, 0], G[..., :, 1]  # (n, q, c)
 
-        def g(Ga, Fa):
+        def g(Ga: np.ndarray, Fa: np.ndarray) -> np.ndarray:
             return (Ga[..., :, None] * Fa[..., None, :]).reshape(*Ga.shape[:-1], 4)
 
         grad = np.stack([g(G1, F1), g(G2, F2), g(G1, F2) + g(G2, F1)], axis=-2)
 
-        def h(Ga, Gb):
+        def h(Ga: np.ndarray, Gb: np.ndarray) -> np.ndarray:
             outer = Ga[..., :, None] * Gb[..., None, :]
             return np.einsum("eqcd,ij->eqcidj", outer, _I2).reshape(*Ga.shape[:-1], 4, 4)
 

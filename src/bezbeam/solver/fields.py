@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .elastic import ContinuumModel, StructuralModel
 from .problem import Problem
 
 
@@ -74,10 +75,10 @@ def sample_body(problem: Problem, q: np.ndarray, v: np.ndarray | None = None, sa
         "velocity": place(faces, ev) if ev is not None else np.zeros_like(points),
     }
     model = problem.model
-    if hasattr(model, "strains_at") and problem.model_name == "structural":
+    if isinstance(model, StructuralModel):
         for name, values in model.strains_at(e, xi).items():
             data[name] = np.repeat(_per_station(values), 2)
-    elif problem.model_name == "continuum":
+    elif isinstance(model, ContinuumModel):
         per_face = [model.strains_at(e, xi, np.full_like(xi, y)) for y in (-0.5 * h, 0.5 * h)]
         for name in per_face[0]:
             data[name] = np.stack([_per_station(f[name]) for f in per_face], axis=1).reshape(-1)

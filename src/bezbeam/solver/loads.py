@@ -10,8 +10,8 @@ node's position, which is a coordinate in both bases.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -112,7 +112,9 @@ class LoadSet:
         """Whether the load depends on the configuration (moments do)."""
         return bool(self.moments)
 
-    def force(self, q: np.ndarray, t: float = 0.0, scale: float = 1.0, tangent: bool = True):
+    def force(
+        self, q: np.ndarray, t: float = 0.0, scale: float = 1.0, tangent: bool = True
+    ) -> tuple[np.ndarray, sp.spmatrix | None]:
         """External force at ``q`` and its derivative ``df/dq`` (sparse, or ``None``)."""
         f = np.zeros(self.ndof)
         for vec, time in self.gravity + self.forces:

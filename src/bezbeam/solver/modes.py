@@ -32,6 +32,7 @@ def solve_modes(problem: Problem, count: int = 6, q: np.ndarray | None = None) -
     q = problem.q0 if q is None else q
     u = elim.reduce(q)
     _, K, _ = problem.static_residual(u, scale=0.0 if q is problem.q0 else 1.0)
+    assert K is not None
     M = problem.M_free
     n = K.shape[0]
     count = min(count, n - 1)

@@ -105,25 +105,28 @@ class Problem:
         Z = self.elimination.Z
         return (Z.T @ self.M @ Z).tocsc()
 
-    def internal(self, q: np.ndarray, tangent: bool = True):
+    def internal(self, q: np.ndarray, tangent: bool = True) -> tuple[float, np.ndarray, sp.csr_matrix | None]:
         """Strain energy, internal force ``dW/dq`` and tangent (sparse) at ``q``."""
         out = self.model.element_forces(self.mesh.element_dofs(q), tangent)
         asm = self.mesh.assembler
-        K = asm.matrix(out.tangent) if tangent else None
+        K = asm.matrix(out.tangent) if out.tangent is not None else None
         return out.energy, asm.vector(out.force), K
 
-    def static_residual(self, u: np.ndarray, scale: float, t: float = 0.0, tangent: bool = True):
+    def static_residual(
+        self, u: np.ndarray, scale: float, t: float = 0.0, tangent: bool = True
+    ) -> tuple[np.ndarray, sp.csc_matrix | None, float]:
         """Reduced residual ``Z^T (Q_int - f_ext)`` and tangent at free coordinates ``u``."""
         Z = self.elimination.Z
         q = self.elimination.expand(u)
         _, Q, K = self.internal(q, tangent)
         f, Kf = self.loads.force(q, t, scale, tangent)
         r = Z.T @ (Q - f)
-        if not tangent:
-            return r, None, np.linalg.norm(Z.T @ f)
+        f_norm = float(np.linalg.norm(Z.T @ f))
+        if K is None:
+            return r, None, f_norm
         if Kf is not None:
             K = K - Kf
-        return r, (Z.T @ K @ Z).tocsc(), np.linalg.norm(Z.T @ f)
+        return r, (Z.T @ K @ Z).tocsc(), f_norm
 
     def sensor(self, name: str, point: np.ndarray | str) -> Sensor:
         """A sensor at ``"start"``, ``"end"`` or the axis point nearest ``[x, y]``."""

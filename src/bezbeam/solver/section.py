@@ -34,7 +34,7 @@ class Section:
     @classmethod
     def from_area_inertia(
         cls, area: float, inertia: float, shear_coefficient: float | None = None
-    ) -> "Section":
+    ) -> Section:
         """The rectangle with the same area and second moment of area."""
         height = math.sqrt(12.0 * inertia / area)
         return cls(height=height, width=area / height, shear_coefficient=shear_coefficient)

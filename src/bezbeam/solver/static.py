@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -57,7 +57,7 @@ def newton(
         scale = max(scale, f_norm)
         small_step = np.linalg.norm(du) <= max(1e-10 * np.linalg.norm(u - u_start), 1e-13 * np.linalg.norm(u))
         if norm <= rtol * scale or (small_step and norm < first):
-            return u, it, norm / scale
+            return u, it, float(norm / scale)
     raise SolverError(f"Newton did not converge at load factor {factor:g} (residual {norm / scale:.3g})")
 
 

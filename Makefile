@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: test demo install clean
+.PHONY: test lint demo install clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -16,8 +16,16 @@ $(STAMP): $(PY) pyproject.toml
 
 install: $(STAMP)
 
+# The test suite, with line coverage of isogeo and solver (>= 90 %, pyproject.toml).
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --cov --cov-report=term
+
+# Lint, format and type gates (ruff, mypy on isogeo and solver).
+lint: $(STAMP)
+	@$(VENV)/bin/ruff check src tests benchmarks docs || { echo "lint gate failed: run '$(VENV)/bin/ruff check --fix'"; exit 1; }
+	@$(VENV)/bin/ruff format --check src tests benchmarks docs || { echo "format gate failed: run '$(VENV)/bin/ruff format src tests benchmarks docs'"; exit 1; }
+	@$(VENV)/bin/mypy || { echo "type gate failed: mypy on src/bezbeam/isogeo and src/bezbeam/solver"; exit 1; }
+	@echo "lint, format and type gates passed"
 
 demo: $(STAMP)
 	$(VENV)/bin/bezbeam run samples/pendulum.toml -o results/pendulum --render

@@ -26,7 +26,9 @@ SAMPLE = Path(__file__).resolve().parents[1] / "samples" / "pendulum.toml"
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--elements", type=int, default=64)
     parser.add_argument("--frames", type=int, default=50)
     parser.add_argument("--samples", type=int, default=8)
@@ -50,8 +52,10 @@ def main() -> None:
         total = (time.perf_counter() - start) / len(states)
         plain = render_series(out / "beam.pvd", out, size=size, progress=False, anti_aliasing=False)
         points = 2 * (args.elements * args.samples + 1)
-    print(f"N = {args.elements} elements, {args.samples} samples/element ({points} points),"
-          f" {len(states)} frames, {size[0]}x{size[1]}")
+    print(
+        f"N = {args.elements} elements, {args.samples} samples/element ({points} points),"
+        f" {len(states)} frames, {size[0]}x{size[1]}"
+    )
     print(f"VTK write (beam + control, {args.compression}): {1e3 * write:8.2f} ms/frame")
     print(f"render PNG + MP4:                {1e3 * total:8.2f} ms/frame (incl. set-up)")
     print(f"render, series already read:     {1e3 * result.seconds_per_frame:8.2f} ms/frame")

@@ -34,7 +34,9 @@ def run_once(elements: int, element: str, model: str, t_end: float, dt: float = 
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--elements", type=int, nargs="+", default=[8, 64, 256])
     parser.add_argument("--t-end", type=float, default=1.0)
     parser.add_argument("--repeat", type=int, default=1, help="runs per case; the median is printed")
@@ -47,8 +49,10 @@ def main() -> None:
                 runs = [run_once(n, element, model, args.t_end) for _ in range(args.repeat)]
                 us = statistics.median(r[0] for r in runs)
                 its, tip = runs[-1][1], runs[-1][2]
-                print(f"{n:>5} {element:>8} {model:>11} {us:>10.0f} {its:>12.2f}  ({tip[0]:+.6f}, {tip[1]:+.6f})",
-                      flush=True)
+                print(
+                    f"{n:>5} {element:>8} {model:>11} {us:>10.0f} {its:>12.2f}  ({tip[0]:+.6f}, {tip[1]:+.6f})",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

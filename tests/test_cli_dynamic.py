@@ -101,7 +101,9 @@ def test_solver_failure_keeps_converged_steps(tmp_path, capsys):
     assert "Newton failed" in summary["message"]
     data = read_sensors(out / "sensors.csv")
     t = data["t"]
-    print(f"\nCLI failure: exit {code}, {len(t)} rows kept, last t = {t[-1]:.4f} s, message: {summary['message']}")
+    print(
+        f"\nCLI failure: exit {code}, {len(t)} rows kept, last t = {t[-1]:.4f} s, message: {summary['message']}"
+    )
     # Every converged step is there: t = 0, dt, ..., up to the jump, nothing after it.
     assert t[0] == 0.0 and len(t) > 1
     assert np.all(np.diff(t) > 0)

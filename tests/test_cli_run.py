@@ -43,8 +43,9 @@ def write(tmp_path, text, name="s.toml"):
 
 
 def scenario(tmp_path, element="bezier", elements=8, force=-100.0, analysis="static", name="s.toml"):
-    return write(tmp_path, CANTILEVER.format(element=element, elements=elements, force=force,
-                                             analysis=analysis), name)
+    return write(
+        tmp_path, CANTILEVER.format(element=element, elements=elements, force=force, analysis=analysis), name
+    )
 
 
 def test_static_run_writes_results(tmp_path, capsys):
@@ -72,8 +73,22 @@ def test_bezier_and_ancf_runs_agree(tmp_path):
 
 def test_overrides_and_modes(tmp_path):
     out = tmp_path / "m"
-    assert main(["run", str(scenario(tmp_path, analysis="modes")), "-o", str(out), "--elements", "16",
-                 "--element", "ancf", "-q"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(scenario(tmp_path, analysis="modes")),
+                "-o",
+                str(out),
+                "--elements",
+                "16",
+                "--element",
+                "ancf",
+                "-q",
+            ]
+        )
+        == 0
+    )
     lines = (out / "modes.csv").read_text().splitlines()
     assert lines[0] == "mode,frequency_hz" and len(lines) == 4
     f1 = float(lines[1].split(",")[1])
@@ -88,7 +103,7 @@ BAD = {
     "unknown-key": ("[material]\nE = 2.1e11\nrho = 7800.0\nnuu = 0.3\n", "material.nuu", "did you mean 'nu'"),
     "unknown-table": ("[materail]\nE = 1.0\n", "materail", "did you mean 'material'"),
     "missing-key": ("[material]\nE = 2.1e11\n", "material", "missing key 'rho'"),
-    "wrong-type": ("[material]\nE = \"steel\"\nrho = 7800.0\n", "material.E", "must be a number"),
+    "wrong-type": ('[material]\nE = "steel"\nrho = 7800.0\n', "material.E", "must be a number"),
     "negative-E": ("[material]\nE = -1.0\nrho = 7800.0\n", "material.E", "must be positive"),
     "zero-E": ("[material]\nE = 0.0\nrho = 7800.0\n", "material.E", "must be positive"),
     "nu-too-big": ("[material]\nE = 1.0\nnu = 0.5\nrho = 1.0\n", "material.nu", "must lie in"),
@@ -132,24 +147,53 @@ def test_bad_material(tmp_path, capsys, case):
     "text, fragments",
     [
         pytest.param("[geometry\n", ("TOML syntax",), id="toml-syntax"),
-        pytest.param(BASE_GEOMETRY.replace("height = 0.01", "height = 0.0") + "[material]\nE=1.0\nrho=1.0\n",
-                     ("section.height", "positive"), id="zero-section"),
-        pytest.param(BASE_GEOMETRY.replace('type = "clamp"', 'type = "clmp"') + "[material]\nE=1.0\nrho=1.0\n",
-                     ("support[0].type", "did you mean 'clamp'"), id="bad-support"),
-        pytest.param(BASE_GEOMETRY.replace("[0.0, 0.0], end", "[0.0], end") + "[material]\nE=1.0\nrho=1.0\n",
-                     ("geometry.line.start", "pair"), id="bad-point"),
-        pytest.param(BASE_GEOMETRY.replace("line = { start = [0.0, 0.0], end = [1.0, 0.0] }",
-                                           "bezier = [[0, 0], [1, 0], [2, 0]]") + "[material]\nE=1.0\nrho=1.0\n",
-                     ("geometry.bezier", "3n+1"), id="bezier-count"),
-        pytest.param(BASE_GEOMETRY.replace("line = { start = [0.0, 0.0], end = [1.0, 0.0] }",
-                                           "bezier = [[0, 0], [1, 0], [2, 0], [3, nan]]") + "[material]\nE=1.0\nrho=1.0\n",
-                     ("geometry.bezier[3][1]", "finite"), id="bezier-nan"),
-        pytest.param(BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[mesh]\nelement='ancf'\ncontinuity='C0'\n",
-                     ("mesh.continuity", "C0"), id="ancf-c0"),
-        pytest.param(BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[mesh]\nelements=0\n",
-                     ("mesh.elements", "at least 1"), id="zero-elements"),
-        pytest.param(BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[[load]]\ntype='point'\nat='end'\n",
-                     ("load[0]", "force"), id="empty-point-load"),
+        pytest.param(
+            BASE_GEOMETRY.replace("height = 0.01", "height = 0.0") + "[material]\nE=1.0\nrho=1.0\n",
+            ("section.height", "positive"),
+            id="zero-section",
+        ),
+        pytest.param(
+            BASE_GEOMETRY.replace('type = "clamp"', 'type = "clmp"') + "[material]\nE=1.0\nrho=1.0\n",
+            ("support[0].type", "did you mean 'clamp'"),
+            id="bad-support",
+        ),
+        pytest.param(
+            BASE_GEOMETRY.replace("[0.0, 0.0], end", "[0.0], end") + "[material]\nE=1.0\nrho=1.0\n",
+            ("geometry.line.start", "pair"),
+            id="bad-point",
+        ),
+        pytest.param(
+            BASE_GEOMETRY.replace(
+                "line = { start = [0.0, 0.0], end = [1.0, 0.0] }", "bezier = [[0, 0], [1, 0], [2, 0]]"
+            )
+            + "[material]\nE=1.0\nrho=1.0\n",
+            ("geometry.bezier", "3n+1"),
+            id="bezier-count",
+        ),
+        pytest.param(
+            BASE_GEOMETRY.replace(
+                "line = { start = [0.0, 0.0], end = [1.0, 0.0] }",
+                "bezier = [[0, 0], [1, 0], [2, 0], [3, nan]]",
+            )
+            + "[material]\nE=1.0\nrho=1.0\n",
+            ("geometry.bezier[3][1]", "finite"),
+            id="bezier-nan",
+        ),
+        pytest.param(
+            BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[mesh]\nelement='ancf'\ncontinuity='C0'\n",
+            ("mesh.continuity", "C0"),
+            id="ancf-c0",
+        ),
+        pytest.param(
+            BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[mesh]\nelements=0\n",
+            ("mesh.elements", "at least 1"),
+            id="zero-elements",
+        ),
+        pytest.param(
+            BASE_GEOMETRY + "[material]\nE=1.0\nrho=1.0\n[[load]]\ntype='point'\nat='end'\n",
+            ("load[0]", "force"),
+            id="empty-point-load",
+        ),
     ],
 )
 def test_bad_scenarios(tmp_path, capsys, text, fragments):
@@ -163,7 +207,8 @@ def test_missing_file(tmp_path, capsys):
 def test_diverging_static_case_keeps_converged_steps(tmp_path, capsys):
     # A pinned-pinned-free... a cantilever pinned only: a mechanism under load -> singular.
     text = CANTILEVER.format(element="bezier", elements=4, force=-1e3, analysis="static").replace(
-        'type = "clamp"', 'type = "pin"')
+        'type = "clamp"', 'type = "pin"'
+    )
     path = write(tmp_path, text)
     out = tmp_path / "out"
     assert main(["run", str(path), "-o", str(out), "-q"]) == 3
@@ -180,8 +225,20 @@ def test_compare_writes_figure_series_and_wall_times(tmp_path, capsys):
 
     samples = Path(__file__).resolve().parents[1] / "samples"
     out = tmp_path / "fig2"
-    status = main(["compare", str(samples / "pendulum.toml"), str(samples / "pendulum_ancf.toml"),
-                   "-o", str(out), "--elements", "4", "--t-end", "0.05", "-q"])
+    status = main(
+        [
+            "compare",
+            str(samples / "pendulum.toml"),
+            str(samples / "pendulum_ancf.toml"),
+            "-o",
+            str(out),
+            "--elements",
+            "4",
+            "--t-end",
+            "0.05",
+            "-q",
+        ]
+    )
     assert status == 0
     info = json.loads((out / "compare.json").read_text())
     assert info["pendulum"]["element"] == "bezier" and info["pendulum_ancf"]["element"] == "ancf"

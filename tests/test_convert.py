@@ -101,9 +101,7 @@ def test_arch_to_ancf_and_back_with_check(tmp_path, capsys):
     status, out, err = run(capsys, "convert", ancf, back, "--to", "bezier", "--check", net)
     assert (status, err) == (0, "")
     line = out.splitlines()[-1]
-    match = re.fullmatch(
-        r"round trip vs (.+): max \|diff\| = (\S+) \(relative (\S+)\)", line
-    )
+    match = re.fullmatch(r"round trip vs (.+): max \|diff\| = (\S+) \(relative (\S+)\)", line)
     assert match is not None, line
     assert match.group(1) == str(net)
     diff, relative = float(match.group(2)), float(match.group(3))
@@ -366,7 +364,5 @@ def test_help_does_not_import_numpy_and_module_runs():
         " assert status == 0 and 'numpy' not in sys.modules, sorted(sys.modules)"
     )
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
-    done = subprocess.run(
-        [sys.executable, "-m", "bezbeam", "--version"], capture_output=True, text=True
-    )
+    done = subprocess.run([sys.executable, "-m", "bezbeam", "--version"], capture_output=True, text=True)
     assert done.returncode == 0 and done.stdout.startswith("bezbeam ")

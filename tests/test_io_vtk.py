@@ -54,8 +54,9 @@ every = 2
 
 
 def run(out, *extra, scenario=PENDULUM):
-    return main(["run", str(scenario), "--t-end", "0.055", "--elements", str(ELEMENTS), "-q",
-                 "-o", str(out), *extra])
+    return main(
+        ["run", str(scenario), "--t-end", "0.055", "--elements", str(ELEMENTS), "-q", "-o", str(out), *extra]
+    )
 
 
 def series(pvd):
@@ -216,10 +217,14 @@ def test_no_vtk_and_samples_options(tmp_path):
     assert meshes[0].n_points == 2 * (ELEMENTS * 3 + 1)
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (["--samples", "0"], "--samples: must be at least 1"),
-    (["--render", "--no-vtk"], "--render: rendering needs the VTK series"),
-], ids=["samples-zero", "render-without-vtk"])
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["--samples", "0"], "--samples: must be at least 1"),
+        (["--render", "--no-vtk"], "--render: rendering needs the VTK series"),
+    ],
+    ids=["samples-zero", "render-without-vtk"],
+)
 def test_bad_output_options(tmp_path, capsys, args, fragment):
     out = tmp_path / "out"
     assert run(out, *args) == 2
@@ -264,7 +269,12 @@ def test_series_writer_keeps_the_collection_valid_after_every_step(tmp_path):
         assert times == [0.0, 0.1, 1 / 3][: step + 1]
         assert np.allclose(np.asarray(meshes[-1].points)[:, :2], points * (1 + t), rtol=0, atol=1e-15)
         assert meshes[-1].point_data["f"].tolist() == [t] * 4
-    assert sorted(p.name for p in tmp_path.rglob("*")) == ["s", "s.pvd", "s_000000.vtu", "s_000001.vtu",
-                                                           "s_000002.vtu"]
+    assert sorted(p.name for p in tmp_path.rglob("*")) == [
+        "s",
+        "s.pvd",
+        "s_000000.vtu",
+        "s_000001.vtu",
+        "s_000002.vtu",
+    ]
     with pytest.raises(ValueError, match="written twice"):
         writer.write(2, 0.5, points, quads)

@@ -100,7 +100,9 @@ def test_cli_gif_with_control_polygon_and_field(gl, run_dir, tmp_path, capsys):
 
 def test_run_with_render_flag(gl, tmp_path):
     out = tmp_path / "out"
-    code = main(["run", str(PENDULUM), "--t-end", "0.02", "--elements", "2", "-q", "-o", str(out), "--render"])
+    code = main(
+        ["run", str(PENDULUM), "--t-end", "0.02", "--elements", "2", "-q", "-o", str(out), "--render"]
+    )
     assert code == 0
     assert len(list((out / "frames").glob("frame_*.png"))) == 3
     assert (out / "animation.mp4").stat().st_size > 0
@@ -122,8 +124,10 @@ def one_error_line(capsys):
 
 BAD = {
     "missing-file": (["{missing}"], "no such collection file"),
-    "size-not-16": (["{pvd}", "--size", "800x600"],
-                    "--size: 800x600: MP4 needs width and height that are multiples of 16 (e.g. 800x608)"),
+    "size-not-16": (
+        ["{pvd}", "--size", "800x600"],
+        "--size: 800x600: MP4 needs width and height that are multiples of 16 (e.g. 800x608)",
+    ),
     "size-syntax": (["{pvd}", "--size", "big"], "--size: must be WIDTHxHEIGHT"),
     "size-tiny": (["{pvd}", "--size", "8x8"], "16..8192"),
     "unknown-field": (["{pvd}", "--field", "stress"], "field: unknown field 'stress'; fields: displacement,"),
@@ -138,8 +142,14 @@ BAD = {
 @pytest.mark.parametrize("case", BAD.values(), ids=BAD.keys())
 def test_render_cli_bad_input(run_dir, tmp_path, capsys, case):
     args, fragment = case
-    names = {"pvd": run_dir / "beam.pvd", "missing": tmp_path / "nope.pvd", "toml": PENDULUM,
-             "copy": tmp_path / "copy.pvd", "broken": tmp_path / "broken.pvd", "empty": tmp_path / "empty.pvd"}
+    names = {
+        "pvd": run_dir / "beam.pvd",
+        "missing": tmp_path / "nope.pvd",
+        "toml": PENDULUM,
+        "copy": tmp_path / "copy.pvd",
+        "broken": tmp_path / "broken.pvd",
+        "empty": tmp_path / "empty.pvd",
+    }
     text = (run_dir / "beam.pvd").read_text().replace('file="beam/', f'file="{run_dir}/beam/')
     names["copy"].write_text(text)  # beside no control.pvd
     names["broken"].write_text(text.replace("_000010.vtu", "_000011.vtu"))
@@ -160,19 +170,25 @@ def test_no_gl_context_is_one_line_and_writes_nothing(run_dir, tmp_path, capsys,
     assert "cannot render off-screen: no OpenGL context" in line and "eglInitialize failed" in line
     assert not out.exists()
     # bezbeam run --render checks before solving
-    assert main(["run", str(PENDULUM), "--t-end", "0.01", "--elements", "2", "-q", "-o", str(out),
-                 "--render"]) == 2
+    assert (
+        main(["run", str(PENDULUM), "--t-end", "0.01", "--elements", "2", "-q", "-o", str(out), "--render"])
+        == 2
+    )
     assert "no OpenGL context" in one_error_line(capsys)
     assert not out.exists()
 
 
 def test_probe_survives_a_broken_egl():
     """A broken EGL crashes VTK; the probe runs in a child, so it reports instead."""
-    env = dict(os.environ, __EGL_VENDOR_LIBRARY_FILENAMES="/nonexistent/egl_vendor.json",
-               VTK_DEFAULT_OPENGL_WINDOW="vtkEGLRenderWindow")
+    env = dict(
+        os.environ,
+        __EGL_VENDOR_LIBRARY_FILENAMES="/nonexistent/egl_vendor.json",
+        VTK_DEFAULT_OPENGL_WINDOW="vtkEGLRenderWindow",
+    )
     code = "from bezbeam.io.render import gl_probe; print(repr(gl_probe()))"
-    child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120,
-                           check=False)
+    child = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120, check=False
+    )
     assert child.returncode == 0, child.stderr
     reason = eval(child.stdout.strip())
     if not reason:
@@ -181,6 +197,10 @@ def test_probe_survives_a_broken_egl():
 
 
 def test_no_pyvista_at_import():
-    code = "import sys, bezbeam.io.render, bezbeam.io.vtk, bezbeam.cli.render; print('pyvista' in sys.modules)"
-    child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False)
+    code = (
+        "import sys, bezbeam.io.render, bezbeam.io.vtk, bezbeam.cli.render; print('pyvista' in sys.modules)"
+    )
+    child = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False
+    )
     assert child.stdout.strip() == "False", child.stderr

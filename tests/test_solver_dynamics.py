@@ -95,9 +95,11 @@ def test_cantilever_first_mode_period(cantilever):
     # Trapezoidal-type period elongation of generalized-alpha at rho_inf = 1.
     elongation = (modes.omega[0] * dt) ** 2 / 12
     error_vs_fe = measured / (2 * np.pi / modes.omega[0]) - 1
-    print(f"\ncantilever: period {measured:.6f} s, analytic {period:.6f} s, error {error:+.3e}; "
-          f"FE omega1 {modes.omega[0]:.4f} vs analytic {omega_exact:.4f} ({modes.omega[0] / omega_exact - 1:+.2e}); "
-          f"period vs FE mode {error_vs_fe:+.3e} (expected elongation {elongation:.3e})")
+    print(
+        f"\ncantilever: period {measured:.6f} s, analytic {period:.6f} s, error {error:+.3e}; "
+        f"FE omega1 {modes.omega[0]:.4f} vs analytic {omega_exact:.4f} ({modes.omega[0] / omega_exact - 1:+.2e}); "
+        f"period vs FE mode {error_vs_fe:+.3e} (expected elongation {elongation:.3e})"
+    )
     assert abs(error) < 5e-3
     # The integrator itself: the discrete mode's period, lengthened by (omega h)^2 / 12.
     assert error_vs_fe == pytest.approx(elongation, abs=3e-5)
@@ -119,8 +121,10 @@ def test_pendulum_energy_conserved_with_rho_one(pendulum):
     # Drift measured relative to the largest kinetic energy reached (the energy that
     # actually moves between the potential and kinetic stores); E(0) = 0 here.
     drift = np.abs(total - total[0]).max() / kinetic.max()
-    print(f"\npendulum energy (rho_inf=1, 8 el, 1 s): max |E - E0| = {np.abs(total - total[0]).max():.4e} J, "
-          f"max kinetic {kinetic.max():.4f} J, relative drift {drift:.3e}")
+    print(
+        f"\npendulum energy (rho_inf=1, 8 el, 1 s): max |E - E0| = {np.abs(total - total[0]).max():.4e} J, "
+        f"max kinetic {kinetic.max():.4f} J, relative drift {drift:.3e}"
+    )
     assert kinetic.max() > 10.0  # it did swing (the potential-energy drop is tens of J)
     assert drift < 5e-3
 
@@ -139,8 +143,9 @@ def tight_tips(pendulum):
     out = {}
     for element in ("bezier", "ancf"):
         pr = pendulum_problem(pendulum, element, 8)
-        out[element] = tip_history(pr, generalized_alpha(pr, 0.5, 1e-3, rho_inf=0.8, tol=1e-13,
-                                                         modified=False))
+        out[element] = tip_history(
+            pr, generalized_alpha(pr, 0.5, 1e-3, rho_inf=0.8, tol=1e-13, modified=False)
+        )
     return out
 
 
@@ -162,8 +167,10 @@ def test_generalized_alpha_agrees_with_radau(pendulum, tight_tips):
     assert n == 301
     np.testing.assert_allclose(tr, tg[:n], atol=1e-12)
     diff = np.linalg.norm(xg[:n] - xr, axis=1).max()
-    print(f"\ngeneralized-alpha (dt 1e-3, rho 0.8) vs Radau (rtol 1e-8), 8 el, 0.3 s: "
-          f"max tip difference {diff:.3e} m, tip moved {np.linalg.norm(xr[-1] - xr[0]):.3f} m")
+    print(
+        f"\ngeneralized-alpha (dt 1e-3, rho 0.8) vs Radau (rtol 1e-8), 8 el, 0.3 s: "
+        f"max tip difference {diff:.3e} m, tip moved {np.linalg.norm(xr[-1] - xr[0]):.3f} m"
+    )
     assert diff < 1e-4
 
 
@@ -183,8 +190,10 @@ def test_second_order_in_dt(pendulum):
     dts = h / np.array([1, 2, 4, 8])
     errors = np.array([np.linalg.norm(tip_at_end(dt) - reference) for dt in dts])
     rate = np.polyfit(np.log(dts), np.log(errors), 1)[0]
-    print(f"\ndt convergence (pendulum, 4 el, 0.1 s, rho 0.8): dt {dts.tolist()}, "
-          f"tip errors {errors.tolist()}, fitted rate {rate:.3f}")
+    print(
+        f"\ndt convergence (pendulum, 4 el, 0.1 s, rho 0.8): dt {dts.tolist()}, "
+        f"tip errors {errors.tolist()}, fitted rate {rate:.3f}"
+    )
     assert np.all(np.diff(errors) < 0)
     assert rate >= 1.8
 
@@ -208,8 +217,10 @@ def test_pendulum_converges_with_elements(element_tips):
         t2, x2 = element_tips[2 * n]
         np.testing.assert_array_equal(t1, t2)
         d[n] = float(np.linalg.norm(x1 - x2, axis=1).max())
-    print(f"\nelement convergence, max_t<=0.5 |tip(N) - tip(2N)|: d(8,16) = {d[8]:.4e} m, "
-          f"d(16,32) = {d[16]:.4e} m, d(32,64) = {d[32]:.4e} m")
+    print(
+        f"\nelement convergence, max_t<=0.5 |tip(N) - tip(2N)|: d(8,16) = {d[8]:.4e} m, "
+        f"d(16,32) = {d[16]:.4e} m, d(32,64) = {d[32]:.4e} m"
+    )
     assert d[8] > d[16] > d[32]
     assert d[32] < 5e-3
 
@@ -231,8 +242,10 @@ def test_newton_failure_recovered_by_halving(pendulum):
     _, tips = tip_history(pr, states)
     _, tips_ref = tip_history(pr, generalized_alpha(pr, 0.2, dt, rho_inf=0.8))
     deviation = np.linalg.norm(tips - tips_ref, axis=1).max()
-    print(f"\nhalving: {len(split)} of {len(states) - 1} steps split, worst relative residual {worst:.2e}, "
-          f"tip deviation from the max_iter=12 run {deviation:.2e} m")
+    print(
+        f"\nhalving: {len(split)} of {len(states) - 1} steps split, worst relative residual {worst:.2e}, "
+        f"tip deviation from the max_iter=12 run {deviation:.2e} m"
+    )
     assert len(split) > 0
     assert worst < 1e-6
     # Halved steps are more accurate, not different: within the dt = 5e-3 error.
@@ -244,8 +257,9 @@ def test_newton_failure_raises_solver_error(pendulum):
     base = pendulum_problem(pendulum, "bezier", 4)
     jump = Table((0.0, 0.05, 0.0505), (0.0, 0.0, 1e12))
     loads = [Gravity((0.0, -9.81)), PointLoad(base.nearest_node("end"), (0.0, -1.0), 0.0, jump)]
-    pr = Problem(base.reference, "bezier", base.section, base.material, "structural", {},
-                 [Support(0, "pin")], loads)
+    pr = Problem(
+        base.reference, "bezier", base.section, base.material, "structural", {}, [Support(0, "pin")], loads
+    )
     states = []
     with pytest.raises(SolverError, match="Newton failed"):
         for st in generalized_alpha(pr, 0.2, 1e-3, rho_inf=0.8):

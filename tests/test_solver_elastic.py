@@ -15,7 +15,6 @@ from bezbeam.isogeo import element_map, mesh_chain
 from bezbeam.solver.loads import PointLoad
 from bezbeam.solver.problem import Problem, Support
 from bezbeam.solver.section import Material, Section
-
 from conftest import quarter_circle_chain
 
 MATERIAL = Material(E=2.1e11, nu=0.3, rho=7800.0)
@@ -66,9 +65,7 @@ def rel_max(a, b):
     return np.abs(a - b).max() / np.abs(b).max()
 
 
-ELEMENT_MODEL = [
-    pytest.param(e, m, id=f"{e}-{m}") for e in ("bezier", "ancf") for m in MODELS
-]
+ELEMENT_MODEL = [pytest.param(e, m, id=f"{e}-{m}") for e in ("bezier", "ancf") for m in MODELS]
 
 
 @pytest.mark.parametrize("element_id, model_id", ELEMENT_MODEL)
@@ -113,9 +110,7 @@ def test_element_force_is_energy_gradient(rng, element_id, model_id):
     assert rel_max(out.force, fd) < FD_RTOL
 
 
-GLOBAL_CASES = [
-    pytest.param(e, m, id=f"{e}-{m}") for e in ELEMENTS for m in MODELS
-]
+GLOBAL_CASES = [pytest.param(e, m, id=f"{e}-{m}") for e in ELEMENTS for m in MODELS]
 
 
 @pytest.mark.parametrize("element_id, model_id", GLOBAL_CASES)
@@ -161,8 +156,11 @@ def test_point_moment_load_and_its_tangent(rng, element_id):
 
     def work(x):
         r_end = pr.positions(x, [pr.sensor("end", "end")])[0]
-        return (np.array([-0.3 * EI, 0.2 * EI]) @ r_end + M * director_angle(pr, x, n)
-                - 0.5 * M * director_angle(pr, x, 1))
+        return (
+            np.array([-0.3 * EI, 0.2 * EI]) @ r_end
+            + M * director_angle(pr, x, n)
+            - 0.5 * M * director_angle(pr, x, 1)
+        )
 
     fd_f = np.zeros(pr.ndof)
     fd_Kf = np.zeros((pr.ndof, pr.ndof))
@@ -170,8 +168,10 @@ def test_point_moment_load_and_its_tangent(rng, element_id):
         step = np.zeros(pr.ndof)
         step[j] = FD_STEP
         fd_f[j] = (work(q + step) - work(q - step)) / (2 * FD_STEP)
-        fd_Kf[:, j] = (pr.loads.force(q + step, 0.0, 1.0, tangent=False)[0]
-                       - pr.loads.force(q - step, 0.0, 1.0, tangent=False)[0]) / (2 * FD_STEP)
+        fd_Kf[:, j] = (
+            pr.loads.force(q + step, 0.0, 1.0, tangent=False)[0]
+            - pr.loads.force(q - step, 0.0, 1.0, tangent=False)[0]
+        ) / (2 * FD_STEP)
     assert rel_max(f, fd_f) < FD_RTOL
     assert rel_max(Kf.toarray(), fd_Kf) < FD_RTOL
 

@@ -3,14 +3,14 @@
 Run with ``-s`` to see the measured frequencies.
 """
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
 
 from bezbeam.isogeo import chain_from_line, mesh_chain
-from bezbeam.solver.problem import Problem, Support
 from bezbeam.solver.modes import solve_modes
+from bezbeam.solver.problem import Problem, Support
 from bezbeam.solver.section import Material, Section
 
 E, NU, RHO = 2.1e11, 0.3, 7800.0
@@ -37,7 +37,7 @@ CANTILEVER_EXACT = BETA_L**2 * unit_frequency() * TIMOSHENKO_FACTOR
 COUNTS = (8, 16, 32)
 
 
-@lru_cache(maxsize=None)
+@cache
 def cantilever_omega(elements):
     return solve_modes(beam(elements, [Support(0, "clamp")]), count=3).omega
 
@@ -46,9 +46,11 @@ def cantilever_omega(elements):
 def test_cantilever_frequencies_converge(mode):
     errors = np.array([abs(cantilever_omega(n)[mode] / CANTILEVER_EXACT[mode] - 1) for n in COUNTS])
     rate = np.polyfit(np.log(1.0 / np.array(COUNTS)), np.log(errors), 1)[0]
-    print(f"\ncantilever mode {mode + 1}: exact {CANTILEVER_EXACT[mode]:.4f} rad/s, "
-          f"FE {[f'{cantilever_omega(n)[mode]:.4f}' for n in COUNTS]} at {COUNTS} elements, "
-          f"relative errors {errors}, fitted rate {rate:.2f}")
+    print(
+        f"\ncantilever mode {mode + 1}: exact {CANTILEVER_EXACT[mode]:.4f} rad/s, "
+        f"FE {[f'{cantilever_omega(n)[mode]:.4f}' for n in COUNTS]} at {COUNTS} elements, "
+        f"relative errors {errors}, fitted rate {rate:.2f}"
+    )
     assert rate >= 1.8
     assert errors[-1] < 5e-3
 
@@ -67,8 +69,11 @@ REMOVED_C1 = {"pin": 2, "clamp": 4, "fixed": 6}
 
 @pytest.mark.parametrize("kind", ["pin", "clamp", "fixed"])
 @pytest.mark.parametrize("node", [0, 2, N_EL], ids=["start", "interior", "end"])
-@pytest.mark.parametrize("element, continuity", [("bezier", "C1"), ("ancf", "C1"), ("bezier", "C0")],
-                         ids=["bezier", "ancf", "bezier-C0"])
+@pytest.mark.parametrize(
+    "element, continuity",
+    [("bezier", "C1"), ("ancf", "C1"), ("bezier", "C0")],
+    ids=["bezier", "ancf", "bezier-C0"],
+)
 def test_support_dof_counts(element, continuity, node, kind):
     pr = beam(N_EL, [Support(node, kind)], element, continuity)
     if continuity == "C1":
@@ -104,8 +109,10 @@ def test_pinned_pinned_beam_has_no_rigid_mode(element):
     pr = beam(16, [Support(0, "pin"), Support(16, "pin")], element)
     omega = solve_modes(pr, count=2).omega
     exact = np.pi**2 * unit_frequency()  # simply supported (axial restraint is not felt linearly)
-    print(f"\npinned-pinned {element}: omega1 {omega[0]:.4f} rad/s, exact {exact:.4f}, "
-          f"relative error {omega[0] / exact - 1:+.2e}")
+    print(
+        f"\npinned-pinned {element}: omega1 {omega[0]:.4f} rad/s, exact {exact:.4f}, "
+        f"relative error {omega[0] / exact - 1:+.2e}"
+    )
     assert omega[0] == pytest.approx(exact, rel=5e-3)
 
 
@@ -116,8 +123,11 @@ def rigid_rotation(mesh, q):
     return np.stack([-p[:, 1], p[:, 0]], axis=1).reshape(-1)
 
 
-@pytest.mark.parametrize("element, continuity", [("bezier", "C1"), ("ancf", "C1"), ("bezier", "C0")],
-                         ids=["bezier", "ancf", "bezier-C0"])
+@pytest.mark.parametrize(
+    "element, continuity",
+    [("bezier", "C1"), ("ancf", "C1"), ("bezier", "C0")],
+    ids=["bezier", "ancf", "bezier-C0"],
+)
 def test_single_pin_leaves_one_rigid_rotation(element, continuity):
     pr = beam(8, [Support(0, "pin")], element, continuity)
     modes = solve_modes(pr, count=3)

@@ -83,9 +83,20 @@ def test_straight_ancf_mass_closed_form():
     mesh = build_mesh(mesh_chain(chain_from_line([0, 0], [4 * l, 0]), elements=4), "ancf")
     M = mass_blocks(mesh, SECTION, RHO)[0][::2, ::2]  # x coordinate block (same for y)
     A, I = SECTION.area, SECTION.inertia
-    hermite = RHO * A * l / 420 * np.array(
-        [[156, 22 * l, 54, -13 * l], [22 * l, 4 * l * l, 13 * l, -3 * l * l],
-         [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l * l, -22 * l, 4 * l * l]])
+    hermite = (
+        RHO
+        * A
+        * l
+        / 420
+        * np.array(
+            [
+                [156, 22 * l, 54, -13 * l],
+                [22 * l, 4 * l * l, 13 * l, -3 * l * l],
+                [54, 13 * l, 156, -22 * l],
+                [-13 * l, -3 * l * l, -22 * l, 4 * l * l],
+            ]
+        )
+    )
     rot = RHO * I * l * np.array([[1 / 3, 1 / 6], [1 / 6, 1 / 3]])
     ir, iy = [0, 1, 3, 4], [2, 5]
     assert np.abs(M[np.ix_(ir, ir)] - hermite).max() < 1e-13 * hermite.max()

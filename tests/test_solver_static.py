@@ -4,7 +4,7 @@ Reference values are those of DESIGN.md ("References for the tests"). Run with
 ``-s`` to see the measured numbers.
 """
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -14,7 +14,6 @@ from bezbeam.solver.loads import PointLoad
 from bezbeam.solver.problem import Problem, Support
 from bezbeam.solver.section import Material, Section
 from bezbeam.solver.static import solve_static
-
 from conftest import quarter_circle_chain
 
 E, NU, RHO = 2.1e11, 0.3, 7800.0
@@ -48,14 +47,24 @@ def test_bezier_and_ancf_give_the_same_static_solution(model):
     out = {}
     for element in ("bezier", "ancf"):
         ref = mesh_chain(quarter_circle_chain(1.0, 2), elements=n)
-        pr = Problem(ref, element, section, MATERIAL, model, {}, [Support(0, "clamp")],
-                     [PointLoad(n, (-2.0 * EI, -1.0 * EI))])
+        pr = Problem(
+            ref,
+            element,
+            section,
+            MATERIAL,
+            model,
+            {},
+            [Support(0, "clamp")],
+            [PointLoad(n, (-2.0 * EI, -1.0 * EI))],
+        )
         q = solve(pr, 4)
         out[element] = (tip(pr, q), pr.mesh.nets(q), pr.mesh.nets(pr.q0))
     (tb, nb, n0), (ta, na, _) = out["bezier"], out["ancf"]
     displacement = np.abs(nb - n0).max()
-    print(f"\n{model}: tip {tb}, max net displacement {displacement:.3f}, "
-          f"tip diff {np.linalg.norm(tb - ta):.2e}, net diff {np.abs(nb - na).max():.2e}")
+    print(
+        f"\n{model}: tip {tb}, max net displacement {displacement:.3f}, "
+        f"tip diff {np.linalg.norm(tb - ta):.2e}, net diff {np.abs(nb - na).max():.2e}"
+    )
     assert displacement > 0.3  # properly nonlinear
     assert np.linalg.norm(tb - ta) < 1e-9 * np.linalg.norm(tb - n0[-1, 5])
     assert np.abs(nb - na).max() < 1e-9 * displacement
@@ -67,7 +76,7 @@ MATTIASSON = {1: (0.05643, 0.30172), 2: (0.16064, 0.49346), 5: (0.38763, 0.71379
 MATTIASSON_SECTION = Section(0.01, 0.01)  # L/h = 100
 
 
-@lru_cache(maxsize=None)
+@cache
 def mattiasson(lam, elements):
     """``(u/L, w/L)`` of the tip under ``P = lam EI/L^2`` normal to the axis."""
     EI = E * MATTIASSON_SECTION.inertia
@@ -84,8 +93,10 @@ def mattiasson_error(lam, elements):
 @pytest.mark.parametrize("lam", [1, 2, 5, 10])
 def test_mattiasson_tip_displacements(lam):
     u, w = mattiasson(lam, 16)
-    print(f"\nMattiasson lambda={lam}, 16 elements: u/L {u:.5f} (table {MATTIASSON[lam][0]}), "
-          f"w/L {w:.5f} (table {MATTIASSON[lam][1]}), max error {mattiasson_error(lam, 16):.2e}")
+    print(
+        f"\nMattiasson lambda={lam}, 16 elements: u/L {u:.5f} (table {MATTIASSON[lam][0]}), "
+        f"w/L {w:.5f} (table {MATTIASSON[lam][1]}), max error {mattiasson_error(lam, 16):.2e}"
+    )
     assert abs(u - MATTIASSON[lam][0]) < 2e-3
     assert abs(w - MATTIASSON[lam][1]) < 2e-3
 
@@ -119,8 +130,10 @@ def end_moment(case, moment_factor, steps):
     M = moment_factor * EI / L
     pr = cantilever(elements, section, [PointLoad(elements, moment=M)], options=options)
     q = solve(pr, steps)
-    nodes = np.array([pr.positions(q, [pr.sensor("n", "start")])[0]] + [
-        pr.mesh.point_operator(e, 1.0) @ q for e in range(elements)])
+    nodes = np.array(
+        [pr.positions(q, [pr.sensor("n", "start")])[0]]
+        + [pr.mesh.point_operator(e, 1.0) @ q for e in range(elements)]
+    )
     return EI / M, nodes
 
 
@@ -130,8 +143,10 @@ def test_end_moment_rolls_a_quarter_arc(case):
     exact_tip = np.array([R * np.sin(L / R), R * (1 - np.cos(L / R))])
     tip_error = np.linalg.norm(nodes[-1] - exact_tip) / L
     radius_error = np.abs(np.linalg.norm(nodes - np.array([0.0, R]), axis=1) - R).max() / L
-    print(f"\nend moment pi EI/(2L), {case}: tip {nodes[-1]}, "
-          f"arc {exact_tip}, tip error {tip_error:.2e} L, max node off-circle {radius_error:.2e} L")
+    print(
+        f"\nend moment pi EI/(2L), {case}: tip {nodes[-1]}, "
+        f"arc {exact_tip}, tip error {tip_error:.2e} L, max node off-circle {radius_error:.2e} L"
+    )
     assert tip_error < 1e-4
     assert radius_error < 1e-4
 
@@ -141,8 +156,10 @@ def test_end_moment_closes_a_circle(case):
     R, nodes = end_moment(case, 2 * np.pi, steps=20)
     tip_error = np.linalg.norm(nodes[-1]) / L
     radius_error = np.abs(np.linalg.norm(nodes - np.array([0.0, R]), axis=1) - R).max() / L
-    print(f"\nend moment 2 pi EI/L, {case}: tip {nodes[-1]}, "
-          f"distance from root {tip_error:.2e} L, max node off-circle {radius_error:.2e} L")
+    print(
+        f"\nend moment 2 pi EI/L, {case}: tip {nodes[-1]}, "
+        f"distance from root {tip_error:.2e} L, max node off-circle {radius_error:.2e} L"
+    )
     assert tip_error < 1e-3
 
 
@@ -160,6 +177,8 @@ def test_timoshenko_tip_deflection(slenderness, deflection):
     pr = cantilever(n, section, [PointLoad(n, (0.0, -P))])
     w = -tip(pr, solve(pr, 1))[1]
     exact = P * L**3 / (3 * EI) + P * L / (k * GA)
-    print(f"\nTimoshenko L/h={slenderness}, load for {deflection:g} L: w {w:.6e}, exact {exact:.6e}, "
-          f"relative error {w / exact - 1:+.2e}")
+    print(
+        f"\nTimoshenko L/h={slenderness}, load for {deflection:g} L: w {w:.6e}, exact {exact:.6e}, "
+        f"relative error {w / exact - 1:+.2e}"
+    )
     assert w == pytest.approx(exact, rel=5e-3)

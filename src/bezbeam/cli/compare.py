@@ -20,8 +20,9 @@ Both runs must succeed (exit 3 otherwise)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("compare", help=HELP, description=DESCRIPTION,
-                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = subparsers.add_parser(
+        "compare", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("a", metavar="A", help="first scenario (.toml)")
     p.add_argument("b", metavar="B", help="second scenario (.toml)")
     p.add_argument("-o", "--output", metavar="OUT", required=True, help="output folder")
@@ -43,8 +44,10 @@ def run(args: argparse.Namespace) -> int:
     from ..io.runner import execute
     from ..io.scenario import read_scenario
 
-    scenarios = [read_scenario(f).with_overrides(elements=args.elements, dt=args.dt, t_end=args.t_end)
-                 for f in (args.a, args.b)]
+    scenarios = [
+        read_scenario(f).with_overrides(elements=args.elements, dt=args.dt, t_end=args.t_end)
+        for f in (args.a, args.b)
+    ]
     names = [Path(f).stem for f in (args.a, args.b)]
     if names[0] == names[1]:
         names = [f"A_{names[0]}", f"B_{names[1]}"]
@@ -64,21 +67,32 @@ def run(args: argparse.Namespace) -> int:
     for sc, name in zip(scenarios, names):
         columns = read_sensors(out / name / "sensors.csv")
         sensor = sc.sensors[0][0]
-        series.append((f"{name} ({sc.element}, {results[len(series)].summary['elements']} elements)",
-                       columns["t"], columns[f"{sensor}_uy"]))
+        series.append(
+            (
+                f"{name} ({sc.element}, {results[len(series)].summary['elements']} elements)",
+                columns["t"],
+                columns[f"{sensor}_uy"],
+            )
+        )
     t = series[0][1]
     other = np.interp(t, series[1][1], series[1][2])
-    lines = [f"t,{names[0]}_uy,{names[1]}_uy"] + [f"{a!r},{b!r},{c!r}" for a, b, c in zip(t, series[0][2], other)]
+    lines = [f"t,{names[0]}_uy,{names[1]}_uy"] + [
+        f"{a!r},{b!r},{c!r}" for a, b, c in zip(t, series[0][2], other)
+    ]
     (out / "compare.csv").write_text("\n".join(lines) + "\n")
     plot_compare(series, out / "compare.png", title="tip displacement: " + " vs ".join(names))
     info = {
-        name: {k: r.summary.get(k) for k in ("element", "elements", "steps", "newton_iterations", "wall_time_s")}
+        name: {
+            k: r.summary.get(k) for k in ("element", "elements", "steps", "newton_iterations", "wall_time_s")
+        }
         for name, r in zip(names, results)
     }
     info["max_abs_difference_m"] = float(np.abs(series[0][2] - other).max())
     write_json(out / "compare.json", info)
     for name in names:
-        print(f"{name}: {info[name]['wall_time_s']:.3f} s wall, {info[name]['steps']} steps,"
-              f" {info[name]['newton_iterations']} Newton iterations")
+        print(
+            f"{name}: {info[name]['wall_time_s']:.3f} s wall, {info[name]['steps']} steps,"
+            f" {info[name]['newton_iterations']} Newton iterations"
+        )
     print(f"max |difference| of the tip displacement: {info['max_abs_difference_m']:.3g} m")
     return 0

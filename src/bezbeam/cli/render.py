@@ -32,21 +32,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "render", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("pvd", metavar="PVD", help="ParaView collection of the beam body (OUT/beam.pvd)")
-    p.add_argument("-o", "--output", metavar="DIR", default=None,
-                   help="output folder (default: the folder of PVD)")
+    p.add_argument(
+        "-o", "--output", metavar="DIR", default=None, help="output folder (default: the folder of PVD)"
+    )
     video = p.add_mutually_exclusive_group()
-    video.add_argument("--mp4", action="store_const", const="mp4", dest="video",
-                       help="write animation.mp4 (the default)")
-    video.add_argument("--gif", action="store_const", const="gif", dest="video",
-                       help="write animation.gif instead of the MP4")
-    p.add_argument("--size", default="800x608", metavar="WxH",
-                   help="frame size in pixels (default: 800x608; multiples of 16 for MP4)")
-    p.add_argument("--field", default="displacement", metavar="NAME",
-                   help="point field that colours the beam (default: displacement; vectors by"
-                        " magnitude); e.g. velocity, axial_strain, shear_strain, curvature,"
-                        " or E11, E22, E12, von_mises for the continuum model")
-    p.add_argument("--control", action="store_true",
-                   help="draw the control polygon on top (from control.pvd beside PVD)")
+    video.add_argument(
+        "--mp4", action="store_const", const="mp4", dest="video", help="write animation.mp4 (the default)"
+    )
+    video.add_argument(
+        "--gif",
+        action="store_const",
+        const="gif",
+        dest="video",
+        help="write animation.gif instead of the MP4",
+    )
+    p.add_argument(
+        "--size",
+        default="800x608",
+        metavar="WxH",
+        help="frame size in pixels (default: 800x608; multiples of 16 for MP4)",
+    )
+    p.add_argument(
+        "--field",
+        default="displacement",
+        metavar="NAME",
+        help="point field that colours the beam (default: displacement; vectors by"
+        " magnitude); e.g. velocity, axial_strain, shear_strain, curvature,"
+        " or E11, E22, E12, von_mises for the continuum model",
+    )
+    p.add_argument(
+        "--control", action="store_true", help="draw the control polygon on top (from control.pvd beside PVD)"
+    )
     p.add_argument("--fps", type=float, default=25.0, help="frames per second (default: 25)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=run, video=None)
@@ -64,6 +80,15 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("", "--fps", f"must be positive, got {args.fps:g}")
     pvd = Path(args.pvd)
     control = pvd.with_name("control.pvd") if args.control else None
-    render_series(pvd, args.output, size=size, field=args.field, mp4=video == "mp4",
-                  gif=video == "gif", control=control, progress=not args.quiet, fps=args.fps)
+    render_series(
+        pvd,
+        args.output,
+        size=size,
+        field=args.field,
+        mp4=video == "mp4",
+        gif=video == "gif",
+        control=control,
+        progress=not args.quiet,
+        fps=args.fps,
+    )
     return 0

@@ -31,21 +31,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "run", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml)")
-    p.add_argument("-o", "--output", metavar="OUT", default=None,
-                   help="output folder (default: results/<scenario name>)")
+    p.add_argument(
+        "-o", "--output", metavar="OUT", default=None, help="output folder (default: results/<scenario name>)"
+    )
     p.add_argument("--element", choices=("bezier", "ancf"), help="override mesh.element")
     p.add_argument("--elements", type=int, metavar="N", help="override mesh.elements")
     p.add_argument("--dt", type=float, help="override analysis.dt")
     p.add_argument("--t-end", type=float, dest="t_end", help="override analysis.t_end")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
-    p.add_argument("--render", action="store_true",
-                   help="render frames/*.png and animation.mp4 after the run (as [output] render = true)")
-    p.add_argument("--no-vtk", action="store_true", dest="no_vtk",
-                   help="write no VTK series (beam.pvd, control.pvd)")
-    p.add_argument("--samples", type=int, metavar="N", default=8,
-                   help="stations per element in the VTK beam body (default: 8)")
-    p.add_argument("--xdmf", action="store_true",
-                   help="also write beam.xdmf / control.xdmf with HDF5 data (.h5)")
+    p.add_argument(
+        "--render",
+        action="store_true",
+        help="render frames/*.png and animation.mp4 after the run (as [output] render = true)",
+    )
+    p.add_argument(
+        "--no-vtk", action="store_true", dest="no_vtk", help="write no VTK series (beam.pvd, control.pvd)"
+    )
+    p.add_argument(
+        "--samples",
+        type=int,
+        metavar="N",
+        default=8,
+        help="stations per element in the VTK beam body (default: 8)",
+    )
+    p.add_argument(
+        "--xdmf", action="store_true", help="also write beam.xdmf / control.xdmf with HDF5 data (.h5)"
+    )
     p.set_defaults(func=run)
 
 
@@ -63,9 +74,20 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("", "--samples", f"must be at least 1, got {args.samples}")
     if args.render and args.no_vtk:
         raise InputError("", "--render", "rendering needs the VTK series; drop --no-vtk")
-    scenario = scenario.with_overrides(element=args.element, elements=args.elements, dt=args.dt,
-                                       t_end=args.t_end, vtk=False if args.no_vtk else None)
+    scenario = scenario.with_overrides(
+        element=args.element,
+        elements=args.elements,
+        dt=args.dt,
+        t_end=args.t_end,
+        vtk=False if args.no_vtk else None,
+    )
     out = Path(args.output) if args.output else Path("results") / Path(args.scenario).stem
-    result = execute(scenario, out, quiet=args.quiet, render=True if args.render else None,
-                     samples=args.samples, xdmf=args.xdmf)
+    result = execute(
+        scenario,
+        out,
+        quiet=args.quiet,
+        render=True if args.render else None,
+        samples=args.samples,
+        xdmf=args.xdmf,
+    )
     return result.exit_status

@@ -24,8 +24,9 @@ def _save(fig, path: str | os.PathLike[str]) -> None:
     os.replace(temporary, path)
 
 
-def plot_sensors(columns: dict[str, np.ndarray], path: str | os.PathLike[str], static: bool = False,
-                 title: str = "") -> None:
+def plot_sensors(
+    columns: dict[str, np.ndarray], path: str | os.PathLike[str], static: bool = False, title: str = ""
+) -> None:
     """Displacements of every sensor against time (or load factor): ``OUT/sensors.png``."""
     plt = _pyplot()
     names = [c[:-3] for c in columns if c.endswith("_ux")]
@@ -54,8 +55,12 @@ def plot_sensors(columns: dict[str, np.ndarray], path: str | os.PathLike[str], s
     plt.close(fig)
 
 
-def plot_compare(series: list[tuple[str, np.ndarray, np.ndarray]], path: str | os.PathLike[str],
-                 ylabel: str = "tip vertical displacement [m]", title: str = "") -> None:
+def plot_compare(
+    series: list[tuple[str, np.ndarray, np.ndarray]],
+    path: str | os.PathLike[str],
+    ylabel: str = "tip vertical displacement [m]",
+    title: str = "",
+) -> None:
     """Several ``(label, t, y)`` curves on one axis, e.g. the paper's Figure 2."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))

@@ -70,8 +70,14 @@ def gl_probe() -> str:
     """
     _gl_environment()
     try:
-        child = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True,
-                               timeout=120, env=dict(os.environ), check=False)
+        child = subprocess.run(
+            [sys.executable, "-c", _PROBE],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env=dict(os.environ),
+            check=False,
+        )
     except (OSError, subprocess.TimeoutExpired) as exc:
         return f"the OpenGL probe did not run ({exc})"
     if child.returncode == 0:
@@ -90,8 +96,10 @@ def require_gl() -> None:
     reason = gl_probe()
     if reason:
         window = os.environ.get("VTK_DEFAULT_OPENGL_WINDOW", "")
-        raise RenderError(f"cannot render off-screen: no OpenGL context ({window}): {reason};"
-                          " install Mesa's EGL (e.g. libegl1 libgl1-mesa-dri) or run without rendering")
+        raise RenderError(
+            f"cannot render off-screen: no OpenGL context ({window}): {reason};"
+            " install Mesa's EGL (e.g. libegl1 libgl1-mesa-dri) or run without rendering"
+        )
 
 
 def check_size(size: tuple[int, int], mp4: bool, where: str = "size") -> tuple[int, int]:
@@ -104,8 +112,9 @@ def check_size(size: tuple[int, int], mp4: bool, where: str = "size") -> tuple[i
         raise InputError("", where, f"{width}x{height}: width and height must lie in 16..8192 pixels")
     if mp4 and (width % 16 or height % 16):
         fit = f"{16 * round(width / 16)}x{16 * round(height / 16)}"
-        raise InputError("", where, f"{width}x{height}: MP4 needs width and height that are multiples of 16"
-                         f" (e.g. {fit})")
+        raise InputError(
+            "", where, f"{width}x{height}: MP4 needs width and height that are multiples of 16 (e.g. {fit})"
+        )
     return width, height
 
 
@@ -272,8 +281,9 @@ def render_series(
     if control_path is not None:
         control_entries = _series(control_path, "control collection")
         if len(control_entries) != len(entries):
-            raise InputError(str(control_path), "", f"{len(control_entries)} datasets, but {pvd} has"
-                             f" {len(entries)}")
+            raise InputError(
+                str(control_path), "", f"{len(control_entries)} datasets, but {pvd} has {len(entries)}"
+            )
     label = label or _default_label(pvd)
     _gl_environment()
     import pyvista as pv
@@ -318,9 +328,19 @@ def render_series(
         title = f"{field} magnitude" if np.ndim(meshes[0].point_data[field]) == 2 else field
         if field in UNITS:
             title += f" [{UNITS[field]}]"
-        bar = {"title": title, "vertical": False, "position_x": 0.25, "position_y": 0.02,
-               "width": 0.5, "height": 0.1, "color": "black", "fmt": "%.3g",
-               "title_font_size": 14, "label_font_size": 12, "n_labels": 5}
+        bar = {
+            "title": title,
+            "vertical": False,
+            "position_x": 0.25,
+            "position_y": 0.02,
+            "width": 0.5,
+            "height": 0.1,
+            "color": "black",
+            "fmt": "%.3g",
+            "title_font_size": 14,
+            "label_font_size": 12,
+            "n_labels": 5,
+        }
         common: dict[str, Any] = {"scalars": "_colour", "clim": (low, high), "cmap": "viridis"}
         plotter.add_mesh(body, show_scalar_bar=True, scalar_bar_args=bar, **common)
         plotter.scalar_bar.SetTextPositionToPrecedeScalarBar()  # labels below the bar, title above
@@ -330,22 +350,38 @@ def render_series(
         if polygons:
             polygon = polygons[0].copy()
             plotter.add_mesh(polygon, color="dimgray", style="wireframe", line_width=1)
-            plotter.add_mesh(polygon, color="crimson", style="points", point_size=4,
-                             render_points_as_spheres=True)
-        text = plotter.add_text(label.format(times[0]), position=(12, size[1] - 36), font_size=14,
-                                color="black")
+            plotter.add_mesh(
+                polygon, color="crimson", style="points", point_size=4, render_points_as_spheres=True
+            )
+        text = plotter.add_text(
+            label.format(times[0]), position=(12, size[1] - 36), font_size=14, color="black"
+        )
         _frame_camera(plotter, bounds, size)
         # off-screen, show() only makes the first render (pyvista skips render() before it)
         plotter.show(auto_close=False)
         if mp4:
             mp4_path, temporary = out / "animation.mp4", out / ".animation.tmp.mp4"
-            writers.append((imageio.get_writer(temporary, format="FFMPEG", fps=fps, codec="libx264",
-                                               quality=8, pixelformat="yuv420p", macro_block_size=16,
-                                               ffmpeg_log_level="error"), temporary, mp4_path))
+            writers.append(
+                (
+                    imageio.get_writer(
+                        temporary,
+                        format="FFMPEG",
+                        fps=fps,
+                        codec="libx264",
+                        quality=8,
+                        pixelformat="yuv420p",
+                        macro_block_size=16,
+                        ffmpeg_log_level="error",
+                    ),
+                    temporary,
+                    mp4_path,
+                )
+            )
         if gif:
             gif_path, temporary = out / "animation.gif", out / ".animation.tmp.gif"
-            writers.append((imageio.get_writer(temporary, mode="I", duration=1000.0 / fps, loop=0),
-                            temporary, gif_path))
+            writers.append(
+                (imageio.get_writer(temporary, mode="I", duration=1000.0 / fps, loop=0), temporary, gif_path)
+            )
         for i, (t, mesh) in enumerate(zip(times, meshes)):
             body.points = mesh.points
             body.point_data["_colour"] = scalars[i]
@@ -374,5 +410,12 @@ def render_series(
                 temporary.unlink(missing_ok=True)
         plotter.close()
     per_frame = (clock.perf_counter() - started) / len(times)
-    return Rendering(frames=written, times=times, mp4=mp4_path, gif=gif_path, field=field,
-                     clim=(low, high), seconds_per_frame=per_frame)
+    return Rendering(
+        frames=written,
+        times=times,
+        mp4=mp4_path,
+        gif=gif_path,
+        field=field,
+        clim=(low, high),
+        seconds_per_frame=per_frame,
+    )

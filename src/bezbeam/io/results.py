@@ -29,7 +29,9 @@ class SensorLog:
         self._stream.flush()
         self.rows = 0
 
-    def write(self, t: float, positions: np.ndarray, reference: np.ndarray, extra: dict[str, float] | None = None) -> None:
+    def write(
+        self, t: float, positions: np.ndarray, reference: np.ndarray, extra: dict[str, float] | None = None
+    ) -> None:
         """One row: time (or load factor), current positions and displacements of the sensors."""
         values = [repr(float(t))]
         for p, p0 in zip(positions, reference):

@@ -35,8 +35,15 @@ def _prepare(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
 
 
-def execute(scenario: Scenario, out: str | Path, quiet: bool = True, *, render: bool | None = None,
-            samples: int = 8, xdmf: bool = False) -> Result:
+def execute(
+    scenario: Scenario,
+    out: str | Path,
+    quiet: bool = True,
+    *,
+    render: bool | None = None,
+    samples: int = 8,
+    xdmf: bool = False,
+) -> Result:
     """Build the problem, solve, and write ``sensors.csv`` / ``modes.csv`` and ``summary.json``.
 
     Static and dynamic runs also write the VTK series ``beam.pvd`` / ``control.pvd``
@@ -53,7 +60,9 @@ def execute(scenario: Scenario, out: str | Path, quiet: bool = True, *, render: 
     render = scenario.render if render is None else render
     render = render and scenario.analysis != "modes"
     if render and not scenario.vtk:
-        raise InputError(str(scenario.path), "output.render", "rendering needs the VTK series (output.vtk = true)")
+        raise InputError(
+            str(scenario.path), "output.render", "rendering needs the VTK series (output.vtk = true)"
+        )
     if samples < 1:
         raise InputError(str(scenario.path), "samples", f"must be at least 1, got {samples}")
     if render:
@@ -94,8 +103,12 @@ def execute(scenario: Scenario, out: str | Path, quiet: bool = True, *, render: 
         from .plots import plot_sensors
         from .results import read_sensors
 
-        plot_sensors(read_sensors(out / "sensors.csv"), out / "sensors.png",
-                     static=scenario.analysis == "static", title=scenario.title)
+        plot_sensors(
+            read_sensors(out / "sensors.csv"),
+            out / "sensors.png",
+            static=scenario.analysis == "static",
+            title=scenario.title,
+        )
     if status != "ok":
         print(f"bezbeam: {status}: {message}", file=sys.stderr)
     if render and status != "interrupted" and (out / "beam.pvd").exists():
@@ -117,13 +130,17 @@ def _vtk_output(scenario: Scenario, problem, out: Path, output: dict | None):
     return RunOutput(problem, out, every=scenario.every, samples=output["samples"], xdmf=output["xdmf"])
 
 
-def _static(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool, output: dict | None = None) -> None:
+def _static(
+    scenario: Scenario, problem, out: Path, summary: dict, quiet: bool, output: dict | None = None
+) -> None:
     from ..solver.static import solve_static
 
     sensors = problem.sensors
     reference = problem.positions(problem.q0, sensors)
-    with SensorLog(out / "sensors.csv", [s.name for s in sensors]) as log, \
-            _vtk_output(scenario, problem, out, output) as vtk:
+    with (
+        SensorLog(out / "sensors.csv", [s.name for s in sensors]) as log,
+        _vtk_output(scenario, problem, out, output) as vtk,
+    ):
         log.write(0.0, reference, reference)
         q = problem.q0
         if vtk:
@@ -137,8 +154,11 @@ def _static(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool, 
                 summary["steps"] += 1
                 summary["newton_iterations"] += state.iterations
                 if not quiet:
-                    print(f"load {state.factor:6.3f}: {state.iterations} Newton iterations,"
-                          f" residual {state.residual:.2e}", file=sys.stderr)
+                    print(
+                        f"load {state.factor:6.3f}: {state.iterations} Newton iterations,"
+                        f" residual {state.residual:.2e}",
+                        file=sys.stderr,
+                    )
         finally:
             summary["energies"] = problem.energies(q)
 
@@ -163,15 +183,21 @@ class Progress:
         frac = min(done / self.total, 1.0) if self.total > 0 else 1.0
         bar = "#" * int(30 * frac)
         eta = now * (1 - frac) / frac if frac > 0 else float("inf")
-        print(f"\r[{bar:<30}] {100 * frac:5.1f}%  {now:6.1f} s  eta {eta:6.1f} s  {note}",
-              end="", file=sys.stderr, flush=True)
+        print(
+            f"\r[{bar:<30}] {100 * frac:5.1f}%  {now:6.1f} s  eta {eta:6.1f} s  {note}",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def close(self) -> None:
         if self.shown:
             print(file=sys.stderr)
 
 
-def _dynamic(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool, output: dict | None = None) -> None:
+def _dynamic(
+    scenario: Scenario, problem, out: Path, summary: dict, quiet: bool, output: dict | None = None
+) -> None:
     from ..solver.dynamics import generalized_alpha, solve_ivp_states
 
     if scenario.integrator == "generalized-alpha":
@@ -186,8 +212,10 @@ def _dynamic(scenario: Scenario, problem, out: Path, summary: dict, quiet: bool,
     energies = problem.energies(problem.q0)
     initial_energy = None
     try:
-        with SensorLog(out / "sensors.csv", [s.name for s in sensors], extra) as log, \
-                _vtk_output(scenario, problem, out, output) as vtk:
+        with (
+            SensorLog(out / "sensors.csv", [s.name for s in sensors], extra) as log,
+            _vtk_output(scenario, problem, out, output) as vtk,
+        ):
             for state in states:
                 if scenario.energies or state.step % scenario.every == 0:
                     energies = problem.energies(state.q, state.v)

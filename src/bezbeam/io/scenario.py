@@ -62,8 +62,15 @@ class _Table:
             return default
         return self.data[key]
 
-    def number(self, key: str, default: Any = _REQUIRED, *, positive: bool = False,
-               low: float | None = None, high: float | None = None) -> float:
+    def number(
+        self,
+        key: str,
+        default: Any = _REQUIRED,
+        *,
+        positive: bool = False,
+        low: float | None = None,
+        high: float | None = None,
+    ) -> float:
         value = self.raw(key, default)
         if value is default and default is not _REQUIRED:
             return value
@@ -139,8 +146,19 @@ def _schema_name(where: str) -> str:
 
 
 _KNOWN: dict[str, tuple[str, ...]] = {
-    "": ("title", "geometry", "section", "material", "mesh", "model", "support", "load",
-         "analysis", "output", "joint"),
+    "": (
+        "title",
+        "geometry",
+        "section",
+        "material",
+        "mesh",
+        "model",
+        "support",
+        "load",
+        "analysis",
+        "output",
+        "joint",
+    ),
     "geometry": ("line", "bezier", "file", "select", "scale", "tolerance", "curve"),
     "geometry.line": ("start", "end"),
     "geometry.curve": ("name", "bezier"),
@@ -163,8 +181,14 @@ def _did_you_mean(word: str, options: tuple[str, ...]) -> str:
 
 
 def _type(value: Any) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "a list", dict: "a table"}.get(type(value), type(value).__name__)
+    return {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a number",
+        str: "a string",
+        list: "a list",
+        dict: "a table",
+    }.get(type(value), type(value).__name__)
 
 
 def _number(t: _Table, key: str, value: Any) -> float:
@@ -248,6 +272,10 @@ class Scenario:
         for key in ("dt", "t_end"):
             if not getattr(out, key) > 0:
                 raise InputError(file, f"analysis.{key}", f"must be positive, got {getattr(out, key):g}")
+        if out.analysis == "dynamic" and out.dt > out.t_end:
+            raise InputError(
+                file, "analysis.dt", f"time step {out.dt:g} is longer than t_end = {out.t_end:g}"
+            )
         if out.elements is not None and out.elements < 1:
             raise InputError(file, "mesh.elements", f"must be at least 1, got {out.elements}")
         return out
@@ -266,8 +294,9 @@ class Scenario:
         file = str(self.path)
         try:
             chain = as_chain(self.control_points)
-            reference = mesh_chain(chain, elements=self.elements, max_length=self.max_length,
-                                   continuity=self.continuity)
+            reference = mesh_chain(
+                chain, elements=self.elements, max_length=self.max_length, continuity=self.continuity
+            )
         except GeometryError as exc:
             raise InputError(file, "geometry", str(exc)) from None
         section = Section(self.height, self.width, self.shear_coefficient)
@@ -290,8 +319,9 @@ class Scenario:
             else:
                 loads.append(PointLoad(probe.nearest_node(ld.at), ld.force, ld.moment, time))
         try:
-            problem = Problem(reference, self.element, section, material, self.elastic, options,
-                              supports, loads)
+            problem = Problem(
+                reference, self.element, section, material, self.elastic, options, supports, loads
+            )
         except GeometryError as exc:
             raise InputError(file, "support", str(exc)) from None
         problem.sensors = [problem.sensor(name, at) for name, at in self.sensors]
@@ -307,8 +337,9 @@ def _time_function(scenario: Scenario, index: int, spec: dict):
     if kind == "ramp":
         return loads.Ramp(spec.get("duration", scenario.t_end if scenario.analysis == "dynamic" else 1.0))
     if kind == "sine":
-        return loads.Sine(spec["frequency"], spec.get("amplitude", 1.0), spec.get("phase", 0.0),
-                          spec.get("offset", 0.0))
+        return loads.Sine(
+            spec["frequency"], spec.get("amplitude", 1.0), spec.get("phase", 0.0), spec.get("offset", 0.0)
+        )
     return loads.Table(*_read_table(scenario, index, spec["file"]))
 
 
@@ -358,9 +389,17 @@ def _location(t: _Table, key: str, value: Any) -> Where:
 def _geometry(t: _Table) -> np.ndarray:
     given = [k for k in ("line", "bezier", "file", "curve") if t.has(k)]
     if len(given) != 1:
-        raise InputError(t.file, "geometry", "give exactly one of line, bezier, file or [[geometry.curve]]"
-                         + (f" (found {', '.join(given)})" if given else ""))
+        raise InputError(
+            t.file,
+            "geometry",
+            "give exactly one of line, bezier, file or [[geometry.curve]]"
+            + (f" (found {', '.join(given)})" if given else ""),
+        )
     kind = given[0]
+    for key in ("select", "tolerance"):
+        if t.has(key):
+            t.raw(key)
+            raise t.error(key, "applies to CAD files, which this version does not read yet")
     if kind == "line":
         line = t.table("line")
         start, end = line.vector("start"), line.vector("end")
@@ -374,16 +413,21 @@ def _geometry(t: _Table) -> np.ndarray:
     elif kind == "curve":
         curves = t.tables("curve")
         if len(curves) != 1:
-            raise t.error("curve", f"{len(curves)} curves: several beams in one scenario need curve"
-                          " networks, which this version does not solve yet")
+            raise t.error(
+                "curve",
+                f"{len(curves)} curves: several beams in one scenario need curve"
+                " networks, which this version does not solve yet",
+            )
         curves[0].string("name", "curve")
         points = curves[0].points("bezier")
         curves[0].finish()
         kind = "curve[0].bezier"
     else:
         t.raw("file")
-        raise t.error("file", "reading CAD files is not available in this version; give the"
-                      " control points as bezier = [...]")
+        raise t.error(
+            "file",
+            "reading CAD files is not available in this version; give the control points as bezier = [...]",
+        )
     if len(points) < 4 or (len(points) - 1) % 3:
         raise t.error(kind, f"a chain of cubic segments needs 3n+1 control points, got {len(points)}")
     scale = t.number("scale", 1.0, positive=True)
@@ -419,6 +463,9 @@ def _load(t: _Table) -> LoadSpec:
     if t.has("time"):
         time = _time_spec(t.table("time"))
     if kind == "gravity":
+        for key in ("at", "force", "moment"):
+            if t.has(key):
+                raise t.error(key, "a gravity load acts everywhere: it takes only g (and a time function)")
         spec = LoadSpec("gravity", g=t.vector("g", (0.0, -9.81)), time=time)
     else:
         force = t.vector("force", (0.0, 0.0))
@@ -436,8 +483,12 @@ def parse_scenario(file: str, data: dict) -> Scenario:
     title = top.string("title", "")
     points = _geometry(top.table("geometry"))
     for joint in top.tables("joint"):
-        raise InputError(file, joint.where, "joints need curve networks, which this version does not solve yet")
+        raise InputError(
+            file, joint.where, "joints need curve networks, which this version does not solve yet"
+        )
     sec = top.table("section")
+    if (sec.has("height") or sec.has("width")) and (sec.has("area") or sec.has("inertia")):
+        raise InputError(file, "section", "give either height and width, or area and inertia")
     if sec.has("height") or sec.has("width"):
         height, width = sec.number("height", positive=True), sec.number("width", positive=True)
     else:
@@ -503,12 +554,37 @@ def parse_scenario(file: str, data: dict) -> Scenario:
     if not supports and analysis == "static":
         raise InputError(file, "support", "a static analysis needs at least one [[support]]")
     return Scenario(
-        path=Path(file), title=title, control_points=points, height=height, width=width,
-        shear_coefficient=shear, E=E, nu=nu, rho=rho, element=element, elements=elements,
-        max_length=max_length, continuity=continuity, elastic=elastic, poisson_split=poisson_split,
-        curvature=curvature, penalty=penalty, supports=tuple(supports), loads=loads,
-        analysis=analysis, t_end=t_end, dt=dt, integrator=integrator, rho_inf=rho_inf, steps=steps,
-        count=count, sensors=tuple(sensors), every=every, vtk=vtk, render=render, energies=energies,
+        path=Path(file),
+        title=title,
+        control_points=points,
+        height=height,
+        width=width,
+        shear_coefficient=shear,
+        E=E,
+        nu=nu,
+        rho=rho,
+        element=element,
+        elements=elements,
+        max_length=max_length,
+        continuity=continuity,
+        elastic=elastic,
+        poisson_split=poisson_split,
+        curvature=curvature,
+        penalty=penalty,
+        supports=tuple(supports),
+        loads=loads,
+        analysis=analysis,
+        t_end=t_end,
+        dt=dt,
+        integrator=integrator,
+        rho_inf=rho_inf,
+        steps=steps,
+        count=count,
+        sensors=tuple(sensors),
+        every=every,
+        vtk=vtk,
+        render=render,
+        energies=energies,
     )
 
 

@@ -35,9 +35,11 @@ def _xyz(a: np.ndarray) -> np.ndarray:
 
 def pvd_document(entries: list[tuple[float, str]]) -> bytes:
     """ParaView collection XML listing ``(time, relative file)`` entries."""
-    lines = ['<?xml version="1.0"?>',
-             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
-             "  <Collection>"]
+    lines = [
+        '<?xml version="1.0"?>',
+        '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+        "  <Collection>",
+    ]
     for t, file in entries:
         # repr: the shortest string that reads back as the same float
         lines.append(f'    <DataSet timestep="{float(t)!r}" group="" part="0" file="{file}"/>')
@@ -57,7 +59,7 @@ def read_pvd(path: str | os.PathLike[str]) -> list[tuple[float, Path]]:
         raise ValueError(f"not XML: {exc}") from None
     collection = root.find("Collection")
     if root.tag != "VTKFile" or root.get("type") != "Collection" or collection is None:
-        raise ValueError("not a ParaView collection (VTKFile type=\"Collection\")")
+        raise ValueError('not a ParaView collection (VTKFile type="Collection")')
     out = []
     for i, ds in enumerate(collection.findall("DataSet")):
         try:
@@ -102,8 +104,14 @@ class SeriesWriter:
         for old in self.folder.glob(f"{self.name}_*.vtu"):
             old.unlink()
 
-    def write(self, step: int, t: float, points: np.ndarray, cells: Cells,
-              point_data: dict[str, np.ndarray] | None = None) -> Path:
+    def write(
+        self,
+        step: int,
+        t: float,
+        points: np.ndarray,
+        cells: Cells,
+        point_data: dict[str, np.ndarray] | None = None,
+    ) -> Path:
         """Write step ``step`` at time ``t`` and rewrite the collection; returns the ``.vtu``."""
         import meshio
 
@@ -187,8 +195,15 @@ class RunOutput:
         Also write ``beam.xdmf`` / ``control.xdmf`` (+ ``.h5``).
     """
 
-    def __init__(self, problem, out_dir: str | os.PathLike[str], every: int = 10, samples: int = 8,
-                 xdmf: bool = False, compression: str | None = "zlib") -> None:
+    def __init__(
+        self,
+        problem,
+        out_dir: str | os.PathLike[str],
+        every: int = 10,
+        samples: int = 8,
+        xdmf: bool = False,
+        compression: str | None = "zlib",
+    ) -> None:
         from ..solver.fields import control_polygon, sample_body
 
         if every < 1:
@@ -204,8 +219,10 @@ class RunOutput:
         if xdmf:
             body = sample_body(problem, problem.q0, None, samples)
             nets, lines = control_polygon(problem, problem.q0)
-            self._xdmf = [XdmfSeriesWriter(out_dir, "beam", body.points, [("quad", body.quads)]),
-                          XdmfSeriesWriter(out_dir, "control", nets, [("line", lines)])]
+            self._xdmf = [
+                XdmfSeriesWriter(out_dir, "beam", body.points, [("quad", body.quads)]),
+                XdmfSeriesWriter(out_dir, "control", nets, [("line", lines)]),
+            ]
 
     def offer(self, step: int, t: float, q: np.ndarray, v: np.ndarray | None = None) -> bool:
         """Write the state if it is due (first, or ``step % every == 0``); remember it as

@@ -72,15 +72,14 @@ def sub_segment(segment: np.ndarray, t0: float, t1: float) -> np.ndarray:
     p = np.asarray(segment, dtype=float)
     if not 0.0 <= t0 < t1 <= 1.0:
         raise GeometryError(f"bad sub-segment range [{t0}, {t1}]")
+
     # Blossom of the cubic at (u, v, w) gives every control point of the piece.
     def blossom(u: float, v: float, w: float) -> np.ndarray:
         a = (1 - u) * p[:-1] + u * p[1:]
         b = (1 - v) * a[:-1] + v * a[1:]
         return (1 - w) * b[0] + w * b[1]
 
-    return np.array(
-        [blossom(t0, t0, t0), blossom(t0, t0, t1), blossom(t0, t1, t1), blossom(t1, t1, t1)]
-    )
+    return np.array([blossom(t0, t0, t0), blossom(t0, t0, t1), blossom(t0, t1, t1), blossom(t1, t1, t1)])
 
 
 def arc_length(segment: np.ndarray, t0: float = 0.0, t1: float = 1.0, rtol: float = 1e-13) -> float:

@@ -61,9 +61,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def reference_mesh(
-    pieces: np.ndarray, continuity: str = "C1", angle_tol: float = 1e-6
-) -> ReferenceMesh:
+def reference_mesh(pieces: np.ndarray, continuity: str = "C1", angle_tol: float = 1e-6) -> ReferenceMesh:
     """Reference nets of a chain of cubic pieces (each piece one element, end to start).
 
     Parameters
@@ -122,9 +120,7 @@ def reference_mesh(
     nets[:, 4] = pieces[:, 3] + lengths[:, None] * directors[1:]
     if continuity == "C1":
         # Average the two sides' nodal values (equal to round-off for a smooth curve).
-        e = np.einsum(
-            "eij,ejc->eic", np.stack([element_map_inverse_scalar(li) for li in lengths]), nets
-        )
+        e = np.einsum("eij,ejc->eic", np.stack([element_map_inverse_scalar(li) for li in lengths]), nets)
         nodes = np.concatenate([e[:1, :3], 0.5 * (e[1:, :3] + e[:-1, 3:]), e[-1:, 3:]])
         nets = (ancf_to_nets(lengths) @ nodes.reshape(-1)).reshape(n, 6, 2)
         pieces = nets[:, [1, 2, 3, 5]]

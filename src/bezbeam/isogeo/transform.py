@@ -114,9 +114,7 @@ def ancf_gather(n_elements: int) -> sp.csr_matrix:
     rows = np.arange(12 * n_elements)
     e, local = np.divmod(rows, 12)
     cols = 6 * e + local
-    return sp.csr_matrix(
-        (np.ones(rows.size), (rows, cols)), shape=(12 * n_elements, ancf_dofs(n_elements))
-    )
+    return sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(12 * n_elements, ancf_dofs(n_elements)))
 
 
 def ancf_to_nets(lengths: np.ndarray) -> sp.csr_matrix:

@@ -49,10 +49,10 @@ class Assembler:
         unique, inverse = np.unique(keys, return_inverse=True)
         self._indices = (unique % self.ndof).astype(np.int32)
         row_of = unique // self.ndof
-        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(row_of, minlength=self.ndof))]).astype(np.int32)
-        self._map = sp.csr_matrix(
-            (W[keep], (inverse, K[keep])), shape=(unique.size, rows.size)
+        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(row_of, minlength=self.ndof))]).astype(
+            np.int32
         )
+        self._map = sp.csr_matrix((W[keep], (inverse, K[keep])), shape=(unique.size, rows.size))
 
     @property
     def nnz(self) -> int:
@@ -70,6 +70,4 @@ class Assembler:
     def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
         """Global sparse matrix ``E^T blockdiag(K_e) E`` from ``(n, 12, 12)`` blocks."""
         data = self._map @ np.asarray(blocks).reshape(-1)
-        return sp.csr_matrix(
-            (data, self._indices, self._indptr), shape=(self.ndof, self.ndof), copy=False
-        )
+        return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.ndof, self.ndof), copy=False)

@@ -54,12 +54,16 @@ class Elimination:
         return q[self.free]
 
 
-def support_constraints(mesh: BeamMesh, node: int, kind: str, q_ref: np.ndarray | None = None) -> list[LinearConstraint]:
+def support_constraints(
+    mesh: BeamMesh, node: int, kind: str, q_ref: np.ndarray | None = None
+) -> list[LinearConstraint]:
     """Constraints holding the ``kind`` support at ``node`` to the values in ``q_ref``."""
     if kind not in SUPPORTS:
         raise GeometryError(f"unknown support {kind!r}; use one of {tuple(SUPPORTS)}")
     q_ref = mesh.q0 if q_ref is None else q_ref
-    return [LinearConstraint((int(i),), (1.0,), float(q_ref[i])) for i in mesh.node_dofs(node, SUPPORTS[kind])]
+    return [
+        LinearConstraint((int(i),), (1.0,), float(q_ref[i])) for i in mesh.node_dofs(node, SUPPORTS[kind])
+    ]
 
 
 def eliminate(ndof: int, constraints: list[LinearConstraint], tol: float = 1e-12) -> Elimination:

@@ -75,7 +75,9 @@ class _Forces:
         self.Zt = self.Z.T.tocsr()
         self.to_nets = self.Z  # set by the integrator: free coordinates -> control nets
 
-    def __call__(self, u: np.ndarray, t: float, tangent: bool = True) -> tuple[np.ndarray, sp.csc_matrix | None]:
+    def __call__(
+        self, u: np.ndarray, t: float, tangent: bool = True
+    ) -> tuple[np.ndarray, sp.csc_matrix | None]:
         q = self.p.elimination.expand(u)
         _, Q, K = self.p.internal(q, tangent)
         f, Kf = self.p.loads.force(q, t, 1.0, tangent)
@@ -152,13 +154,11 @@ def generalized_alpha(
                 total_its += its
             if ok:
                 break
+            if halvings == max_halvings:
+                raise SolverError(f"Newton failed at t = {t:.6g} s even with the step cut to {h:.3g} s")
             halvings += 1
             pieces *= 2
             lu = None
-            if halvings > max_halvings:
-                raise SolverError(
-                    f"Newton failed at t = {t:.6g} s even with the step cut to {h_nominal / pieces:.3g} s"
-                )
         u, v, a, qdd, t, lu, lu_h = trial
         step += 1
         yield DynamicState(t, elim.expand(u), elim.Z @ v, elim.Z @ qdd, total_its, step, h_nominal)
@@ -254,8 +254,16 @@ def solve_ivp_states(
 
     times = np.arange(0.0, t_end + 0.5 * dt, dt)
     times[-1] = min(times[-1], t_end)
-    sol = solve_ivp(rhs, (0.0, t_end), np.concatenate([u0, np.zeros(n)]), method=method,
-                    t_eval=times, jac=jac, rtol=rtol, atol=atol)
+    sol = solve_ivp(
+        rhs,
+        (0.0, t_end),
+        np.concatenate([u0, np.zeros(n)]),
+        method=method,
+        t_eval=times,
+        jac=jac,
+        rtol=rtol,
+        atol=atol,
+    )
     if sol.status < 0:
         raise SolverError(f"solve_ivp ({method}) failed: {sol.message}")
     for k, t in enumerate(sol.t):

@@ -230,8 +230,15 @@ class StructuralModel:
         r0x = np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0)
         d0 = np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)
         ds = np.linalg.norm(r0x, axis=-1)
-        out = {"N": interpolation(s.Sx, s.Sy), "ds": ds, "dv": wg[None, :] * self.mesh.lengths[:, None] * ds,
-               "D": D, "gamma0": 0.0, "P2": 1.0 - 6.0 * xg + 6.0 * xg * xg, "P1": 2.0 * xg - 1.0}
+        out = {
+            "N": interpolation(s.Sx, s.Sy),
+            "ds": ds,
+            "dv": wg[None, :] * self.mesh.lengths[:, None] * ds,
+            "D": D,
+            "gamma0": 0.0,
+            "P2": 1.0 - 6.0 * xg + 6.0 * xg * xg,
+            "P1": 2.0 * xg - 1.0,
+        }
         out["gamma0"] = self._line_strain(r0x, d0, out)[0]
         return out
 
@@ -256,7 +263,9 @@ class StructuralModel:
         i4 = inv / rho2
         dd = d[..., :, None] * d[..., None, :]
         h_dd = (
-            -2 * (Bdx[..., :, None] * d[..., None, :] + d[..., :, None] * Bdx[..., None, :]) * i4[..., None, None]
+            -2
+            * (Bdx[..., :, None] * d[..., None, :] + d[..., :, None] * Bdx[..., None, :])
+            * i4[..., None, None]
             - (2 * u * i4)[..., None, None] * _I2
             + (8 * u * i4 / rho2)[..., None, None] * dd
         )
@@ -370,16 +379,26 @@ class StructuralModel:
             hess_k[:, :2, :2] = -ha / self.length0[:, None, None]
             hess_k[:, 2:, 2:] = hb / self.length0[:, None, None]
             bend = energy_terms(
-                self.N_nodes, kappa[:, None, None], grad_k[:, None, None], hess_k[:, None, None],
-                np.array([[self.EI]]), self.length0[:, None], tangent,
+                self.N_nodes,
+                kappa[:, None, None],
+                grad_k[:, None, None],
+                hess_k[:, None, None],
+                np.array([[self.EI]]),
+                self.length0[:, None],
+                tangent,
             )
         else:
             zb = np.einsum("eqkj,ej->eqk", self.N_bend, flat)
             kappa, gk, hk = self._gauss_curvature(zb[..., :2], zb[..., 2:])
             assert hk is not None
             bend = energy_terms(
-                self.N_bend, (kappa - self.kappa0)[..., None], gk[..., None, :], hk[..., None, :, :],
-                np.array([[self.EI]]), self.dv_bend, tangent,
+                self.N_bend,
+                (kappa - self.kappa0)[..., None],
+                gk[..., None, :],
+                hk[..., None, :, :],
+                np.array([[self.EI]]),
+                self.dv_bend,
+                tangent,
             )
         out = _add(out, bend)
         # Cross-section penalty at both nodes of every element: z = (dA, dB).
@@ -391,8 +410,13 @@ class StructuralModel:
         hess_p[:, 1, 2:, 2:] = _I2
         half = 0.5 * self.length0[:, None, None]
         pen = energy_terms(
-            self.N_nodes, eps[:, None], grad_p[:, None], hess_p[:, None],
-            self.k_penalty * np.eye(2), half[..., 0], tangent,
+            self.N_nodes,
+            eps[:, None],
+            grad_p[:, None],
+            hess_p[:, None],
+            self.k_penalty * np.eye(2),
+            half[..., 0],
+            tangent,
         )
         return _add(out, pen)
 
@@ -461,8 +485,10 @@ class ContinuumModel:
         """Green-Lagrange ``E11, E22, E12`` and the von Mises value of the plane-stress
         second Piola-Kirchhoff stress at points ``(xi, y)``, each ``(n, len(xi))``."""
         s = self.mesh.shapes(xi, y)
-        J0 = np.stack([np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0),
-                       np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)], axis=-1)
+        J0 = np.stack(
+            [np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0), np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)],
+            axis=-1,
+        )
         z = np.concatenate([np.einsum("eqi,eic->eqc", s.Sx, e), np.einsum("eqi,eic->eqc", s.Sy, e)], axis=-1)
         gamma = self._strain(z, np.linalg.inv(J0))[0]
         S = gamma @ self.plane.T

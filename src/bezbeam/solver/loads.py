@@ -94,7 +94,9 @@ class LoadSet:
 
     def __init__(self, mesh: BeamMesh, loads: list, gravity_unit: Callable[[np.ndarray], np.ndarray]) -> None:
         self.ndof = mesh.ndof
-        self.gravity = [(gravity_unit(np.asarray(ld.g, float)), ld.time) for ld in loads if isinstance(ld, Gravity)]
+        self.gravity = [
+            (gravity_unit(np.asarray(ld.g, float)), ld.time) for ld in loads if isinstance(ld, Gravity)
+        ]
         self.forces: list[tuple[np.ndarray, TimeFunction]] = []
         self.moments: list[tuple[sp.csr_matrix, float, TimeFunction]] = []
         for ld in loads:

@@ -81,7 +81,9 @@ class BeamMesh:
     def point_operator(self, element: int, xi: float, field: str = "S", y: float = 0.0) -> sp.csr_matrix:
         """Sparse ``(2, ndof)`` map from global DOFs to ``r`` (``field="S"``), ``r_x``
         (``"Sx"``) or ``r_y`` (``"Sy"``) at ``(xi, y)`` of ``element``."""
-        row = getattr(shapes(self.element, np.array([xi]), np.array([y]), self.lengths[element : element + 1]), field)[0, 0]
+        row = getattr(
+            shapes(self.element, np.array([xi]), np.array([y]), self.lengths[element : element + 1]), field
+        )[0, 0]
         local = sp.csr_matrix(np.kron(row, np.eye(2)))
         return (local @ self.E[12 * element : 12 * element + 12]).tocsr()
 
@@ -136,6 +138,4 @@ def build_mesh(reference: ReferenceMesh, element: str = "bezier") -> BeamMesh:
         E = bezier_gather(l, reference.continuity)
         q0 = bezier_pick(l, reference.continuity) @ reference.nets.reshape(-1)
         e0 = reference.nets.copy()
-    return BeamMesh(
-        element=element, continuity=reference.continuity, lengths=l.copy(), E=E, q0=q0, e0=e0
-    )
+    return BeamMesh(element=element, continuity=reference.continuity, lengths=l.copy(), E=E, q0=q0, e0=e0)

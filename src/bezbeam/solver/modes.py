@@ -31,7 +31,7 @@ def solve_modes(problem: Problem, count: int = 6, q: np.ndarray | None = None) -
     elim = problem.elimination
     q = problem.q0 if q is None else q
     u = elim.reduce(q)
-    _, K, _ = problem.static_residual(u, scale=0.0 if q is problem.q0 else 1.0)
+    _, K, _ = problem.static_residual(u, scale=0.0 if q is problem.q0 else 1.0, t=1.0)
     assert K is not None
     M = problem.M_free
     n = K.shape[0]

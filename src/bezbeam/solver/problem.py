@@ -155,5 +155,9 @@ class Problem:
         strain, _, _ = self.internal(q, tangent=False)
         kinetic = 0.0 if v is None else 0.5 * float(v @ (self.M @ v))
         gravity = -float(self.gravity_force @ (q - self.q0))
-        return {"kinetic": kinetic, "gravitational": gravity, "strain": float(strain),
-                "total": kinetic + gravity + float(strain)}
+        return {
+            "kinetic": kinetic,
+            "gravitational": gravity,
+            "strain": float(strain),
+            "total": kinetic + gravity + float(strain),
+        }

@@ -41,11 +41,27 @@ def ancf_shapes(xi: np.ndarray, y: np.ndarray, lengths: np.ndarray) -> Shapes:
     t, y, l = _grid(xi, y, lengths)
     one, zero = np.ones_like(t), np.zeros_like(t)
     S = np.stack(
-        [1 - 3 * t**2 + 2 * t**3, l * (t - 2 * t**2 + t**3), y * (1 - t),
-         3 * t**2 - 2 * t**3, l * (t**3 - t**2), y * t], axis=-1)
+        [
+            1 - 3 * t**2 + 2 * t**3,
+            l * (t - 2 * t**2 + t**3),
+            y * (1 - t),
+            3 * t**2 - 2 * t**3,
+            l * (t**3 - t**2),
+            y * t,
+        ],
+        axis=-1,
+    )
     Sx = np.stack(
-        [(6 * t**2 - 6 * t) / l, 1 - 4 * t + 3 * t**2, -y / l,
-         (6 * t - 6 * t**2) / l, 3 * t**2 - 2 * t, y / l], axis=-1)
+        [
+            (6 * t**2 - 6 * t) / l,
+            1 - 4 * t + 3 * t**2,
+            -y / l,
+            (6 * t - 6 * t**2) / l,
+            3 * t**2 - 2 * t,
+            y / l,
+        ],
+        axis=-1,
+    )
     Sy = np.stack([zero, zero, 1 - t, zero, zero, t], axis=-1)
     Sxy = np.stack([zero, zero, -one / l, zero, zero, one / l], axis=-1)
     return Shapes(S, Sx, Sy, Sxy)
@@ -57,10 +73,8 @@ def bezier_shapes(xi: np.ndarray, y: np.ndarray, lengths: np.ndarray) -> Shapes:
     s = y / l
     u = 1 - t
     one, zero = np.ones_like(t), np.zeros_like(t)
-    S = np.stack(
-        [s * u, u**3 - s * u, 3 * t * u**2, 3 * t**2 * u, s * t, t**3 - s * t], axis=-1)
-    St = np.stack(
-        [-s, -3 * u**2 + s, 3 * u**2 - 6 * t * u, 6 * t * u - 3 * t**2, s, 3 * t**2 - s], axis=-1)
+    S = np.stack([s * u, u**3 - s * u, 3 * t * u**2, 3 * t**2 * u, s * t, t**3 - s * t], axis=-1)
+    St = np.stack([-s, -3 * u**2 + s, 3 * u**2 - 6 * t * u, 6 * t * u - 3 * t**2, s, 3 * t**2 - s], axis=-1)
     Ss = np.stack([u, -u, zero, zero, t, -t], axis=-1)
     Sts = np.stack([-one, one, zero, zero, one, -one], axis=-1)
     return Shapes(S, St / l[..., None], Ss / l[..., None], Sts / (l * l)[..., None])

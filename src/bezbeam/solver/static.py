@@ -10,6 +10,10 @@ import scipy.sparse.linalg as spla
 
 from .problem import Problem, SolverError
 
+# Static loads are the full loads times the load factor; time functions are read at t = 1
+# (a ramp over the default duration is then complete).
+STATIC_TIME = 1.0
+
 
 @dataclass(frozen=True)
 class StaticState:
@@ -39,7 +43,7 @@ def newton(
     """
     size = float(problem.mesh.lengths.sum())
     u_start = u.copy()
-    r, K, f_norm = problem.static_residual(u, factor)
+    r, K, f_norm = problem.static_residual(u, factor, STATIC_TIME)
     norm = first = np.linalg.norm(r)
     scale = max(f_norm, 1e-30)
     for it in range(1, max_iter + 1):
@@ -52,7 +56,7 @@ def newton(
         if length > 0.1 * size:
             du *= 0.1 * size / length
         u = u + du
-        r, K, f_norm = problem.static_residual(u, factor)
+        r, K, f_norm = problem.static_residual(u, factor, STATIC_TIME)
         norm = np.linalg.norm(r)
         scale = max(scale, f_norm)
         small_step = np.linalg.norm(du) <= max(1e-10 * np.linalg.norm(u - u_start), 1e-13 * np.linalg.norm(u))
@@ -89,7 +93,9 @@ def solve_static(
         except SolverError as exc:
             increment *= 0.5
             if increment < min_increment:
-                raise SolverError(f"{exc}; gave up after cutting the load step to {increment:.2g}", done) from exc
+                raise SolverError(
+                    f"{exc}; gave up after cutting the load step to {increment:.2g}", done
+                ) from exc
             continue
         u, factor = u_new, target
         state = StaticState(factor, elim.expand(u), its, res)

@@ -40,11 +40,22 @@ def draw_net(source: Path, target: Path) -> None:
     for k, net in enumerate(nets):
         axis = evaluate(net[[1, 2, 3, 5]], t)
         ax.plot(axis[:, 0], axis[:, 1], "k-", lw=1.5, label="axis" if k == 0 else None)
-        ax.plot(*net[[1, 2, 3, 5]].T, "o--", color="tab:blue", ms=3, lw=0.8,
-                label="P1-P2-P3-P5" if k == 0 else None)
+        ax.plot(
+            *net[[1, 2, 3, 5]].T,
+            "o--",
+            color="tab:blue",
+            ms=3,
+            lw=0.8,
+            label="P1-P2-P3-P5" if k == 0 else None,
+        )
         for a, b in ((1, 0), (5, 4)):
-            ax.plot(*net[[a, b]].T, "-", color="tab:orange", lw=0.8,
-                    label="directors P1-P0, P5-P4" if k == 0 and a == 1 else None)
+            ax.plot(
+                *net[[a, b]].T,
+                "-",
+                color="tab:orange",
+                lw=0.8,
+                label="directors P1-P0, P5-P4" if k == 0 and a == 1 else None,
+            )
     ax.set_aspect("equal")
     ax.legend(fontsize=8, loc="lower center")
     ax.set_title(f"{source.name}: {len(nets)} Bézier elements, C1")

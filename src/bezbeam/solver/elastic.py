@@ -108,17 +108,26 @@ def energy_terms(
     ``hess (n, q, m, k, k)``, ``D (m, m)`` or per element ``(n, 1, m, m)``, ``dv (n, q)``.
     """
     D = np.broadcast_to(D, gamma.shape[:2] + D.shape[-2:])
-    stress = np.einsum("eqm,eqmp->eqp", gamma, D)
+    stress = (gamma[..., None, :] @ D)[..., 0, :]
     energy = 0.5 * float(np.sum(dv * np.sum(gamma * stress, axis=-1)))
-    dw_dz = np.einsum("eqm,eqmk->eqk", stress, grad)
-    force = np.einsum("eq,eqk,eqkj->ej", dv, dw_dz, N)
+    dw_dz = (stress[..., None, :] @ grad)[..., 0, :] * dv[..., None]  # (n, q, k)
+    n, q, k = dw_dz.shape
+    force = (dw_dz.reshape(n, 1, q * k) @ N.reshape(n, q * k, 12))[:, 0]
     if not tangent:
         return ElementForces(energy, force, None)
     assert hess is not None, "the tangent needs the strain Hessian"
-    kz = np.einsum("eqmk,eqmp,eqpl->eqkl", grad, D, grad) + np.einsum("eqm,eqmkl->eqkl", stress, hess)
-    kn = np.einsum("eq,eqkl,eqlj->eqkj", dv, kz, N)
-    stiffness = np.einsum("eqki,eqkj->eij", N, kn)
+    gt = np.swapaxes(grad, -1, -2)
+    m = stress.shape[-1]
+    geometric = (stress[..., None, :] @ hess.reshape(n, q, m, k * k))[..., 0, :].reshape(n, q, k, k)
+    kz = gt @ D @ grad + geometric
+    kn = (kz * dv[..., None, None]) @ N  # (n, q, k, 12)
+    stiffness = np.swapaxes(N.reshape(n, q * k, 12), 1, 2) @ kn.reshape(n, q * k, 12)
     return ElementForces(energy, force, stiffness)
+
+
+def _apply(N: np.ndarray, flat: np.ndarray) -> np.ndarray:
+    """``z = N e`` for every element and point: ``(n, q, k, 12) x (n, 12) -> (n, q, k)``."""
+    return (N @ flat[:, None, :, None])[..., 0]
 
 
 def _add(a: ElementForces, b: ElementForces) -> ElementForces:
@@ -213,6 +222,7 @@ class StructuralModel:
         self.N_nodes = interpolation(ends.Sy[:, :1], ends.Sy[:, 1:])  # z = (dA, dB), (n, 1, 4, 12)
         dn = np.einsum("eqi,eic->eqc", ends.Sy, e0)
         self.theta0 = director_angle_change(dn[:, 0], dn[:, 1])
+        self.arc_p0 = self.arc_strains(self.theta0)[0]
         self.dir2_0 = dot2(dn, dn)  # (n, 2)
         if curvature == "gauss":
             xb, wb = gauss(bending_points)
@@ -308,7 +318,7 @@ class StructuralModel:
         n, q = gamma.shape[:2]
         phi = director_angle_change(d_a, d_b)
         p, dp, ddp = self.arc_strains(phi)
-        p0 = self.arc_strains(self.theta0)[0]
+        p0 = self.arc_p0
         ga, ha = _angle_gradient(d_a)
         gb, hb = _angle_gradient(d_b)
         gphi = np.concatenate([-ga, gb], axis=-1)  # (n, 4)
@@ -319,7 +329,9 @@ class StructuralModel:
         grad8 = np.zeros((n, q, 2, 8))
         grad8[..., :4] = grad
         grad8[..., 4:] = -np.einsum("me,mq,ek->eqmk", dp, shape, gphi)
-        N8 = np.concatenate([N, np.broadcast_to(self.N_nodes, (n, q, 4, 12))], axis=2)
+        if "N8" not in ls:  # constant: line interpolation followed by the nodal directors
+            ls["N8"] = np.concatenate([N, np.broadcast_to(self.N_nodes, (n, q, 4, 12))], axis=2)
+        N8 = ls["N8"]
         if hess is None:
             return N8, gamma, grad8, None
         hess8 = np.zeros((n, q, 2, 8, 8))
@@ -359,10 +371,10 @@ class StructuralModel:
         """Energy, forces and tangents of all elements at element DOFs ``e`` ``(n, 6, 2)``."""
         flat = e.reshape(-1, 12)
         out = None
-        zn = np.einsum("eqkj,ej->eqk", self.N_nodes, flat)[:, 0]  # (n, 4): dA, dB
+        zn = _apply(self.N_nodes, flat)[:, 0]  # (n, 4): dA, dB
         d_a, d_b = zn[:, :2], zn[:, 2:]
         for i, ls in enumerate(self.line_sets):
-            z = np.einsum("eqkj,ej->eqk", ls["N"], flat)
+            z = _apply(ls["N"], flat)
             gamma, grad, hess = self._line_strain(z[..., :2], z[..., 2:], ls, tangent)
             N = ls["N"]
             if i == 0 and self.membrane_correction:
@@ -500,7 +512,7 @@ class ContinuumModel:
         flat = e.reshape(-1, 12)
         out = None
         for D, N, G, dv in self.terms:
-            z = np.einsum("eqkj,ej->eqk", N, flat)
+            z = _apply(N, flat)
             gamma, grad, hess = self._strain(z, G)
             part = energy_terms(N, gamma, grad, hess, D, dv, tangent)
             out = part if out is None else _add(out, part)

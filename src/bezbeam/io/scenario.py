@@ -306,24 +306,20 @@ class Scenario:
             options = {"curvature": self.curvature, "penalty": self.penalty}
         else:
             options = {"poisson_split": self.poisson_split}
-        try:
-            probe = Problem(reference, self.element, section, material, self.elastic, options)
-        except (GeometryError, ValueError) as exc:
-            raise InputError(file, "geometry", str(exc)) from None
-        supports = [Support(probe.nearest_node(s.at), s.type) for s in self.supports]
+        supports = [Support(reference.nearest_node(s.at), s.type) for s in self.supports]
         loads: list[Any] = []
         for i, ld in enumerate(self.loads):
             time = _time_function(self, i, ld.time)
             if ld.type == "gravity":
                 loads.append(Gravity(ld.g, time))
             else:
-                loads.append(PointLoad(probe.nearest_node(ld.at), ld.force, ld.moment, time))
+                loads.append(PointLoad(reference.nearest_node(ld.at), ld.force, ld.moment, time))
         try:
             problem = Problem(
                 reference, self.element, section, material, self.elastic, options, supports, loads
             )
-        except GeometryError as exc:
-            raise InputError(file, "support", str(exc)) from None
+        except (GeometryError, ValueError) as exc:  # e.g. contradicting supports, a too thick curved section
+            raise InputError(file, "model", str(exc)) from None
         problem.sensors = [problem.sensor(name, at) for name, at in self.sensors]
         return problem
 

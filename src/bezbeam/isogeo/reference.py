@@ -52,6 +52,13 @@ class ReferenceMesh:
     def n_elements(self) -> int:
         return len(self.lengths)
 
+    def nearest_node(self, point: np.ndarray | str) -> int:
+        """Index of the node at ``"start"``, ``"end"`` or nearest to ``[x, y]``."""
+        if isinstance(point, str):
+            return 0 if point == "start" else self.n_elements
+        nodes = np.concatenate([self.pieces[:, 0], self.pieces[-1:, 3]])
+        return int(np.argmin(np.linalg.norm(nodes - np.asarray(point, float), axis=1)))
+
     def ancf(self) -> np.ndarray:
         """ANCF mesh vector of the reference (C1 only)."""
         return nets_to_ancf(self.nets, self.lengths)

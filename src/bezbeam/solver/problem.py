@@ -144,11 +144,7 @@ class Problem:
 
     def nearest_node(self, point: np.ndarray | str) -> int:
         """Node index of ``"start"``, ``"end"`` or the node nearest ``[x, y]``."""
-        n = self.mesh.n_elements
-        if isinstance(point, str):
-            return 0 if point == "start" else n
-        nodes = np.concatenate([self.reference.pieces[:, 0], self.reference.pieces[-1:, 3]])
-        return int(np.argmin(np.linalg.norm(nodes - np.asarray(point, float), axis=1)))
+        return self.reference.nearest_node(point)
 
     def energies(self, q: np.ndarray, v: np.ndarray | None = None) -> dict[str, float]:
         """Kinetic, gravitational (zero at the reference) and strain energy."""

@@ -13,7 +13,8 @@ with ``alpha_m = (2 rho - 1)/(rho + 1)``, ``alpha_f = rho/(rho + 1)``,
 ``gamma = 1/2 + alpha_f - alpha_m``, ``beta = (gamma + 1/2)^2 / 4``: second order,
 unconditionally stable, high-frequency damping set by ``rho_inf``. Supports are
 eliminated (:mod:`bezbeam.solver.constraints`), so no multipliers appear. The
-Newton iteration matrix ``M (1 - alpha_m)/((1 - alpha_f) beta h^2) + K_T`` is
+Newton iteration starts from the linearly extrapolated acceleration; its matrix
+``M (1 - alpha_m)/((1 - alpha_f) beta h^2) + K_T`` is
 factorised by SuperLU and reused (modified Newton) while the iteration contracts
 fast enough; a step whose Newton iteration fails is halved (repeatedly) and the
 next step tries the nominal size again.
@@ -136,6 +137,8 @@ def generalized_alpha(
         n_steps = int(np.ceil(t_end / dt - 1e-9))
     lu = None
     lu_h = None
+    qdd_prev: np.ndarray | None = None
+    h_prev: float | None = None
     for k in range(1, n_steps + 1):
         t_target = min(k * dt, t_end) if k < n_steps else t_end
         h_nominal = t_target - t
@@ -145,8 +148,13 @@ def generalized_alpha(
             trial = (u, v, a, qdd, t, lu, lu_h)
             ok = True
             total_its = 0
+            # Predict the acceleration by linear extrapolation when the step size repeats.
+            guess: np.ndarray | None = (
+                2 * qdd - qdd_prev if pieces == 1 and qdd_prev is not None and h_prev == h else None
+            )
             for _ in range(pieces):
-                result = _step(forces, M, par, trial, h, tol * size, max_iter, modified)
+                result = _step(forces, M, par, trial, h, tol * size, max_iter, modified, guess)
+                guess = None
                 if result is None:
                     ok = False
                     break
@@ -159,6 +167,7 @@ def generalized_alpha(
             halvings += 1
             pieces *= 2
             lu = None
+        qdd_prev, h_prev = (qdd, h) if pieces == 1 else (None, None)
         u, v, a, qdd, t, lu, lu_h = trial
         step += 1
         yield DynamicState(t, elim.expand(u), elim.Z @ v, elim.Z @ qdd, total_its, step, h_nominal)
@@ -173,13 +182,14 @@ def _step(
     tol: float,
     max_iter: int,
     modified: bool,
+    guess: np.ndarray | None = None,
 ) -> tuple[tuple, int] | None:
-    """One generalized-alpha step; ``None`` when Newton fails."""
+    """One generalized-alpha step from the acceleration ``guess`` (default: the last
+    one); ``None`` when Newton fails."""
     u, v, a, qdd, t, lu, lu_h = state
     am, af, gamma, beta = par.alpha_m, par.alpha_f, par.gamma, par.beta
     t1 = t + h
-    # Predictor: qdd+ = qdd (unchanged acceleration).
-    qdd1 = qdd.copy()
+    qdd1 = qdd.copy() if guess is None else guess.copy()
     a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
     u1 = u + h * v + h * h * ((0.5 - beta) * a + beta * a1)
     c = (1 - af) / (1 - am) * beta * h * h  # d u+ / d qdd+

@@ -16,6 +16,15 @@ from .bezier import (
     sub_segment,
     unit_normal,
 )
+from .bspline import (
+    CubicChain,
+    approximate,
+    bezier_extraction,
+    elevate,
+    extract_bezier,
+    to_cubic,
+    to_cubic_chain,
+)
 from .errors import GeometryError
 from .reference import ReferenceMesh, mesh_chain, reference_mesh
 from .transform import (
@@ -34,6 +43,13 @@ from .transform import (
 
 __all__ = [
     "CONTINUITIES",
+    "CubicChain",
+    "approximate",
+    "bezier_extraction",
+    "elevate",
+    "extract_bezier",
+    "to_cubic",
+    "to_cubic_chain",
     "GeometryError",
     "ReferenceMesh",
     "ancf_dofs",

@@ -30,6 +30,7 @@ SUPPORT_TYPES = ("pin", "clamp", "fixed")
 ANALYSES = ("dynamic", "static", "modes")
 INTEGRATORS = ("generalized-alpha", "radau", "bdf")
 TIME_TYPES = ("constant", "ramp", "sine", "table")
+JOINT_TYPES = ("rigid", "pin")
 _REQUIRED = object()
 
 
@@ -215,6 +216,12 @@ class SupportSpec:
 
 
 @dataclass(frozen=True)
+class JointSpec:
+    at: tuple[float, float]
+    type: str
+
+
+@dataclass(frozen=True)
 class LoadSpec:
     type: str
     g: tuple[float, float] = (0.0, 0.0)
@@ -230,7 +237,7 @@ class Scenario:
 
     path: Path
     title: str
-    control_points: np.ndarray
+    curves: tuple[np.ndarray, ...]
     height: float
     width: float
     shear_coefficient: float | None
@@ -259,6 +266,8 @@ class Scenario:
     vtk: bool = True
     render: bool = False
     energies: bool = False
+    curve_names: tuple[str, ...] = ("curve",)
+    joints: tuple[JointSpec, ...] = ()
 
     def with_overrides(self, **changes: Any) -> Scenario:
         """A copy with command-line overrides (``None`` values are ignored), re-checked."""
@@ -286,16 +295,16 @@ class Scenario:
         Raises ``InputError`` for geometry the solver cannot mesh (e.g. a corner in a
         C1 beam).
         """
-        from ..isogeo import GeometryError, as_chain, mesh_chain
+        from ..isogeo import GeometryError, as_chain, mesh_chains
         from ..solver.loads import Gravity, PointLoad
         from ..solver.problem import Problem, Support
         from ..solver.section import Material, Section
 
         file = str(self.path)
         try:
-            chain = as_chain(self.control_points)
-            reference = mesh_chain(
-                chain, elements=self.elements, max_length=self.max_length, continuity=self.continuity
+            chains = [as_chain(c) for c in self.curves]
+            reference = mesh_chains(
+                chains, elements=self.elements, max_length=self.max_length, continuity=self.continuity
             )
         except GeometryError as exc:
             raise InputError(file, "geometry", str(exc)) from None
@@ -314,14 +323,57 @@ class Scenario:
                 loads.append(Gravity(ld.g, time))
             else:
                 loads.append(PointLoad(reference.nearest_node(ld.at), ld.force, ld.moment, time))
+        joints = _find_joints(self, reference)
         try:
             problem = Problem(
-                reference, self.element, section, material, self.elastic, options, supports, loads
+                reference,
+                self.element,
+                section,
+                material,
+                self.elastic,
+                options,
+                supports,
+                loads,
+                joints=joints,
             )
         except (GeometryError, ValueError) as exc:  # e.g. contradicting supports, a too thick curved section
             raise InputError(file, "model", str(exc)) from None
         problem.sensors = [problem.sensor(name, at) for name, at in self.sensors]
         return problem
+
+
+def _find_joints(scenario: Scenario, reference: Any) -> list[tuple[int, int, str]]:
+    """Joints between the beams: end nodes that coincide (1e-9 of the structure's size).
+
+    Every such meeting is a rigid joint unless a ``[[joint]]`` there says ``pin``; a
+    ``[[joint]]`` that is at no meeting of beams is an error. Several beams meeting at
+    one point are all joined to the first.
+    """
+    file = str(scenario.path)
+    positions = reference.node_positions
+    size = float(np.ptp(positions, axis=0).max()) or 1.0
+    ends, node = [], 0
+    for n in reference.beam_elements:
+        ends += [node, node + n]
+        node += n + 1
+    groups: list[list[int]] = []
+    for e in ends:
+        for g in groups:
+            if np.linalg.norm(positions[g[0]] - positions[e]) <= 1e-9 * size:
+                g.append(e)
+                break
+        else:
+            groups.append([e])
+    groups = [g for g in groups if len(g) > 1]
+    kinds = {}
+    for i, j in enumerate(scenario.joints):
+        hit = [
+            k for k, g in enumerate(groups) if np.linalg.norm(positions[g[0]] - np.array(j.at)) <= 1e-6 * size
+        ]
+        if not hit:
+            raise InputError(file, f"joint[{i}].at", f"no two curves meet at {list(j.at)}")
+        kinds[hit[0]] = j.type
+    return [(g[0], other, kinds.get(k, "rigid")) for k, g in enumerate(groups) for other in g[1:]]
 
 
 def _time_function(scenario: Scenario, index: int, spec: dict):
@@ -382,7 +434,8 @@ def _location(t: _Table, key: str, value: Any) -> Where:
     return _vector(t, key, value)
 
 
-def _geometry(t: _Table) -> np.ndarray:
+def _geometry(t: _Table) -> tuple[tuple[np.ndarray, ...], tuple[str, ...]]:
+    """The curves of ``[geometry]`` (control points, scaled) and their names."""
     given = [k for k in ("line", "bezier", "file", "curve") if t.has(k)]
     if len(given) != 1:
         raise InputError(
@@ -408,16 +461,23 @@ def _geometry(t: _Table) -> np.ndarray:
         points = t.points("bezier")
     elif kind == "curve":
         curves = t.tables("curve")
-        if len(curves) != 1:
-            raise t.error(
-                "curve",
-                f"{len(curves)} curves: several beams in one scenario need curve"
-                " networks, which this version does not solve yet",
-            )
-        curves[0].string("name", "curve")
-        points = curves[0].points("bezier")
-        curves[0].finish()
-        kind = "curve[0].bezier"
+        if not curves:
+            raise t.error("curve", "give at least one [[geometry.curve]] table")
+        names, chains = [], []
+        for i, c in enumerate(curves):
+            names.append(c.string("name", f"curve{i}"))
+            pts = c.points("bezier")
+            c.finish()
+            if len(pts) < 4 or (len(pts) - 1) % 3:
+                raise c.error(
+                    "bezier", f"a chain of cubic segments needs 3n+1 control points, got {len(pts)}"
+                )
+            chains.append(pts)
+        if len(set(names)) != len(names):
+            raise t.error("curve", "curve names must be unique")
+        scale = t.number("scale", 1.0, positive=True)
+        t.finish()
+        return tuple(c * scale for c in chains), tuple(names)
     else:
         t.raw("file")
         raise t.error(
@@ -428,7 +488,7 @@ def _geometry(t: _Table) -> np.ndarray:
         raise t.error(kind, f"a chain of cubic segments needs 3n+1 control points, got {len(points)}")
     scale = t.number("scale", 1.0, positive=True)
     t.finish()
-    return points * scale
+    return (points * scale,), ("curve",)
 
 
 def _time_spec(t: _Table) -> dict:
@@ -477,11 +537,13 @@ def parse_scenario(file: str, data: dict) -> Scenario:
     """Validate a parsed TOML document; ``file`` names it in errors."""
     top = _Table(file, "", data)
     title = top.string("title", "")
-    points = _geometry(top.table("geometry"))
+    curves, names = _geometry(top.table("geometry"))
+    joints = []
     for joint in top.tables("joint"):
-        raise InputError(
-            file, joint.where, "joints need curve networks, which this version does not solve yet"
+        joints.append(
+            JointSpec(_vector(joint, "at", joint.raw("at")), joint.choice("type", JOINT_TYPES, "rigid"))
         )
+        joint.finish()
     sec = top.table("section")
     if (sec.has("height") or sec.has("width")) and (sec.has("area") or sec.has("inertia")):
         raise InputError(file, "section", "give either height and width, or area and inertia")
@@ -552,7 +614,9 @@ def parse_scenario(file: str, data: dict) -> Scenario:
     return Scenario(
         path=Path(file),
         title=title,
-        control_points=points,
+        curves=curves,
+        curve_names=names,
+        joints=tuple(joints),
         height=height,
         width=width,
         shear_coefficient=shear,

@@ -26,7 +26,7 @@ from .bspline import (
     to_cubic_chain,
 )
 from .errors import GeometryError
-from .reference import ReferenceMesh, mesh_chain, reference_mesh
+from .reference import ReferenceMesh, join_beams, mesh_chain, mesh_chains, reference_mesh
 from .transform import (
     CONTINUITIES,
     ancf_dofs,
@@ -68,7 +68,9 @@ __all__ = [
     "element_map",
     "element_map_inverse",
     "evaluate",
+    "join_beams",
     "mesh_chain",
+    "mesh_chains",
     "nets_to_ancf",
     "reference_mesh",
     "split",

@@ -29,7 +29,7 @@ from .vec import cross2, dot2
 
 @dataclass(frozen=True)
 class ReferenceMesh:
-    """A beam's reference: element control nets and lengths.
+    """The reference of one beam, or of several (``beams``): element nets and lengths.
 
     Attributes
     ----------
@@ -41,23 +41,49 @@ class ReferenceMesh:
         ``"C1"`` or ``"C0"``.
     pieces
         ``(n, 4, 2)`` the cubic axis of every element.
+    beams
+        Elements of each beam, in order (empty: one beam). Nodes are numbered beam by
+        beam, ``n_b + 1`` per beam, so two beams that meet have a node each there.
     """
 
     nets: np.ndarray
     lengths: np.ndarray
     continuity: str
     pieces: np.ndarray
+    beams: tuple[int, ...] = ()
 
     @property
     def n_elements(self) -> int:
         return len(self.lengths)
 
+    @property
+    def beam_elements(self) -> tuple[int, ...]:
+        """Elements of each beam."""
+        return self.beams or (self.n_elements,)
+
+    @property
+    def node_positions(self) -> np.ndarray:
+        """Reference position of every node ``(n_nodes, 2)``, beam by beam."""
+        out, start = [], 0
+        for n in self.beam_elements:
+            out += [self.pieces[start : start + n, 0], self.pieces[start + n - 1 : start + n, 3]]
+            start += n
+        return np.concatenate(out)
+
     def nearest_node(self, point: np.ndarray | str) -> int:
-        """Index of the node at ``"start"``, ``"end"`` or nearest to ``[x, y]``."""
+        """Index of the node at ``"start"`` (first beam), ``"end"`` (last beam) or nearest
+        to ``[x, y]``."""
+        n_nodes = self.n_elements + len(self.beam_elements)
         if isinstance(point, str):
-            return 0 if point == "start" else self.n_elements
-        nodes = np.concatenate([self.pieces[:, 0], self.pieces[-1:, 3]])
-        return int(np.argmin(np.linalg.norm(nodes - np.asarray(point, float), axis=1)))
+            return 0 if point == "start" else n_nodes - 1
+        return int(np.argmin(np.linalg.norm(self.node_positions - np.asarray(point, float), axis=1)))
+
+    def beam(self, index: int) -> ReferenceMesh:
+        """The reference of beam ``index`` alone."""
+        counts = self.beam_elements
+        a = sum(counts[:index])
+        b = a + counts[index]
+        return ReferenceMesh(self.nets[a:b], self.lengths[a:b], self.continuity, self.pieces[a:b])
 
     def ancf(self) -> np.ndarray:
         """ANCF mesh vector of the reference (C1 only)."""
@@ -143,3 +169,37 @@ def mesh_chain(
     """Split a chain of cubic segments into elements and build its reference mesh."""
     pieces, _ = bezier.split_chain(chain, elements=elements, max_length=max_length)
     return reference_mesh(pieces, continuity=continuity)
+
+
+def join_beams(references: list[ReferenceMesh]) -> ReferenceMesh:
+    """Several beams' references as one (nodes numbered beam by beam)."""
+    if len({r.continuity for r in references}) != 1:
+        raise GeometryError("all beams need the same continuity")
+    return ReferenceMesh(
+        nets=np.concatenate([r.nets for r in references]),
+        lengths=np.concatenate([r.lengths for r in references]),
+        continuity=references[0].continuity,
+        pieces=np.concatenate([r.pieces for r in references]),
+        beams=tuple(n for r in references for n in r.beam_elements),
+    )
+
+
+def mesh_chains(
+    chains: list[np.ndarray],
+    elements: int | None = None,
+    max_length: float | None = None,
+    continuity: str = "C1",
+) -> ReferenceMesh:
+    """Several chains as beams: ``elements`` spread by arc length over all of them."""
+    lengths = [bezier.chain_lengths(c) for c in chains]
+    counts = bezier.allocate_elements(np.concatenate(lengths), elements, max_length)
+    refs, start = [], 0
+    for chain, seg_lengths in zip(chains, lengths):
+        n = int(counts[start : start + len(seg_lengths)].sum())
+        start += len(seg_lengths)
+        refs.append(
+            mesh_chain(chain, elements=n, continuity=continuity)
+            if max_length is None
+            else mesh_chain(chain, max_length=max_length, continuity=continuity)
+        )
+    return join_beams(refs)

@@ -33,18 +33,26 @@ def stations(samples: int) -> np.ndarray:
     return np.linspace(0.0, 1.0, samples + 1)
 
 
-def body_topology(n_elements: int, samples: int) -> np.ndarray:
-    """Quad connectivity of the strip (counter-clockwise for a beam along +x)."""
-    columns = n_elements * samples + 1
-    c = np.arange(columns - 1)
-    return np.stack([2 * c, 2 * c + 2, 2 * c + 3, 2 * c + 1], axis=1)
+def body_topology(beams: int | tuple[int, ...], samples: int) -> np.ndarray:
+    """Quad connectivity of one strip per beam (counter-clockwise for a beam along +x);
+    ``beams`` is the element count of each beam (or of the one beam)."""
+    quads, offset = [], 0
+    for n in (beams,) if isinstance(beams, int) else beams:
+        c = np.arange(n * samples)
+        quads.append(offset + np.stack([2 * c, 2 * c + 2, 2 * c + 3, 2 * c + 1], axis=1))
+        offset += 2 * (n * samples + 1)
+    return np.concatenate(quads)
 
 
-def _per_station(values: np.ndarray) -> np.ndarray:
-    """``(n, samples + 1, ...)`` element values -> one value per strip column (shared ends
-    take the left element's value, the last column the last element's)."""
-    first = values[:, :-1].reshape(-1, *values.shape[2:])
-    return np.concatenate([first, values[-1:, -1]], axis=0)
+def _per_station(values: np.ndarray, beams: tuple[int, ...]) -> np.ndarray:
+    """``(n, samples + 1, ...)`` element values -> one value per strip column, beam by beam
+    (shared ends take the left element's value, a beam's last column its last element's)."""
+    out, start = [], 0
+    for n in beams:
+        v = values[start : start + n]
+        out += [v[:, :-1].reshape(-1, *v.shape[2:]), v[-1:, -1]]
+        start += n
+    return np.concatenate(out, axis=0)
 
 
 def sample_body(problem: Problem, q: np.ndarray, v: np.ndarray | None = None, samples: int = 8) -> Body:
@@ -62,10 +70,11 @@ def sample_body(problem: Problem, q: np.ndarray, v: np.ndarray | None = None, sa
         s = mesh.shapes(xi, np.full_like(xi, y))
         faces.append(s.S)
     e, e0 = mesh.element_dofs(q), mesh.e0
+    beams = mesh.beam_elements
     ev = mesh.element_dofs(v) if v is not None else None
 
     def place(S_faces: list[np.ndarray], dofs: np.ndarray) -> np.ndarray:
-        cols = [_per_station(np.einsum("eqi,eic->eqc", S, dofs)) for S in S_faces]
+        cols = [_per_station(np.einsum("eqi,eic->eqc", S, dofs), beams) for S in S_faces]
         return np.stack(cols, axis=1).reshape(-1, 2)  # column-major: bottom, top
 
     points = place(faces, e)
@@ -77,12 +86,12 @@ def sample_body(problem: Problem, q: np.ndarray, v: np.ndarray | None = None, sa
     model = problem.model
     if isinstance(model, StructuralModel):
         for name, values in model.strains_at(e, xi).items():
-            data[name] = np.repeat(_per_station(values), 2)
+            data[name] = np.repeat(_per_station(values, beams), 2)
     elif isinstance(model, ContinuumModel):
         per_face = [model.strains_at(e, xi, np.full_like(xi, y)) for y in (-0.5 * h, 0.5 * h)]
         for name in per_face[0]:
-            data[name] = np.stack([_per_station(f[name]) for f in per_face], axis=1).reshape(-1)
-    return Body(points=points, quads=body_topology(mesh.n_elements, samples), point_data=data)
+            data[name] = np.stack([_per_station(f[name], beams) for f in per_face], axis=1).reshape(-1)
+    return Body(points=points, quads=body_topology(beams, samples), point_data=data)
 
 
 def control_polygon(problem: Problem, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

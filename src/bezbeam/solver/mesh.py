@@ -26,7 +26,7 @@ NODE_PARTS = ("position", "tangent", "director")
 
 @dataclass(frozen=True, eq=False)
 class BeamMesh:
-    """One beam discretised with ``element`` (``"bezier"`` or ``"ancf"``).
+    """One beam, or several (``beams``), discretised with ``element`` (``"bezier"`` or ``"ancf"``).
 
     Attributes
     ----------
@@ -40,6 +40,8 @@ class BeamMesh:
         Global DOFs of the reference configuration.
     e0
         ``(n, 6, 2)`` reference element DOFs (element basis).
+    beams
+        Elements of each beam; DOFs and nodes are numbered beam by beam.
     """
 
     element: str
@@ -48,6 +50,29 @@ class BeamMesh:
     E: sp.csr_matrix
     q0: np.ndarray
     e0: np.ndarray
+    beams: tuple[int, ...] = ()
+
+    @property
+    def beam_elements(self) -> tuple[int, ...]:
+        return self.beams or (self.n_elements,)
+
+    @property
+    def n_nodes(self) -> int:
+        return self.n_elements + len(self.beam_elements)
+
+    def _locate(self, node: int) -> tuple[int, int, int, int]:
+        """Beam, local node, first element and first DOF of global node ``node``."""
+        if not -self.n_nodes <= node < self.n_nodes:
+            raise GeometryError(f"node {node} is not in a mesh of {self.n_nodes} nodes")
+        node %= self.n_nodes
+        element = dof = 0
+        for b, n in enumerate(self.beam_elements):
+            if node <= n:
+                return b, node, element, dof
+            node -= n + 1
+            element += n
+            dof += 6 * (n + 1) if self.continuity == "C1" else 8 * n + 4
+        raise AssertionError("unreachable")
 
     @property
     def n_elements(self) -> int:
@@ -72,7 +97,13 @@ class BeamMesh:
     @cached_property
     def nets_map(self) -> sp.csr_matrix:
         """Sparse map from global DOFs to the stacked Bézier control nets (``12 n``)."""
-        return self.E if self.element == "bezier" else ancf_to_nets(self.lengths)
+        if self.element == "bezier":
+            return self.E
+        blocks, start = [], 0
+        for n in self.beam_elements:
+            blocks.append(ancf_to_nets(self.lengths[start : start + n]))
+            start += n
+        return sp.block_diag(blocks, format="csr")
 
     def nets(self, q: np.ndarray) -> np.ndarray:
         """Bézier control nets ``(n, 6, 2)`` of a global vector (either element kind)."""
@@ -88,10 +119,11 @@ class BeamMesh:
         return (local @ self.E[12 * element : 12 * element + 12]).tocsr()
 
     def node_location(self, node: int) -> tuple[int, float]:
-        """Element and ``xi`` at which node ``node`` sits (the element to its right, or the last)."""
-        n = self.n_elements
-        node %= n + 1
-        return (node, 0.0) if node < n else (n - 1, 1.0)
+        """Element and ``xi`` at which node ``node`` sits (the element to its right, or the
+        last of its beam)."""
+        b, k, first, _ = self._locate(node)
+        n = self.beam_elements[b]
+        return (first + k, 0.0) if k < n else (first + n - 1, 1.0)
 
     def node_dofs(self, node: int, parts: tuple[str, ...] = NODE_PARTS) -> np.ndarray:
         """Global DOF indices that hold ``parts`` of node ``node``.
@@ -99,10 +131,8 @@ class BeamMesh:
         ``position`` fixes ``r``, ``director`` fixes ``r_y`` (given the position),
         ``tangent`` fixes ``r_x`` (for C0 Bézier: the handles of both adjacent elements).
         """
-        n = self.n_elements
-        if not -n - 1 <= node <= n:
-            raise GeometryError(f"node {node} is not in a mesh of {n + 1} nodes")
-        node %= n + 1
+        b, node, _, start = self._locate(node)
+        n = self.beam_elements[b]
         out: list[int] = []
         if self.continuity == "C1":  # ANCF [r, r_x, r_y], Bézier [pos, handle, director]
             offset = {"position": 0, "tangent": 2, "director": 4}
@@ -119,13 +149,28 @@ class BeamMesh:
                         out += [8 * node + 4, 8 * node + 5]
                     if node > 0:
                         out += [8 * (node - 1) + 6, 8 * (node - 1) + 7]
-        return np.array(out, dtype=int)
+        return start + np.array(out, dtype=int)
 
 
 def build_mesh(reference: ReferenceMesh, element: str = "bezier") -> BeamMesh:
-    """Discretise a reference mesh with the chosen element."""
+    """Discretise a reference mesh (one beam or several) with the chosen element."""
     if element not in ELEMENTS:
         raise GeometryError(f"unknown element {element!r}; use one of {ELEMENTS}")
+    if len(reference.beam_elements) > 1:
+        parts = [_build_one(reference.beam(b), element) for b in range(len(reference.beam_elements))]
+        return BeamMesh(
+            element=element,
+            continuity=reference.continuity,
+            lengths=np.concatenate([m.lengths for m in parts]),
+            E=sp.block_diag([m.E for m in parts], format="csr"),
+            q0=np.concatenate([m.q0 for m in parts]),
+            e0=np.concatenate([m.e0 for m in parts]),
+            beams=reference.beam_elements,
+        )
+    return _build_one(reference, element)
+
+
+def _build_one(reference: ReferenceMesh, element: str) -> BeamMesh:
     l = reference.lengths
     if element == "ancf":
         if reference.continuity != "C1":

@@ -11,6 +11,7 @@ import scipy.sparse as sp
 from ..isogeo import ReferenceMesh, closest_point
 from .constraints import Elimination, LinearConstraint, eliminate, support_constraints
 from .elastic import elastic_model
+from .joints import joint_constraints
 from .loads import LoadSet
 from .mass import gravity_force, mass_matrix
 from .mesh import BeamMesh, build_mesh
@@ -60,6 +61,8 @@ class Problem:
         Boundary conditions and loads (:mod:`bezbeam.solver.loads`).
     constraints
         Extra linear constraints on the global DOFs.
+    joints
+        ``(node_a, node_b, kind)`` joints between beams (:mod:`bezbeam.solver.joints`).
     """
 
     def __init__(
@@ -73,6 +76,7 @@ class Problem:
         supports: list[Support] | None = None,
         loads: list | None = None,
         constraints: list[LinearConstraint] | None = None,
+        joints: list[tuple[int, int, str]] | None = None,
     ) -> None:
         self.reference = reference
         self.mesh: BeamMesh = build_mesh(reference, element)
@@ -83,6 +87,8 @@ class Problem:
         rows: list[LinearConstraint] = list(constraints or [])
         for s in supports or []:
             rows += support_constraints(self.mesh, s.node, s.kind)
+        for node_a, node_b, kind in joints or []:
+            rows += joint_constraints(self.mesh, node_a, node_b, kind)
         self.elimination: Elimination = eliminate(self.mesh.ndof, rows)
         self.loads = LoadSet(
             self.mesh,

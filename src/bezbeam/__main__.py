@@ -2,4 +2,5 @@
 
 from bezbeam.cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # not when a worker process (multiprocessing spawn) re-imports it
+    raise SystemExit(main())

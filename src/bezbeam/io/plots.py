@@ -76,3 +76,34 @@ def plot_compare(
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def plot_convergence(
+    h: list[float],
+    error: list[float],
+    rate: float,
+    path: str | os.PathLike[str],
+    xlabel: str = "h",
+    ylabel: str = "error",
+    title: str = "",
+) -> None:
+    """Error against h on log-log axes with the fitted power law: ``OUT/convergence.png``."""
+    plt = _pyplot()
+    h_arr, e_arr = np.asarray(h, dtype=float), np.asarray(error, dtype=float)
+    keep = e_arr > 0
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    ax.loglog(h_arr[keep], e_arr[keep], "o-", lw=1.6, label="error")
+    if keep.sum() >= 2:
+        logh, loge = np.log(h_arr[keep]), np.log(e_arr[keep])
+        offset = float(np.mean(loge - rate * logh))
+        line = np.exp(offset + rate * logh)
+        ax.loglog(h_arr[keep], line, "--", lw=1.2, label=f"fitted rate {rate:.2f}")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)

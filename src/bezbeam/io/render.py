@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
+from .progress import Progress
 
 UNITS = {"displacement": "m", "velocity": "m/s", "curvature": "1/m"}
 
@@ -382,6 +383,7 @@ def render_series(
             writers.append(
                 (imageio.get_writer(temporary, mode="I", duration=1000.0 / fps, loop=0), temporary, gif_path)
             )
+        bar = Progress(len(times), not progress, delay=0.0)
         for i, (t, mesh) in enumerate(zip(times, meshes)):
             body.points = mesh.points
             body.point_data["_colour"] = scalars[i]
@@ -394,10 +396,8 @@ def render_series(
             written.append(path)
             for writer, _, _ in writers:
                 writer.append_data(image)
-            if progress:
-                print(f"\rrendering frame {i + 1}/{len(times)}", end="", file=sys.stderr, flush=True)
-        if progress:
-            print(file=sys.stderr)
+            bar.update(i + 1, f"rendering frame {i + 1}/{len(times)}")
+        bar.close()
         while writers:
             writer, temporary, final = writers.pop(0)
             writer.close()

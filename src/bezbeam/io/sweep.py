@@ -41,7 +41,6 @@ import math
 import os
 import re
 import shutil
-import sys
 import time
 import tomllib
 import uuid
@@ -55,6 +54,7 @@ import numpy as np
 
 from .errors import InputError
 from .files import atomic_write
+from .progress import Progress
 from .results import write_json
 from .scenario import _KNOWN, Scenario, _did_you_mean, _schema_name, _type, parse_scenario
 
@@ -604,32 +604,6 @@ class SweepReport:
         return next(r for r in self.records if r["case"] == case_id)
 
 
-class _Bar:
-    """Cases done out of the total, on one stderr line."""
-
-    def __init__(self, total: int, quiet: bool) -> None:
-        self.total, self.quiet = total, quiet
-        self.start = time.perf_counter()
-
-    def update(self, done: int, failed: int, skipped: int) -> None:
-        if self.quiet:
-            return
-        frac = done / self.total if self.total else 1.0
-        bar = "#" * int(30 * frac)
-        notes = f", {skipped} resumed" if skipped else ""
-        notes += f", {failed} failed" if failed else ""
-        print(
-            f"\r[{bar:<30}] {done}/{self.total} cases{notes}  {time.perf_counter() - self.start:6.1f} s",
-            end="",
-            file=sys.stderr,
-            flush=True,
-        )
-
-    def close(self) -> None:
-        if not self.quiet:
-            print(file=sys.stderr)
-
-
 def _cell(value: Any) -> str:
     if value is None:
         return ""
@@ -757,12 +731,13 @@ def run_sweep(
             todo.append(case)
     ordered = [records[c.id] for c in sweep.cases]
     address = scheduler or ""
-    bar = _Bar(len(sweep.cases), quiet)
+    bar = Progress(len(sweep.cases), quiet, delay=0.0)
 
     def progress() -> None:
         done = sum(r["status"] != "pending" for r in ordered)
         failed = sum(r["status"] not in ("ok", "pending") for r in ordered)
-        bar.update(done, failed, len(skipped))
+        notes = (f", {len(skipped)} resumed" if skipped else "") + (f", {failed} failed" if failed else "")
+        bar.update(done, f"{done}/{len(sweep.cases)} cases{notes}")
 
     with ExitStack() as stack:
         client = None

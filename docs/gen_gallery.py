@@ -3,8 +3,10 @@
     .venv/bin/python docs/gen_gallery.py          # after `make demo` (reuses results/)
 
 Pictures: the pendulum frame and sensor plot (results/pendulum), the Figure 2
-comparison (results/figure2), the arch's sensor plot (results/arch) and a drawing of
-the arch control net (samples/arch_net.json), made here.
+comparison (results/figure2), the sensor plots of the arch, the SVG frame and the DXF
+hook (results/arch, results/frame, results/hook), the dt convergence sweep
+(results/pendulum_dt), and drawings of the arch control net and of the imported CAD
+samples, made here.
 """
 
 from __future__ import annotations
@@ -21,6 +23,9 @@ COPIES = {
     "results/pendulum/sensors.png": "pendulum_sensors.png",
     "results/figure2/compare.png": "figure2.png",
     "results/arch/sensors.png": "arch_sensors.png",
+    "results/frame/sensors.png": "frame_sensors.png",
+    "results/hook/sensors.png": "hook_sensors.png",
+    "results/pendulum_dt/convergence.png": "pendulum_dt_convergence.png",
 }
 
 
@@ -64,6 +69,33 @@ def draw_net(source: Path, target: Path) -> None:
     plt.close(fig)
 
 
+def draw_cad(target: Path) -> None:
+    """The three CAD samples as imported: cubic segments and their control polygons."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bezbeam.io.cad import read_cad
+    from bezbeam.io.cad.convert import import_curves
+    from bezbeam.isogeo import as_chain, evaluate
+
+    fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
+    t = np.linspace(0, 1, 40)
+    for ax, name in zip(axes, ("frame.svg", "hook.dxf", "arch.step")):
+        path = ROOT / "samples" / "cad" / name
+        result = import_curves(str(path), read_cad(path), scale=0.001)
+        for curve in result.curves:
+            for seg in as_chain(curve.points):
+                ax.plot(*evaluate(seg, t).T, "k-", lw=1.5)
+                ax.plot(*seg.T, "o--", color="tab:blue", ms=3, lw=0.7)
+        ax.set_aspect("equal")
+        ax.set_title(f"{name}: {len(result.curves)} curve(s)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(target, dpi=100)
+    plt.close(fig)
+
+
 def main() -> None:
     IMAGES.mkdir(parents=True, exist_ok=True)
     for source, name in COPIES.items():
@@ -73,6 +105,7 @@ def main() -> None:
         else:
             print(f"missing {source}: run `make demo` first")
     draw_net(ROOT / "samples" / "arch_net.json", IMAGES / "arch_net.png")
+    draw_cad(IMAGES / "cad_samples.png")
 
 
 if __name__ == "__main__":

@@ -43,7 +43,7 @@ from pathlib import Path
 
 import pytest
 
-from bezbeam.cli import COMMANDS, main
+from bezbeam.cli import COMMANDS, build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -233,7 +233,10 @@ def test_cli_reference_is_up_to_date():
 def test_cli_reference_covers_every_command():
     text = (DOCS / "cli.md").read_text(encoding="utf-8")
     guide = (DOCS / "user-guide.md").read_text(encoding="utf-8")
-    for command in COMMANDS:
+    parser = build_parser()
+    names = next(a for a in parser._actions if a.dest == "command").choices
+    assert len(names) == len(COMMANDS)
+    for command in names:
         assert f"## `bezbeam {command}`" in text
         assert f"bezbeam {command} " in guide, f"docs/user-guide.md does not show `bezbeam {command}`"
 

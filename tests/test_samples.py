@@ -20,7 +20,7 @@ def test_sample_scenario_runs(tmp_path, name):
     assert main(["run", str(SAMPLES / name), "-o", str(out), "-q", "--t-end", "0.05"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok"
-    assert (out / "sensors.png").exists()
+    assert (out / ("modes.csv" if summary["analysis"] == "modes" else "sensors.png")).exists()
 
 
 def test_sample_dof_files_round_trip(tmp_path):

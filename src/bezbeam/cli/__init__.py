@@ -12,7 +12,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-COMMANDS = ["run", "compare", "convert", "render", "sweep"]
+COMMANDS = ["run", "compare", "import_cmd", "info", "convert", "render", "sweep"]
 
 DESCRIPTION = """\
 bezbeam turns CAD curves into flexible-beam dynamics: Bézier / B-spline curves

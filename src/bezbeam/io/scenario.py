@@ -434,6 +434,23 @@ def _location(t: _Table, key: str, value: Any) -> Where:
     return _vector(t, key, value)
 
 
+def _cad_geometry(t: _Table) -> tuple[tuple[np.ndarray, ...], tuple[str, ...]]:
+    """``geometry.file``: the curves of a CAD file, imported as `bezbeam import` does."""
+    from .cad import read_cad
+    from .cad.convert import import_curves
+
+    name = t.string("file")
+    select = t.raw("select", None)
+    if select is not None and (not isinstance(select, list) or not all(isinstance(v, str) for v in select)):
+        raise t.error("select", "must be a list of curve or layer names")
+    tolerance = t.number("tolerance", None, positive=True)
+    scale = t.number("scale", None, positive=True)
+    t.finish()
+    path = Path(t.file).parent / name
+    result = import_curves(str(path), read_cad(path), tolerance=tolerance, scale=scale, select=select)
+    return tuple(c.points for c in result.curves), tuple(c.name for c in result.curves)
+
+
 def _geometry(t: _Table) -> tuple[tuple[np.ndarray, ...], tuple[str, ...]]:
     """The curves of ``[geometry]`` (control points, scaled) and their names."""
     given = [k for k in ("line", "bezier", "file", "curve") if t.has(k)]
@@ -445,10 +462,11 @@ def _geometry(t: _Table) -> tuple[tuple[np.ndarray, ...], tuple[str, ...]]:
             + (f" (found {', '.join(given)})" if given else ""),
         )
     kind = given[0]
-    for key in ("select", "tolerance"):
-        if t.has(key):
-            t.raw(key)
-            raise t.error(key, "applies to CAD files, which this version does not read yet")
+    if kind != "file":
+        for key in ("select", "tolerance"):
+            if t.has(key):
+                t.raw(key)
+                raise t.error(key, "applies to a CAD file (geometry.file) only")
     if kind == "line":
         line = t.table("line")
         start, end = line.vector("start"), line.vector("end")
@@ -479,11 +497,7 @@ def _geometry(t: _Table) -> tuple[tuple[np.ndarray, ...], tuple[str, ...]]:
         t.finish()
         return tuple(c * scale for c in chains), tuple(names)
     else:
-        t.raw("file")
-        raise t.error(
-            "file",
-            "reading CAD files is not available in this version; give the control points as bezier = [...]",
-        )
+        return _cad_geometry(t)
     if len(points) < 4 or (len(points) - 1) % 3:
         raise t.error(kind, f"a chain of cubic segments needs 3n+1 control points, got {len(points)}")
     scale = t.number("scale", 1.0, positive=True)

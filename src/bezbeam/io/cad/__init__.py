@@ -31,7 +31,9 @@ def read_cad(path: str | os.PathLike[str]) -> list[CadCurve]:
     path = Path(path)
     name = READERS.get(path.suffix.lower())
     if name is None:
-        raise InputError(str(path), "", f"unknown CAD suffix {path.suffix!r}; use one of {', '.join(sorted(READERS))}")
+        raise InputError(
+            str(path), "", f"unknown CAD suffix {path.suffix!r}; use one of {', '.join(sorted(READERS))}"
+        )
     if not path.is_file():
         raise InputError(str(path), "", "No such file")
     module = importlib.import_module(f"{__name__}.{name}")

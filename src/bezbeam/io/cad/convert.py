@@ -93,6 +93,11 @@ def _plane(file: str, curves: list[CadCurve], tol: float, plane: str | None):
             f"the curves are not planar: {deviation:.3g} (file units) out of the best plane;"
             " name a projection plane (xy, yz or xz) to import them anyway",
         )
+    for axis, (i, j) in ((2, (0, 1)), (0, (1, 2)), (1, (0, 2))):
+        if abs(abs(normal[axis]) - 1.0) < 1e-12:  # parallel to a coordinate plane: keep its axes
+            level = float(np.mean(pts[:, axis]))
+            name = f"{'xyz'[i]}{'xyz'[j]} at {'xyz'[axis]} = {level:.6g}"
+            return (lambda p, i=i, j=j: p[..., [i, j]]), name, deviation
     u = vt[0]
     v = np.cross(normal, u)
     name = f"plane through {np.round(centre, 6).tolist()} with normal {np.round(normal, 6).tolist()}"

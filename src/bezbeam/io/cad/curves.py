@@ -75,7 +75,9 @@ def arc(
     plane normal ``x_axis x y_axis``; ``end > start``) as an exact rational quadratic
     B-spline with at most 90 degrees per span."""
     c = _as3(centre)
-    ex, ey = (np.array([1.0, 0, 0]), np.array([0, 1.0, 0])) if axes is None else (_as3(axes[0]), _as3(axes[1]))
+    ex, ey = (
+        (np.array([1.0, 0, 0]), np.array([0, 1.0, 0])) if axes is None else (_as3(axes[0]), _as3(axes[1]))
+    )
     sweep = end - start
     spans = max(1, int(np.ceil(abs(sweep) / (np.pi / 2) - 1e-12)))
     d = sweep / spans

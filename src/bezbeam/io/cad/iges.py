@@ -1,0 +1,428 @@
+"""IGES curve reader with its own parser (exact control data).
+
+Entities: 126 (rational B-spline curve, exact as stored; PROP3 = 1 gives a
+polynomial curve), 110 (line), 100 (circular arc, exact rational quadratic),
+104 (conic arc: form 1 ellipse exact as an affine image of a circular arc; forms 2
+hyperbola and 3 parabola approximated by cubic Hermite pieces with
+:func:`bezbeam.isogeo.bspline.approximate` at 1e-6 x size, ``exact=False``), 102
+(composite curve: one CadCurve per constituent, named ``DE n.k``), all with their
+124 transformation (field 7, nested 124s applied in turn). Entities with use flag 05
+(2D parametric) and curves used as parameter-space curves (142 BPTR, 508 loops)
+are skipped. Names ``DE <n>``; ``info["unit_to_m"]`` from the Global section.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .curves import CadCurve, arc
+
+MAX_BYTES = 200_000_000
+UNITS = {1: 0.0254, 2: 1e-3, 4: 0.3048, 5: 1609.344, 6: 1.0, 7: 1000.0, 8: 2.54e-5, 9: 1e-6, 10: 1e-2,
+         11: 2.54e-8}  # fmt: skip
+UNIT_NAMES = {"IN": 0.0254, "INCH": 0.0254, "MM": 1e-3, "FT": 0.3048, "MI": 1609.344, "M": 1.0, "KM": 1000.0,
+              "MIL": 2.54e-5, "UM": 1e-6, "MICRON": 1e-6, "CM": 1e-2, "UIN": 2.54e-8}  # fmt: skip
+CURVE_TYPES = {100, 102, 104, 110, 126}
+
+
+def _free(text: str, pd: str, rd: str, file: str, where: str) -> list:
+    """Free-format parameters: numbers as float/int (``D`` exponents), Hollerith strings
+    as str, empty fields as None; stops at the record delimiter."""
+    out: list = []
+    i, n = 0, len(text)
+    while i < n:
+        while i < n and text[i] == " ":
+            i += 1
+        j = i
+        while j < n and text[j].isdigit():
+            j += 1
+        if j > i and j < n and text[j] in "Hh":
+            k = int(text[i:j])
+            if k > n - j - 1:
+                raise InputError(file, where, "truncated Hollerith string")
+            out.append(text[j + 1 : j + 1 + k])
+            i = j + 1 + k
+        else:
+            j = i
+            while j < n and text[j] not in (pd, rd):
+                j += 1
+            tok = text[i:j].strip()
+            if tok == "":
+                out.append(None)
+            else:
+                t = tok.replace("D", "E").replace("d", "e").replace(" ", "")
+                try:
+                    out.append(int(t))
+                except ValueError:
+                    try:
+                        out.append(float(t))
+                    except ValueError:
+                        raise InputError(file, where, f"bad number {tok!r}") from None
+            i = j
+        while i < n and text[i] == " ":
+            i += 1
+        if i >= n:
+            return out
+        if text[i] == rd:
+            return out
+        if text[i] != pd:
+            raise InputError(file, where, f"expected a delimiter, got {text[i]!r}")
+        i += 1
+    out.append(None)
+    return out
+
+
+class _Iges:
+    def __init__(self, path: Path):
+        self.file = str(path)
+        try:
+            if path.stat().st_size > MAX_BYTES:
+                raise InputError(self.file, "", f"file larger than {MAX_BYTES} bytes")
+            raw = path.read_bytes()
+        except OSError as exc:
+            raise InputError(self.file, "", f"cannot read: {exc.strerror or exc}") from None
+        if not raw.strip():
+            raise InputError(self.file, "", "empty file")
+        text = raw.decode("latin-1")
+        sec: dict[str, list[str]] = {k: [] for k in "SGDPTC"}
+        for no, line in enumerate(text.splitlines(), 1):
+            if not line.strip():
+                continue
+            line = line.ljust(80)
+            s = line[72]
+            if s not in sec:
+                raise InputError(self.file, f"line {no}", f"unknown section letter {s!r} in column 73")
+            sec[s].append(line[:80])
+        if not sec["D"] and not sec["G"]:
+            raise InputError(self.file, "", "not an IGES file (no Global or Directory section)")
+        if len(sec["D"]) % 2:
+            raise InputError(self.file, "D", "truncated: odd number of Directory lines")
+        self.global_("".join(l[:72] for l in sec["G"]))
+        self.pdata = [l[:64] for l in sec["P"]]
+        self.d: dict[int, dict] = {}
+        for k in range(0, len(sec["D"]), 2):
+            a, b = sec["D"][k], sec["D"][k + 1]
+            de = k + 1
+            f = [a[i : i + 8] for i in range(0, 72, 8)] + [b[i : i + 8] for i in range(0, 72, 8)]
+
+            def num(s: str, idx: int, de: int = de) -> int:
+                s = s.strip()
+                if not s:
+                    return 0
+                try:
+                    return int(s)
+                except ValueError:
+                    raise InputError(self.file, f"DE {de}", f"bad directory field {idx} {s!r}") from None
+
+            status = f[8].strip().rjust(8, "0")
+            self.d[de] = {"type": num(f[0], 1), "ptr": num(f[1], 2), "xform": num(f[6], 7),
+                          "status": status, "count": num(f[12], 14), "form": num(f[14], 15)}  # fmt: skip
+
+    def global_(self, g: str) -> None:
+        pd, rd = ",", ";"
+        s = g.lstrip()
+        i = 0
+        if s.startswith("1H") and len(s) > 2:
+            pd, i = s[2], 3
+        if i < len(s) and s[i] == pd:
+            i += 1
+        if s[i : i + 2] == "1H" and len(s) > i + 2:
+            rd = s[i + 2]
+        if pd == rd or pd in " 0123456789+-.HhDdEe" or rd in " 0123456789+-.HhDdEe":
+            raise InputError(self.file, "G", f"unusable delimiters {pd!r} {rd!r}")
+        vals = _free(s, pd, rd, self.file, "G") if s else []
+        self.pd, self.rd = pd, rd
+        self.unit_to_m, self.unit_assumed = 1.0, True
+        flag = vals[13] if len(vals) > 13 else None
+        name = vals[14] if len(vals) > 14 else None
+        if isinstance(flag, (int, float)) and int(flag) in UNITS:
+            self.unit_to_m, self.unit_assumed = UNITS[int(flag)], False
+        elif isinstance(name, str) and name.strip().upper() in UNIT_NAMES:
+            self.unit_to_m, self.unit_assumed = UNIT_NAMES[name.strip().upper()], False
+        size = vals[18] if len(vals) > 18 else None
+        self.max_coord = float(size) if isinstance(size, (int, float)) and size > 0 else None
+
+    def err(self, de, what: str) -> InputError:
+        return InputError(self.file, f"DE {de}", what)
+
+    def params(self, de: int) -> list:
+        e = self.d.get(de)
+        if e is None:
+            raise InputError(self.file, f"DE {de}", "pointer to a missing directory entry")
+        p, c = e["ptr"], max(e["count"], 1)
+        if not 1 <= p <= len(self.pdata):
+            raise self.err(de, f"parameter pointer {p} outside the Parameter section")
+        text = "".join(self.pdata[p - 1 : p - 1 + c])
+        vals = _free(text, self.pd, self.rd, self.file, f"DE {de} (type {e['type']})")
+        if not vals or vals[0] != e["type"]:
+            raise self.err(
+                de, f"parameter data starts with {vals[0] if vals else None!r}, not type {e['type']}"
+            )
+        return vals[1:]
+
+    def nums(self, de, vals: list, i: int, k: int) -> np.ndarray:
+        if i + k > len(vals):
+            raise self.err(de, f"truncated: needs {i + k} parameters, has {len(vals)}")
+        out = []
+        for v in vals[i : i + k]:
+            if v is None:
+                v = 0.0
+            if isinstance(v, str) or not math.isfinite(float(v)):
+                raise self.err(de, f"expected a finite number, got {v!r}")
+            out.append(float(v))
+        return np.array(out)
+
+    def integer(self, de, vals: list, i: int) -> int:
+        if i >= len(vals) or not isinstance(vals[i], int):
+            raise self.err(de, f"parameter {i + 1} must be an integer")
+        return vals[i]
+
+    def transform(self, de: int, ptr: int) -> tuple[np.ndarray, np.ndarray]:
+        R, T = np.eye(3), np.zeros(3)
+        seen = set()
+        while ptr:
+            if ptr in seen or len(seen) > 50:
+                raise self.err(de, "circular 124 transformation chain")
+            seen.add(ptr)
+            e = self.d.get(ptr)
+            if e is None or e["type"] != 124:
+                raise self.err(de, f"transformation pointer {ptr} is not an entity 124")
+            m = self.nums(ptr, self.params(ptr), 0, 12).reshape(3, 4)
+            # x_out = M (R x + T): apply this matrix after the earlier ones
+            R, T = m[:, :3] @ R, m[:, :3] @ T + m[:, 3]
+            ptr = e["xform"]
+        return R, T
+
+    def apply(self, c: CadCurve, R, T) -> CadCurve:
+        pts = c.points @ R.T + T
+        return CadCurve(
+            c.name, c.entity, c.degree, c.knots, pts, c.weights, c.layer, c.exact, c.deviation, c.info
+        )
+
+    def curve(self, de: int, name: str, depth: int = 0) -> list[CadCurve]:
+        if depth > 20:
+            raise self.err(de, "composite curves nested too deeply")
+        e = self.d.get(de)
+        if e is None:
+            raise InputError(self.file, f"DE {de}", "pointer to a missing directory entry")
+        t, v = e["type"], self.params(de)
+        info = {"unit_to_m": self.unit_to_m, "form": e["form"]}
+        if self.unit_assumed:
+            info["unit_assumed"] = True
+        if t == 102:
+            n = self.integer(de, v, 0)
+            if not 0 < n <= len(v) - 1:
+                raise self.err(de, f"composite curve count {n} does not match its {len(v) - 1} pointers")
+            out = []
+            for k in range(n):
+                sub = self.integer(de, v, 1 + k)
+                if self.d.get(sub, {}).get("type") == 102:
+                    out += self.curve(sub, f"{name}.{k + 1}", depth + 1)
+                else:
+                    out += self.curve(sub, f"{name}.{k + 1}", depth + 1)
+        elif t == 110:
+            p = self.nums(de, v, 0, 6)
+            if np.all(p[:3] == p[3:]):
+                raise self.err(de, "degenerate line: zero length")
+            out = [CadCurve(name, "IGES 110", 1, np.array([0.0, 0, 1, 1]), p.reshape(2, 3), None, info=info)]
+        elif t == 100:
+            zt, x1, y1, x2, y2, x3, y3 = self.nums(de, v, 0, 7)
+            r = math.hypot(x2 - x1, y2 - y1)
+            if not r > 0:
+                raise self.err(de, "degenerate arc: zero radius")
+            a0 = math.atan2(y2 - y1, x2 - x1)
+            a1 = math.atan2(y3 - y1, x3 - x1)
+            if abs(x3 - x2) + abs(y3 - y2) <= 1e-12 * r:
+                a1 = a0 + 2 * math.pi
+            while a1 <= a0:
+                a1 += 2 * math.pi
+            c = arc(name, "IGES 100", np.array([x1, y1, zt]), r, a0, a1)
+            out = [CadCurve(name, c.entity, 2, c.knots, c.points, c.weights, info=info)]
+        elif t == 104:
+            out = [self.conic(de, name, e["form"], v, info)]
+        elif t == 126:
+            out = [self.bspline(de, name, v, info)]
+        else:
+            raise self.err(de, f"entity {t} is not a supported curve")
+        R, T = self.transform(de, e["xform"])
+        return [self.apply(c, R, T) for c in out]
+
+    def bspline(self, de, name, v, info) -> CadCurve:
+        K, M = self.integer(de, v, 0), self.integer(de, v, 1)
+        if M < 1 or K < M:
+            raise self.err(de, f"bad 126 counts K={K}, M={M}")
+        if M > 25:
+            raise self.err(de, f"unsupported degree {M}")
+        n, nk = K + 1, K + M + 2
+        need = 6 + nk + n + 3 * n + 2
+        if need > len(v):
+            raise self.err(de, f"K={K}, M={M} need {need} parameters, the entity has {len(v)}")
+        props = [self.integer(de, v, i) if v[i] is not None else 0 for i in range(2, 6)]
+        knots = self.nums(de, v, 6, nk)
+        w = self.nums(de, v, 6 + nk, n)
+        pts = self.nums(de, v, 6 + nk + n, 3 * n).reshape(n, 3)
+        v0, v1 = self.nums(de, v, 6 + nk + 4 * n, 2)
+        if np.any(np.diff(knots) < 0):
+            raise self.err(de, "knots must be non-decreasing")
+        if not v0 < v1:
+            raise self.err(de, f"empty parameter range V0={v0:g} V1={v1:g}")
+        if np.any(w <= 0):
+            raise self.err(de, "weights must be positive")
+        if np.ptp(pts, axis=0).max() == 0:
+            raise self.err(de, "degenerate curve: all control points coincide")
+        if not knots[M] < knots[-M - 1]:
+            raise self.err(de, "the knot vector spans no parameter range")
+        weights = None if props[2] == 1 or np.ptp(w) == 0 else w
+        info = dict(info, prop=props, range=(v0, v1))
+        if v0 > knots[M] + 1e-12 * (knots[-M - 1] - knots[M]) or v1 < knots[-M - 1] - 1e-12 * (
+            knots[-M - 1] - knots[M]
+        ):
+            from .step import _restrict
+
+            knots, pts, weights = _restrict(M, knots, pts, weights, max(v0, knots[M]), min(v1, knots[-M - 1]))
+        return CadCurve(name, "IGES 126", M, knots, pts, weights, info=info)
+
+    def conic(self, de, name, form, v, info) -> CadCurve:
+        A, B, C, D, E, F, zt, x1, y1, x2, y2 = self.nums(de, v, 0, 11)
+        scale = max(abs(A), abs(B), abs(C), abs(D), abs(E), abs(F))
+        if not scale > 0:
+            raise self.err(de, "degenerate conic: all coefficients zero")
+        A, B, C, D, E, F = (x / scale for x in (A, B, C, D, E, F))
+        tiny = 1e-12
+        if form == 0:  # older files leave the form blank: classify by the coefficients
+            disc = B * B - 4 * A * C
+            form = 1 if disc < -tiny else 2 if disc > tiny else 3
+            info = dict(info, form=form)
+        if form == 1:
+            if abs(B) > tiny or abs(D) > tiny or abs(E) > tiny or not (A * F < 0 and C * F < 0):
+                raise self.err(de, "ellipse not in standard position (B, D, E must be 0; A, C opposite to F)")
+            a, b = math.sqrt(-F / A), math.sqrt(-F / C)
+            t0, t1 = math.atan2(y1 / b, x1 / a), math.atan2(y2 / b, x2 / a)
+            if abs(x2 - x1) + abs(y2 - y1) <= 1e-12 * max(a, b):
+                t1 = t0 + 2 * math.pi
+            while t1 <= t0:
+                t1 += 2 * math.pi
+            c = arc(name, "IGES 104", np.array([0.0, 0.0, zt]), 1.0, t0, t1,
+                    axes=(np.array([a, 0, 0]), np.array([0, b, 0])))  # fmt: skip
+            return CadCurve(name, c.entity, 2, c.knots, c.points, c.weights, info=info)
+        if form == 2:
+            if abs(B) > tiny or abs(D) > tiny or abs(E) > tiny or not A * C < 0 or F == 0:
+                raise self.err(de, "hyperbola not in standard position")
+            if -F / A > 0:  # x = ±a cosh t, y = b sinh t
+                a, b, sx = math.sqrt(-F / A), math.sqrt(F / C), math.copysign(1.0, x1)
+                u0, u1 = math.asinh(y1 / b), math.asinh(y2 / b)
+
+                def val(u):
+                    return np.c_[sx * a * np.cosh(u), b * np.sinh(u), np.full(len(u), zt)]
+
+                def der(u):
+                    return np.c_[sx * a * np.sinh(u), b * np.cosh(u), np.zeros(len(u))]
+            else:  # y = ±b cosh t, x = a sinh t
+                a, b, sy = math.sqrt(F / A), math.sqrt(-F / C), math.copysign(1.0, y1)
+                u0, u1 = math.asinh(x1 / a), math.asinh(x2 / a)
+
+                def val(u):
+                    return np.c_[a * np.sinh(u), sy * b * np.cosh(u), np.full(len(u), zt)]
+
+                def der(u):
+                    return np.c_[a * np.cosh(u), sy * b * np.sinh(u), np.zeros(len(u))]
+        elif form == 3:
+            if abs(B) > tiny or abs(F) > tiny:
+                raise self.err(de, "parabola not in standard position")
+            if abs(A) <= tiny and abs(E) <= tiny and abs(D) > tiny:  # x = -C y^2 / D
+                u0, u1 = y1, y2
+
+                def val(u):
+                    return np.c_[-C * u**2 / D, u, np.full(len(u), zt)]
+
+                def der(u):
+                    return np.c_[-2 * C * u / D, np.ones(len(u)), np.zeros(len(u))]
+            elif abs(C) <= tiny and abs(D) <= tiny and abs(E) > tiny:  # y = -A x^2 / E
+                u0, u1 = x1, x2
+
+                def val(u):
+                    return np.c_[u, -A * u**2 / E, np.full(len(u), zt)]
+
+                def der(u):
+                    return np.c_[np.ones(len(u)), -2 * A * u / E, np.zeros(len(u))]
+            else:
+                raise self.err(de, "parabola not in standard position")
+        else:
+            raise self.err(de, f"conic form {form} not supported")
+        if u0 == u1:
+            raise self.err(de, "degenerate conic arc: start equals end")
+        from ...isogeo.bspline import approximate
+        from ...isogeo.errors import GeometryError
+
+        lo, hi = min(u0, u1), max(u0, u1)
+        ends = val(np.array([lo, hi]))
+        size = float(np.linalg.norm(ends[1] - ends[0])) or 1.0
+        tol = 1e-6 * size
+        try:
+            ch = approximate(val, der, lo, hi, tol)
+        except GeometryError as exc:
+            raise self.err(de, str(exc)) from None
+        segs = ch.segments
+        if u0 > u1:
+            segs = segs[::-1, ::-1]
+        pts = np.vstack([segs[0]] + [s[1:] for s in segs[1:]])
+        m = len(segs)
+        knots = np.r_[np.zeros(4), np.repeat(np.arange(1, m, dtype=float), 3), np.full(4, float(m))]
+        info = dict(info, tolerance=tol)
+        return CadCurve(name, "IGES 104", 3, knots, pts, None, exact=False, deviation=ch.deviation, info=info)
+
+    def read(self) -> list[CadCurve]:
+        skip: set[int] = set()
+        for de, e in self.d.items():
+            t = e["type"]
+            if t not in (142, 508, 102, 120, 122, 118):
+                continue
+            try:
+                v = self.params(de)
+            except InputError:
+                if t == 102:
+                    raise
+                continue
+            if t == 142 and len(v) > 2 and isinstance(v[2], int):
+                skip.add(v[2])  # parameter-space curve
+            elif t == 102 and v and isinstance(v[0], int):
+                skip.update(x for x in v[1 : 1 + v[0]] if isinstance(x, int))
+            elif t in (120, 122, 118):
+                skip.update(x for x in v[:2] if isinstance(x, int))
+            elif t == 508 and v and isinstance(v[0], int):
+                i = 1
+                for _ in range(min(v[0], len(v))):
+                    if i + 4 >= len(v) or not isinstance(v[i + 4], int):
+                        break
+                    k = v[i + 4]
+                    skip.update(x for x in v[i + 5 : i + 5 + 2 * k : 2][0:0])
+                    skip.update(x for x in v[i + 6 : i + 5 + 2 * k : 2] if isinstance(x, int))
+                    i += 5 + 2 * k
+        # a 102 used only as a pcurve: skip its members too
+        for de in list(skip):
+            if self.d.get(de, {}).get("type") == 102:
+                try:
+                    v = self.params(de)
+                    skip.update(x for x in v[1:] if isinstance(x, int))
+                except InputError:
+                    pass
+        out: list[CadCurve] = []
+        for de, e in self.d.items():
+            if e["type"] not in CURVE_TYPES or de in skip or e["status"][4:6] == "05":
+                continue
+            out += self.curve(de, f"DE {de}")
+        return out
+
+
+def read(path) -> list[CadCurve]:
+    path = Path(path)
+    try:
+        return _Iges(path).read()
+    except InputError:
+        raise
+    except (ValueError, ArithmeticError, IndexError, KeyError, TypeError, RecursionError, MemoryError) as exc:
+        raise InputError(str(path), "", f"malformed data ({type(exc).__name__}: {exc})") from None

@@ -1,0 +1,409 @@
+"""STEP and IGES readers: samples against gmsh (OpenCASCADE) as the oracle, bad input, fuzzing."""
+
+from __future__ import annotations
+
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bezbeam.io.cad import read_cad
+from bezbeam.io.errors import InputError
+from bezbeam.isogeo.bspline import nurbs_functions
+
+SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "cad-samples"
+needs_samples = pytest.mark.skipif(
+    not SAMPLES.is_dir(), reason="shared/cad-samples not present beside the repository"
+)
+
+STEP_FILES = ["gmsh_as1-tu-203.stp", "gmsh_t20_data.step", "occt_trj9_io1-id-214.stp"]
+# f104x last of all: after OpenCASCADE fails on it, later gmsh.open calls return no curves
+IGES_FILES = ["OCC8842_cylinder_CATIA.igs", "OCC8842_cylinder_Ideas.igs", "pythonocc_curve_geom_plate.igs",
+              "iges5x_f104x.igs"]  # fmt: skip
+# samples that fail cleanly: none (all import)
+EXPECTED_ERRORS: dict[str, str] = {}
+GMSH_CANNOT_READ = {"iges5x_f104x.igs"}  # OpenCASCADE: "TransferProcess : Transfer in Error Status"
+
+
+@pytest.fixture(scope="module")
+def gmsh_session():
+    gmsh = pytest.importorskip("gmsh")
+    gmsh.initialize()
+    gmsh.option.setNumber("General.Terminal", 0)
+    yield gmsh
+    gmsh.finalize()
+
+
+def _oracle_copy(path: Path, tmp: Path) -> Path:
+    """gmsh applies assembly placements, the reader keeps part coordinates: the oracle
+    reads a copy whose ITEM_DEFINED_TRANSFORMATIONs map each placement onto itself."""
+    text = path.read_text(encoding="latin-1")
+    text = re.sub(r"ITEM_DEFINED_TRANSFORMATION\(([^,]*),([^,]*),\s*#(\d+)\s*,\s*#\d+\s*\)",
+                  r"ITEM_DEFINED_TRANSFORMATION(\1,\2,#\3,#\3)", text)  # fmt: skip
+    out = tmp / path.name
+    out.write_text(text, encoding="latin-1")
+    return out
+
+
+def _gmsh_distance(gmsh, path: Path, curves, to_gmsh: float) -> tuple[float, float]:
+    """Largest distance (relative to the model size) of 50 points per curve from gmsh's
+    curves: nearest of dense samples, then Gauss-Newton on gmsh's value/derivative."""
+    from scipy.spatial import cKDTree
+
+    gmsh.clear()
+    gmsh.open(str(path))
+    tags = [t for _, t in gmsh.model.getEntities(1)]
+    P, own, par = [], [], []
+    for t in tags:
+        lo, hi = gmsh.model.getParametrizationBounds(1, t)
+        u = np.linspace(lo[0], hi[0], 300)
+        P.append(np.array(gmsh.model.getValue(1, t, u)).reshape(-1, 3))
+        own += [t] * len(u)
+        par.append(u)
+    P, own, par = np.vstack(P), np.array(own), np.concatenate(par)
+    size = float(np.ptp(P, axis=0).max())
+    tree = cKDTree(P)
+    worst_exact, worst_approx = 0.0, 0.0
+    for c in curves:
+        f, _ = nurbs_functions(c.degree, c.knots, c.points, c.weights)
+        X = f(np.linspace(c.knots[c.degree], c.knots[-c.degree - 1], 50)) * to_gmsh(c)
+        dk, idx = tree.query(X, k=min(48, len(P)))
+        dmax = 0.0
+        for x, ii, dd in zip(X, idx, dk):
+            best = dd[0]
+            firsts = {}
+            for j in ii:
+                firsts.setdefault(int(own[j]), j)
+            for j in firsts.values():
+                t, u = int(own[j]), float(par[j])
+                lo, hi = (b[0] for b in gmsh.model.getParametrizationBounds(1, t))
+                for _ in range(30):
+                    g = np.array(gmsh.model.getValue(1, t, [u]))
+                    dg = np.array(gmsh.model.getDerivative(1, t, [u]))
+                    den = dg @ dg
+                    if not den > 0:
+                        break
+                    step = (g - x) @ dg / den
+                    u = min(max(u - step, lo), hi)
+                    if abs(step) < 1e-16 * (hi - lo + 1):
+                        break
+                best = min(best, float(np.linalg.norm(np.array(gmsh.model.getValue(1, t, [u])) - x)))
+                if best <= 1e-12 * size:
+                    break
+            dmax = max(dmax, best)
+        if c.exact:
+            worst_exact = max(worst_exact, dmax / size)
+        else:
+            worst_approx = max(worst_approx, dmax / to_gmsh(c) - c.deviation)
+    return worst_exact, worst_approx
+
+
+@needs_samples
+# IGES first: gmsh rejects a target unit for IGES (OpenCASCADE then gives mm), and the "M"
+# set for STEP stays in OpenCASCADE's static settings for the rest of the process
+@pytest.mark.parametrize("name", IGES_FILES[:-1] + STEP_FILES + IGES_FILES[-1:])
+def test_sample_matches_gmsh(name, gmsh_session, tmp_path):
+    path = SAMPLES / ("step" if name in STEP_FILES else "iges") / name
+    if name in EXPECTED_ERRORS:
+        with pytest.raises(InputError, match=EXPECTED_ERRORS[name]):
+            read_cad(path)
+        return
+    curves = read_cad(path)
+    assert curves and len({c.name for c in curves}) == len(curves)
+    if name in STEP_FILES:
+        gmsh_session.option.setString("Geometry.OCCTargetUnit", "M")
+        worst, approx = _gmsh_distance(gmsh_session, _oracle_copy(path, tmp_path), curves,
+                                       lambda c: c.info["unit_to_m"])  # fmt: skip
+    else:
+        if name in GMSH_CANNOT_READ:
+            with pytest.raises(Exception, match="TransferProcess"):
+                gmsh_session.open(str(path))
+            gmsh_session.clear()
+            pytest.skip(
+                f"gmsh/OpenCASCADE cannot read {name}; checked analytically in test_iges_units_and_conics"
+            )
+        worst, approx = _gmsh_distance(gmsh_session, path, curves, lambda c: c.info["unit_to_m"] * 1e3)
+    print(
+        f"{name}: {len(curves)} curves, max exact deviation {worst:.3g} (relative), approx excess {approx:.3g}"
+    )
+    assert worst <= 1e-9
+    assert approx <= 1e-9
+
+
+@needs_samples
+def test_step_entities_and_units():
+    c = read_cad(SAMPLES / "step" / "occt_trj9_io1-id-214.stp")
+    kinds = {x.entity for x in c}
+    assert "STEP QUASI_UNIFORM_CURVE" in kinds
+    assert all(x.info["unit_to_m"] == 1e-3 for x in c)
+    circ = [x for x in c if x.rational]
+    assert circ and all(x.degree == 2 for x in circ)
+    t20 = read_cad(SAMPLES / "step" / "gmsh_t20_data.step")
+    assert any(x.knots[0] < 0 for x in t20)
+
+
+@needs_samples
+def test_iges_units_and_conics():
+    c = read_cad(SAMPLES / "iges" / "iges5x_f104x.igs")
+    assert all(x.info["unit_to_m"] == 0.0254 for x in c)
+    conics = [x for x in c if x.entity == "IGES 104"]
+    assert len(conics) == 3
+    assert sum(x.exact for x in conics) == 1  # the ellipse; hyperbola and parabola approximated
+    assert all(x.deviation <= x.info.get("tolerance", 0) for x in conics)
+    by = {x.name: x for x in conics}
+    u = np.linspace(0, 1, 200)
+
+    def pts(x):
+        f, _ = nurbs_functions(x.degree, x.knots, x.points, x.weights)
+        return f(x.knots[x.degree] + u * (x.knots[-x.degree - 1] - x.knots[x.degree]))
+
+    # the file's conics, each moved by its 124 (translations; the hyperbola's also turns by 90 degrees)
+    e = pts(by["DE 25"]) - [2.7637, 3.0266, 0]
+    np.testing.assert_allclose(0.5 * e[:, 0] ** 2 + e[:, 1] ** 2, 0.5, atol=1e-14)  # ellipse: exact
+    q = pts(by["DE 21"]) - [4.5609, 2.0112, 0]
+    assert np.abs(q[:, 1] ** 2 - 4 * q[:, 0]).max() < 1e-5  # parabola y^2 = 4x within the fit tolerance
+
+
+# ---------------------------------------------------------------------------- synthetic files
+STEP_HEAD = "ISO-10303-21;\nHEADER;\nFILE_NAME('x');\nENDSEC;\nDATA;\n"
+STEP_TAIL = "ENDSEC;\nEND-ISO-10303-21;\n"
+STEP_BODY = """#1=CARTESIAN_POINT('',(0.,0.,0.));
+#2=CARTESIAN_POINT('',(1.,1.,0.));
+#3=CARTESIAN_POINT('',(2.,-1.,0.));
+#4=CARTESIAN_POINT('',(3.,0.,0.));
+#5=B_SPLINE_CURVE_WITH_KNOTS('',3,(#1,#2,#3,#4),.UNSPECIFIED.,.F.,.F.,(4,4),(0.,1.),.UNSPECIFIED.);
+#6=DIRECTION('',(0.,0.,1.));
+#7=DIRECTION('',(1.,0.,0.));
+#8=AXIS2_PLACEMENT_3D('',#1,#6,#7);
+#9=CIRCLE('',#8,2.);
+#10=TRIMMED_CURVE('',#9,(PARAMETER_VALUE(0.)),(PARAMETER_VALUE(1.5)),.T.,.PARAMETER.);
+#11=VECTOR('',#7,1.);
+#12=LINE('',#1,#11);
+#13=VERTEX_POINT('',#1);
+#14=VERTEX_POINT('',#4);
+#15=EDGE_CURVE('',#13,#14,#12,.T.);
+#16=(BOUNDED_CURVE()B_SPLINE_CURVE(2,(#1,#2,#4),.UNSPECIFIED.,.F.,.F.)B_SPLINE_CURVE_WITH_KNOTS((3,3),(0.,1.),.UNSPECIFIED.)CURVE()GEOMETRIC_REPRESENTATION_ITEM()RATIONAL_B_SPLINE_CURVE((1.,0.5,1.))REPRESENTATION_ITEM(''));
+#17=(LENGTH_UNIT()CONVERSION_BASED_UNIT('INCH',#18)NAMED_UNIT(*));
+#18=LENGTH_MEASURE_WITH_UNIT(LENGTH_MEASURE(25.4),#19);
+#19=(LENGTH_UNIT()NAMED_UNIT(*)SI_UNIT(.MILLI.,.METRE.));
+#20=QUASI_UNIFORM_CURVE('',1,(#2,#3,#4),.POLYLINE_FORM.,.F.,.U.);
+"""
+
+
+def _step(tmp_path, body, name="x.stp"):
+    p = tmp_path / name
+    p.write_text(STEP_HEAD + body + STEP_TAIL)
+    return p
+
+
+def test_step_synthetic(tmp_path):
+    c = {x.name: x for x in read_cad(_step(tmp_path, STEP_BODY))}
+    assert set(c) == {"#5", "#10", "#15", "#16", "#20"}
+    np.testing.assert_array_equal(c["#5"].points[:, :2], [[0, 0], [1, 1], [2, -1], [3, 0]])
+    np.testing.assert_array_equal(c["#16"].weights, [1, 0.5, 1])
+    np.testing.assert_allclose(c["#15"].points, [[0, 0, 0], [3, 0, 0]])
+    assert c["#5"].info["unit_to_m"] == pytest.approx(0.0254)
+    np.testing.assert_array_equal(c["#20"].knots, [0, 0, 1, 2, 2])
+    f, _ = nurbs_functions(c["#10"].degree, c["#10"].knots, c["#10"].points, c["#10"].weights)
+    u = np.linspace(c["#10"].knots[0], c["#10"].knots[-1], 51)
+    pts = f(u)
+    np.testing.assert_allclose(np.linalg.norm(pts, axis=1), 2.0, rtol=1e-14)
+    np.testing.assert_allclose(pts[-1, :2], 2 * np.array([np.cos(1.5), np.sin(1.5)]), atol=1e-14)
+
+
+def test_step_trim_by_edge_restricts_knots(tmp_path):
+    body = STEP_BODY + "#30=CARTESIAN_POINT('',(1.5,0.,0.));\n#31=VERTEX_POINT('',#30);\n"
+    # an edge on the cubic #5 from its start to the point at parameter 0.5 (x = 1.5, y = 0)
+    body += "#32=EDGE_CURVE('',#13,#31,#5,.T.);\n"
+    c = {x.name: x for x in read_cad(_step(tmp_path, body))}
+    e = c["#32"]
+    assert e.knots[0] == 0 and e.knots[-1] == pytest.approx(0.5)
+    full = {x.name: x for x in read_cad(_step(tmp_path, STEP_BODY, "y.stp"))}["#5"]
+    f0, _ = nurbs_functions(3, full.knots, full.points)
+    f1, _ = nurbs_functions(3, e.knots, e.points)
+    u = np.linspace(0, e.knots[-1], 50)
+    np.testing.assert_allclose(f1(u), f0(u), atol=1e-14)
+
+
+IGES_126 = (
+    "126,{K},{M},0,0,1,0,0.,0.,0.,0.,1.,1.,1.,1.,1.,1.,1.,1.,0.,0.,0.,1.,1.,0.,2.,-1.,0.,3.,0.,0.,0.,1.;"
+)
+
+
+def _iges(tmp_path, records: list[tuple[int, str]], name="x.igs", form=0, xform=None) -> Path:
+    """A minimal IGES file: records are (entity type, parameter text)."""
+    s = ["S".rjust(73) + "      1"]
+    g = "1H,,1H;,1Hx,1Hx,1Hx,1Hx,32,38,6,308,15,1Hx,1.,2,2HMM,1,0.01,1Hx,0.0001,10.,1Hx,1Hx,11,0,1Hx;"
+    glines = [g[i : i + 72] for i in range(0, len(g), 72)]
+    lines = [l.ljust(72) + "G" + str(i + 1).rjust(7) for i, l in enumerate(glines)]
+    d, p = [], []
+    for k, (t, text) in enumerate(records):
+        de = 2 * k + 1
+        chunks = [text[i : i + 64] for i in range(0, len(text), 64)]
+        ptr = len(p) + 1
+        for ch in chunks:
+            p.append(ch.ljust(64) + str(de).rjust(8) + "P" + str(len(p) + 1).rjust(7))
+        x = (xform or {}).get(k, 0)
+        d.append(
+            "".join(str(v).rjust(8) for v in (t, ptr, 0, 0, 0, 0, x, 0)) + "00000000" + "D" + str(de).rjust(7)
+        )
+        d.append(
+            "".join(str(v).rjust(8) for v in (t, 0, 0, len(chunks), form)).ljust(72)
+            + "D"
+            + str(de + 1).rjust(7)
+        )
+    t = "S0000001G" + str(len(glines)).rjust(7) + "D" + str(len(d)).rjust(7) + "P" + str(len(p)).rjust(7)
+    text = "\n".join(s + lines + d + p + [t.ljust(72) + "T      1"]) + "\n"
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_iges_synthetic(tmp_path):
+    recs = [(126, IGES_126.format(K=3, M=3)), (110, "110,0.,0.,0.,1.,0.,0.;"), (100, "100,0.,0.,0.,1.,0.,0.,1.;"),
+            (124, "124,0.,-1.,0.,5.,1.,0.,0.,0.,0.,0.,1.,0.;"), (110, "110,1.,0.,0.,2.,0.,0.;"),
+            (102, "102,2,3,9;")]  # fmt: skip
+    c = {x.name: x for x in read_cad(_iges(tmp_path, recs, xform={4: 7}))}
+    assert set(c) == {"DE 1", "DE 5", "DE 11.1", "DE 11.2"}  # DE 3, DE 9 only via the 102
+    assert c["DE 1"].weights is None and c["DE 1"].degree == 3
+    np.testing.assert_array_equal(c["DE 1"].points[:, 0], [0, 1, 2, 3])
+    f, _ = nurbs_functions(2, c["DE 5"].knots, c["DE 5"].points, c["DE 5"].weights)
+    np.testing.assert_allclose(np.linalg.norm(f(np.linspace(0, 1, 50)), axis=1), 1, rtol=1e-14)
+    # the line DE 9 carries the 124 at DE 7: x -> 5 - y, y -> x
+    np.testing.assert_allclose(c["DE 11.2"].points, [[5, 1, 0], [5, 2, 0]])
+    assert c["DE 1"].info["unit_to_m"] == 1e-3
+
+
+BAD = {
+    "step_empty": ("x.stp", ""),
+    "step_truncated": ("x.stp", (STEP_HEAD + STEP_BODY)[:400]),
+    "step_no_curves": ("x.stp", STEP_HEAD + "#1=CARTESIAN_POINT('',(0.,0.,0.));\n" + STEP_TAIL),
+    "step_mults": ("x.stp", STEP_HEAD + STEP_BODY.replace("(4,4),(0.,1.)", "(4,3),(0.,1.)") + STEP_TAIL),
+    "step_huge_mult": (
+        "x.stp",
+        STEP_HEAD + STEP_BODY.replace("(4,4),(0.,1.)", "(1000000000,4),(0.,1.)") + STEP_TAIL,
+    ),
+    "step_inf": ("x.stp", STEP_HEAD + STEP_BODY.replace("(1.,1.,0.)", "(1.E999,1.,0.)") + STEP_TAIL),
+    "step_degenerate": (
+        "x.stp",
+        STEP_HEAD + STEP_BODY.replace("CIRCLE('',#8,2.)", "CIRCLE('',#8,0.)") + STEP_TAIL,
+    ),
+    "step_missing_ref": (
+        "x.stp",
+        STEP_HEAD + STEP_BODY.replace("(#1,#2,#3,#4)", "(#1,#2,#3,#99)") + STEP_TAIL,
+    ),
+    "unknown_suffix": ("x.xyz", "hello"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_step_and_suffix(case, tmp_path):
+    name, text = BAD[case]
+    p = tmp_path / name
+    p.write_text(text)
+    with pytest.raises(InputError) as e:
+        read_cad(p)
+    assert str(p) in str(e.value)
+
+
+IGES_BAD = {
+    "iges_counts": [(126, IGES_126.format(K=4, M=3))],
+    "iges_huge_count": [(126, IGES_126.format(K=10**9, M=3))],
+    "iges_nan": [(110, "110,0.,0.,0.,NaN,0.,0.;")],
+    "iges_inf": [(110, "110,0.,0.,0.,1.E999,0.,0.;")],
+    "iges_degenerate_line": [(110, "110,1.,1.,1.,1.,1.,1.;")],
+    "iges_degenerate_arc": [(100, "100,0.,0.,0.,0.,0.,0.,0.;")],
+    "iges_truncated_line": [(110, "110,0.,0.,0.,1.;")],
+    "iges_no_curves": [(124, "124,1.,0.,0.,0.,0.,1.,0.,0.,0.,0.,1.,0.;")],
+}
+
+
+@pytest.mark.parametrize("case", sorted(IGES_BAD))
+def test_bad_iges(case, tmp_path):
+    p = _iges(tmp_path, IGES_BAD[case])
+    t = time.perf_counter()
+    with pytest.raises(InputError) as e:
+        read_cad(p)
+    assert str(p) in str(e.value)
+    assert time.perf_counter() - t < 1.0
+
+
+def test_iges_empty_and_truncated(tmp_path):
+    p = tmp_path / "e.igs"
+    p.write_text("")
+    with pytest.raises(InputError, match="empty"):
+        read_cad(p)
+    good = _iges(tmp_path, [(126, IGES_126.format(K=3, M=3))]).read_text().splitlines()
+    p.write_text("\n".join(good[:-3]) + "\n")
+    with pytest.raises(InputError):
+        read_cad(p)
+
+
+# ---------------------------------------------------------------------------- fuzzing
+def _mutate(rng: np.random.Generator, data: bytes) -> bytes:
+    b = bytearray(data)
+    for _ in range(int(rng.integers(1, 4))):
+        if not b:
+            break
+        op = int(rng.integers(0, 5))
+        i = int(rng.integers(0, len(b)))
+        if op == 0:
+            b[i] = int(rng.integers(0, 256))
+        elif op == 1:
+            del b[i : i + int(rng.integers(1, 40))]
+        elif op == 2:
+            j = min(len(b), i + int(rng.integers(1, 80)))
+            b[i:i] = b[i:j]
+        elif op == 3:
+            m = list(re.finditer(rb"-?\d+\.?\d*(?:[eE][+-]?\d+)?", bytes(b)))
+            if m:
+                s = m[int(rng.integers(0, len(m)))]
+                new = rng.choice([b"0", b"-1", b"1000000000", b"1.E999", b"NaN", b"3", b"1e-300", b"7"])
+                b[s.start() : s.end()] = new
+        else:
+            b[i] = int(rng.choice(list(b"(),;#'.=$*HDP ")))
+    return bytes(b)
+
+
+def _fuzz(tmp_path, seeds: list[bytes], suffix: str, n: int) -> tuple[int, int]:
+    rng = np.random.default_rng(12345)
+    p = tmp_path / f"fuzz{suffix}"
+    ok = bad = 0
+    t0 = time.perf_counter()
+    for k in range(n):
+        p.write_bytes(_mutate(rng, seeds[k % len(seeds)]))
+        try:
+            read_cad(p)
+            ok += 1
+        except InputError:
+            bad += 1
+    dt = time.perf_counter() - t0
+    print(f"fuzz {suffix}: {n} cases, {ok} imported, {bad} InputError, {dt:.1f} s")
+    assert dt < 40
+    return ok, bad
+
+
+def test_fuzz_step(tmp_path):
+    seeds = [(STEP_HEAD + STEP_BODY + STEP_TAIL).encode()]
+    if SAMPLES.is_dir():  # a slice of a real file: header, units and its first curves
+        text = (SAMPLES / "step" / "occt_trj9_io1-id-214.stp").read_text(encoding="latin-1")
+        head, data = text.split("DATA;", 1)
+        seeds.append(
+            (head + "DATA;" + data[:6000].rsplit(";", 1)[0] + ";\nENDSEC;\nEND-ISO-10303-21;\n").encode()
+        )
+    _fuzz(tmp_path, seeds, ".stp", 2000)
+
+
+def test_fuzz_iges(tmp_path):
+    recs = [(126, IGES_126.format(K=3, M=3)), (110, "110,0.,0.,0.,1.,0.,0.;"), (100, "100,0.,0.,0.,1.,0.,0.,1.;"),
+            (124, "124,0.,-1.,0.,5.,1.,0.,0.,0.,0.,0.,1.,0.;"), (110, "110,1.,0.,0.,2.,0.,0.;"),
+            (102, "102,2,3,9;")]  # fmt: skip
+    seeds = [_iges(tmp_path, recs, name="seed.igs", xform={4: 7}).read_bytes()]
+    if SAMPLES.is_dir():
+        seeds += [
+            (SAMPLES / "iges" / n).read_bytes()
+            for n in ("iges5x_f104x.igs", "pythonocc_curve_geom_plate.igs")
+        ]
+    _fuzz(tmp_path, seeds, ".igs", 2000)

@@ -31,3 +31,20 @@ def test_sample_dof_files_round_trip(tmp_path):
         assert main(["convert", str(out), str(back), "--to", "bezier"]) == 0
         a, b = read_dofs(path).dofs, read_dofs(back).dofs
         assert np.abs(a - b).max() <= 1e-13 * np.abs(a).max()
+
+
+def test_sample_sweep_runs_shortened(tmp_path):
+    # The sample sweep (samples/sweeps/pendulum_dt.toml) with its span cut to 5 ms and
+    # its two finest steps dropped: every case valid and ok, through an embedded cluster.
+    text = (SAMPLES / "sweeps" / "pendulum_dt.toml").read_text()
+    text = text.replace('base = "../pendulum.toml"', f"base = {str(SAMPLES / 'pendulum.toml')!r}")
+    text = text.replace('"analysis.t_end" = 0.5', '"analysis.t_end" = 0.005').replace(", 5e-4, 1.25e-4]", "]")
+    text = text.replace("time = 0.5", "time = 0.005")
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(text)
+    assert main(["sweep", str(sweep), "-o", str(tmp_path / "out"), "--workers", "1", "-q"]) == 0
+    import csv
+
+    with open(tmp_path / "out" / "sweep.csv", newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    assert len(rows) == 3 and all(r["status"] == "ok" for r in rows)

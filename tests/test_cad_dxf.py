@@ -13,6 +13,7 @@ import pytest
 from bezbeam.io.cad import read_cad
 from bezbeam.io.errors import InputError
 from bezbeam.isogeo.bspline import nurbs_functions
+from cad_oracles import curve_samples, dist_to_pieces
 
 ezdxf = pytest.importorskip("ezdxf")
 from ezdxf.math import BSpline  # noqa: E402
@@ -26,43 +27,6 @@ EXPECTED_FAIL = {"dxfviewer_spline_fitpoints.dxf": "not a readable DXF file"}
 def _need_samples():
     if not SAMPLES.is_dir():
         pytest.skip("shared/cad-samples not present beside the repository")
-
-
-def _dist_to_pieces(points, pieces, n_dense=1500):
-    """Distance of each point to the union of oracle pieces ``(f, t0, t1)``: dense
-    samples of f, then a bounded 1D minimisation around the nearest sample."""
-    from scipy.optimize import minimize_scalar
-
-    best = np.full(len(points), np.inf)
-    for f, t0, t1 in pieces:
-        ts = np.linspace(t0, t1, n_dense)
-        dense = np.array([f(t) for t in ts])
-        d = np.linalg.norm(points[:, None, :] - dense[None, :, :], axis=2)
-        j = np.argmin(d, axis=1)
-        for i, q in enumerate(points):
-            lo, hi = ts[max(j[i] - 1, 0)], ts[min(j[i] + 1, n_dense - 1)]
-            r = minimize_scalar(
-                lambda t: float(np.sum((f(t) - q) ** 2)),
-                bounds=(lo, hi),
-                method="bounded",
-                options={"xatol": 1e-14 * max(1.0, abs(t1 - t0))},
-            )
-            t = float(r.x)
-            h = 1e-6 * (t1 - t0)
-            tan = f(min(t + h, t1)) - f(max(t - h, t0))
-            nrm = np.linalg.norm(tan)
-            res = f(t) - q
-            if nrm > 0:  # normal component: insensitive (2nd order) to the parameter error
-                tan = tan / nrm
-                res = res - (res @ tan) * tan
-            best[i] = min(best[i], float(np.linalg.norm(res)))
-    return best
-
-
-def _curve_samples(c, n=60):
-    value, _ = nurbs_functions(c.degree, c.knots, c.points, c.weights)
-    t = np.linspace(c.knots[c.degree], c.knots[-c.degree - 1], n)
-    return value(t)
 
 
 def _entities(doc):
@@ -113,7 +77,7 @@ def _compare(path):
     worst = 0.0
     for c in curves:
         e = ents[c.name]
-        mine = _curve_samples(c, 60)
+        mine = curve_samples(c, 60)
         if e.dxftype() == "SPLINE":
             # ezdxf's own B-spline evaluation at the same parameters
             w = list(e.weights) if len(e.weights) else None
@@ -126,7 +90,7 @@ def _compare(path):
             ref = np.array([np.array(bs.point(float(x))) for x in t])
             err = float(np.max(np.linalg.norm(mine - ref, axis=1)))
         else:
-            d = _dist_to_pieces(mine, _pieces(e, c))
+            d = dist_to_pieces(mine, _pieces(e, c))
             err = float(d.max())
             # coverage: the oracle's points are on the curve too
             value, _ = nurbs_functions(c.degree, c.knots, c.points, c.weights)
@@ -135,7 +99,7 @@ def _compare(path):
                 [[f(x) for x in np.linspace(a, b, 22)[1:-1]] for f, a, b in _pieces(e, c)]
             )  # corners excluded
             err = max(
-                err, float(_dist_to_pieces(dense, [(g, c.knots[c.degree], c.knots[-c.degree - 1])]).max())
+                err, float(dist_to_pieces(dense, [(g, c.knots[c.degree], c.knots[-c.degree - 1])]).max())
             )
         assert err <= 1e-9 * size, (c.name, err)
         worst = max(worst, err / size)

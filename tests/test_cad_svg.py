@@ -13,6 +13,7 @@ from bezbeam.io.cad import read_cad
 from bezbeam.io.cad.svg import read
 from bezbeam.io.errors import InputError
 from bezbeam.isogeo.bspline import nurbs_functions
+from cad_oracles import curve_samples, dist_to_pieces
 
 se = pytest.importorskip("svgelements")
 
@@ -25,43 +26,6 @@ EXPECTED_FAIL: dict[str, str] = {}
 def _need_samples():
     if not SAMPLES.is_dir():
         pytest.skip("shared/cad-samples not present beside the repository")
-
-
-def _dist_to_pieces(points, pieces, n_dense=1500):
-    """Distance of each point to the union of oracle pieces ``(f, t0, t1)``: dense
-    samples of f, then a bounded 1D minimisation around the nearest sample."""
-    from scipy.optimize import minimize_scalar
-
-    best = np.full(len(points), np.inf)
-    for f, t0, t1 in pieces:
-        ts = np.linspace(t0, t1, n_dense)
-        dense = np.array([f(t) for t in ts])
-        d = np.linalg.norm(points[:, None, :] - dense[None, :, :], axis=2)
-        j = np.argmin(d, axis=1)
-        for i, q in enumerate(points):
-            lo, hi = ts[max(j[i] - 1, 0)], ts[min(j[i] + 1, n_dense - 1)]
-            r = minimize_scalar(
-                lambda t: float(np.sum((f(t) - q) ** 2)),
-                bounds=(lo, hi),
-                method="bounded",
-                options={"xatol": 1e-14 * max(1.0, abs(t1 - t0))},
-            )
-            t = float(r.x)
-            h = 1e-6 * (t1 - t0)
-            tan = f(min(t + h, t1)) - f(max(t - h, t0))
-            nrm = np.linalg.norm(tan)
-            res = f(t) - q
-            if nrm > 0:  # normal component: insensitive (2nd order) to the parameter error
-                tan = tan / nrm
-                res = res - (res @ tan) * tan
-            best[i] = min(best[i], float(np.linalg.norm(res)))
-    return best
-
-
-def _curve_samples(c, n=60):
-    value, _ = nurbs_functions(c.degree, c.knots, c.points, c.weights)
-    t = np.linspace(c.knots[c.degree], c.knots[-c.degree - 1], n)
-    return value(t)
 
 
 def _oracle_segments(path: Path):
@@ -115,12 +79,12 @@ def _compare(path: Path):
         else:
             seg = oracle[idx[0]]
             f = lambda tt, s=seg: _flip(s.point(float(tt)))  # noqa: E731
-            mine = _curve_samples(c, 60)
-            d = _dist_to_pieces(mine, [(f, 0.0, 1.0)])
+            mine = curve_samples(c, 60)
+            d = dist_to_pieces(mine, [(f, 0.0, 1.0)])
             # and the other way round (coverage)
             value, _ = nurbs_functions(c.degree, c.knots, c.points, c.weights)
             g = lambda tt: value(np.array([tt]))[0]  # noqa: E731
-            back = _dist_to_pieces(
+            back = dist_to_pieces(
                 np.array([f(t) for t in np.linspace(0, 1, 60)]),
                 [(g, c.knots[c.degree], c.knots[-c.degree - 1])],
             )
@@ -345,6 +309,6 @@ def test_skewed_ellipse_is_the_exact_affine_image(tmp_path):
     k = np.tan(np.radians(20))
     for c in curves:
         assert c.exact and c.rational
-        q = _curve_samples(c, 60)
+        q = curve_samples(c, 60)
         x, y = q[:, 0] - k * (-q[:, 1]), -q[:, 1]  # undo skew and flip
         assert np.max(np.abs(((x - 50) / 10) ** 2 + ((y - 50) / 4) ** 2 - 1)) < 1e-12

@@ -24,6 +24,21 @@ def _save(fig, path: str | os.PathLike[str]) -> None:
     os.replace(temporary, path)
 
 
+def _finish(
+    plt, fig, ax, path: str | os.PathLike[str], xlabel: str, ylabel: str, title: str, which: str = "major"
+) -> None:
+    """Labels, grid, legend and title of a one-axis figure; save it atomically and close it."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which=which, alpha=0.3)
+    ax.legend()
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
 def plot_sensors(
     columns: dict[str, np.ndarray], path: str | os.PathLike[str], static: bool = False, title: str = ""
 ) -> None:
@@ -67,15 +82,7 @@ def plot_compare(
     styles = ["-", "--", ":", "-."]
     for i, (label, t, y) in enumerate(series):
         ax.plot(t, y, styles[i % len(styles)], label=label, lw=1.6)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(ylabel)
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    if title:
-        ax.set_title(title)
-    fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
+    _finish(plt, fig, ax, path, "t [s]", ylabel, title)
 
 
 def plot_convergence(
@@ -98,12 +105,4 @@ def plot_convergence(
         offset = float(np.mean(loge - rate * logh))
         line = np.exp(offset + rate * logh)
         ax.loglog(h_arr[keep], line, "--", lw=1.2, label=f"fitted rate {rate:.2f}")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    if title:
-        ax.set_title(title)
-    fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
+    _finish(plt, fig, ax, path, xlabel, ylabel, title, which="both")

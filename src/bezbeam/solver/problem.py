@@ -96,6 +96,7 @@ class Problem:
             lambda g: gravity_force(self.mesh, section, material.rho, g, measure=self.measure),
         )
         self.sensors: list[Sensor] = []
+        self._operators: dict[tuple[int, float], sp.csr_matrix] = {}
         self.gravity_force = sum((vec for vec, _ in self.loads.gravity), np.zeros(self.mesh.ndof))
 
     @property
@@ -146,7 +147,14 @@ class Problem:
         """Axis positions ``(len(sensors), 2)`` of the sensors at ``q``."""
         if not sensors:
             return np.zeros((0, 2))
-        return np.array([self.mesh.point_operator(s.element, s.xi) @ q for s in sensors])
+        return np.array([self._position_operator(s.element, s.xi) @ q for s in sensors])
+
+    def _position_operator(self, element: int, xi: float) -> sp.csr_matrix:
+        """The point operator of an axis point, built once (sensors are read every step)."""
+        key = (element, xi)
+        if key not in self._operators:
+            self._operators[key] = self.mesh.point_operator(element, xi)
+        return self._operators[key]
 
     def nearest_node(self, point: np.ndarray | str) -> int:
         """Node index of ``"start"``, ``"end"`` or the node nearest ``[x, y]``."""

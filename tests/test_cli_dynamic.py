@@ -115,16 +115,15 @@ def test_solver_failure_keeps_converged_steps(tmp_path, capsys):
 
 def test_injected_newton_failure_mid_run(tmp_path, monkeypatch, capsys):
     """Every Newton solve from t >= 0.02 s fails: halving gives up, the run exits 3."""
+    import bezbeam.solver.compiled as compiled
     import bezbeam.solver.dynamics as dynamics
 
-    original = dynamics._step
+    for cls in (dynamics._NumpyStepper, compiled.CompiledStepper):  # whichever engine runs
 
-    def step(forces, M, par, state, h, *args):
-        if state[4] >= 0.02 - 1e-12:  # state = (u, v, a, qdd, t, lu, lu_h)
-            return None
-        return original(forces, M, par, state, h, *args)
+        def step(self, state, *args, _original=cls.step):  # state = (u, v, a, qdd, t)
+            return None if state[4] >= 0.02 - 1e-12 else _original(self, state, *args)
 
-    monkeypatch.setattr(dynamics, "_step", step)
+        monkeypatch.setattr(cls, "step", step)
     out = tmp_path / "out"
     code = main(["run", str(PENDULUM), "--t-end", "0.05", "--elements", "4", "-q", "-o", str(out)])
     err = capsys.readouterr().err

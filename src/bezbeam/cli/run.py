@@ -38,6 +38,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--elements", type=int, metavar="N", help="override mesh.elements")
     p.add_argument("--dt", type=float, help="override analysis.dt")
     p.add_argument("--t-end", type=float, dest="t_end", help="override analysis.t_end")
+    p.add_argument(
+        "--engine",
+        choices=("auto", "compiled", "numpy"),
+        help="override analysis.engine (generalized-alpha: compiled numba step or NumPy/SciPy)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.add_argument(
         "--render",
@@ -79,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         elements=args.elements,
         dt=args.dt,
         t_end=args.t_end,
+        engine=args.engine,
         vtk=False if args.no_vtk else None,
     )
     out = Path(args.output) if args.output else Path("results") / Path(args.scenario).stem

@@ -66,6 +66,14 @@ def execute(
         )
     if samples < 1:
         raise InputError(str(scenario.path), "samples", f"must be at least 1, got {samples}")
+    engine: tuple[str, str | None] = ("numpy", None)
+    if scenario.analysis == "dynamic" and scenario.integrator == "generalized-alpha":
+        from ..solver.dynamics import select_engine
+
+        try:
+            engine = select_engine(problem, scenario.engine)
+        except ValueError as exc:
+            raise InputError(str(scenario.path), "analysis.engine", str(exc)) from None
     if render:
         from .render import require_gl
 
@@ -92,7 +100,7 @@ def execute(
         elif scenario.analysis == "modes":
             _modes(scenario, problem, out, summary)
         else:
-            _dynamic(scenario, problem, out, summary, quiet, output)
+            _dynamic(scenario, problem, out, summary, quiet, output, engine)
     except SolverError as exc:
         status, message = "failed", str(exc)
     except KeyboardInterrupt:
@@ -168,20 +176,34 @@ ENERGY_COLUMNS = ("kinetic", "gravitational", "strain", "total")
 
 
 def _dynamic(
-    scenario: Scenario, problem, out: Path, summary: dict, quiet: bool, output: dict | None = None
+    scenario: Scenario,
+    problem,
+    out: Path,
+    summary: dict,
+    quiet: bool,
+    output: dict | None = None,
+    engine: tuple[str, str | None] = ("numpy", None),
 ) -> None:
     from ..solver.dynamics import generalized_alpha, solve_ivp_states
 
     if scenario.integrator == "generalized-alpha":
-        states = generalized_alpha(problem, scenario.t_end, scenario.dt, scenario.rho_inf)
+        summary["engine"] = engine[0]
+        if engine[1]:
+            summary["engine_note"] = engine[1]
+        states = generalized_alpha(problem, scenario.t_end, scenario.dt, scenario.rho_inf, engine=engine[0])
     else:
         method = {"radau": "Radau", "bdf": "BDF"}[scenario.integrator]
         states = solve_ivp_states(problem, scenario.t_end, scenario.dt, method)
+    strain = None
+    if engine[0] == "compiled":
+        from ..solver.compiled import CompiledModel
+
+        strain = CompiledModel(problem.mesh, problem.model).energy
     sensors = problem.sensors
     reference = problem.positions(problem.q0, sensors)
     extra = ENERGY_COLUMNS if scenario.energies else ()
     progress = Progress(scenario.t_end, quiet)
-    energies = problem.energies(problem.q0)
+    energies = problem.energies(problem.q0, strain=strain)
     initial_energy = None
     try:
         with (
@@ -190,7 +212,7 @@ def _dynamic(
         ):
             for state in states:
                 if scenario.energies or state.step % scenario.every == 0:
-                    energies = problem.energies(state.q, state.v)
+                    energies = problem.energies(state.q, state.v, strain)
                     initial_energy = energies if initial_energy is None else initial_energy
                 log.write(state.t, problem.positions(state.q, sensors), reference, energies)
                 if vtk:
@@ -200,7 +222,7 @@ def _dynamic(
                 summary["t"] = state.t
                 progress.update(state.t, f"t = {state.t:.4g} s")
                 last = state
-            energies = problem.energies(last.q, last.v)
+            energies = problem.energies(last.q, last.v, strain)
     finally:
         progress.close()
         summary["energies"] = energies

@@ -29,6 +29,7 @@ MODELS = ("structural", "continuum")
 SUPPORT_TYPES = ("pin", "clamp", "fixed")
 ANALYSES = ("dynamic", "static", "modes")
 INTEGRATORS = ("generalized-alpha", "radau", "bdf")
+ENGINES = ("auto", "compiled", "numpy")  # bezbeam.solver.dynamics.ENGINES (kept light here)
 TIME_TYPES = ("constant", "ramp", "sine", "table")
 JOINT_TYPES = ("rigid", "pin")
 _REQUIRED = object()
@@ -170,7 +171,7 @@ _KNOWN: dict[str, tuple[str, ...]] = {
     "support": ("at", "type"),
     "load": ("type", "g", "at", "force", "moment", "ramp", "time"),
     "load.time": ("type", "duration", "frequency", "amplitude", "phase", "offset", "file"),
-    "analysis": ("type", "t_end", "dt", "integrator", "rho_inf", "steps", "count"),
+    "analysis": ("type", "t_end", "dt", "integrator", "rho_inf", "engine", "steps", "count"),
     "output": ("sensors", "every", "vtk", "render", "energies"),
     "joint": ("at", "type"),
 }
@@ -259,6 +260,7 @@ class Scenario:
     dt: float = 1e-3
     integrator: str = "generalized-alpha"
     rho_inf: float = 0.8
+    engine: str = "auto"
     steps: int = 10
     count: int = 6
     sensors: tuple[tuple[str, Where], ...] = (("end", "end"),)
@@ -605,6 +607,7 @@ def parse_scenario(file: str, data: dict) -> Scenario:
     rho_inf = an.number("rho_inf", 0.8)
     if not 0.0 <= rho_inf <= 1.0:
         raise an.error("rho_inf", f"must lie in [0, 1], got {rho_inf:g}")
+    engine = an.choice("engine", ENGINES, "auto")
     steps = an.integer("steps", 10)
     count = an.integer("count", 6)
     an.finish()
@@ -652,6 +655,7 @@ def parse_scenario(file: str, data: dict) -> Scenario:
         dt=dt,
         integrator=integrator,
         rho_inf=rho_inf,
+        engine=engine,
         steps=steps,
         count=count,
         sensors=tuple(sensors),

@@ -27,12 +27,16 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .problem import Problem, SolverError
+
+if TYPE_CHECKING:
+    from .compiled import CompiledStepper
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,38 @@ def initial_acceleration(problem: Problem, u: np.ndarray, t: float = 0.0) -> np.
     return spla.splu(problem.M_free).solve(g)
 
 
+ENGINES = ("auto", "compiled", "numpy")
+State = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]  # free u, v, a, qdd and t
+
+
+class Newton(NamedTuple):
+    """Newton settings of a step: absolute tolerance on the control nets, iterations, modified."""
+
+    tol: float
+    max_iter: int
+    modified: bool
+
+
+def select_engine(problem: Problem, engine: str = "auto") -> tuple[str, str | None]:
+    """The engine that runs ``problem`` and, for ``"numpy"`` under ``"auto"``, why.
+
+    ``"auto"`` takes the compiled engine (:mod:`bezbeam.solver.compiled`) whenever it
+    covers the problem; ``"compiled"`` insists (``ValueError`` if it cannot).
+    """
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; use one of {ENGINES}")
+    if engine == "numpy":
+        return "numpy", None
+    from .compiled import unsupported
+
+    reason = unsupported(problem)
+    if reason is None:
+        return "compiled", None
+    if engine == "compiled":
+        raise ValueError(f"the compiled engine cannot run this problem: {reason}")
+    return "numpy", reason
+
+
 def generalized_alpha(
     problem: Problem,
     t_end: float,
@@ -107,6 +143,7 @@ def generalized_alpha(
     max_iter: int = 12,
     max_halvings: int = 8,
     modified: bool = True,
+    engine: str = "auto",
 ) -> Iterator[DynamicState]:
     """Yield the state after every accepted step from ``t = 0`` to ``t_end``.
 
@@ -116,16 +153,21 @@ def generalized_alpha(
     the basis (ANCF gradients are not lengths) and both elements take the same
     iterations, Newton being affine invariant. On failure
     after ``max_halvings`` halvings ``SolverError`` is raised; the states already
-    yielded are all converged.
+    yielded are all converged. ``engine`` chooses the implementation of a step
+    (:func:`select_engine`); both take the same Newton path.
     """
     if not dt > 0 or not t_end > 0:
         raise ValueError("dt and t_end must be positive")
     elim = problem.elimination
-    forces = _Forces(problem)
-    M = problem.M_free
-    forces.to_nets = (problem.mesh.nets_map @ elim.Z).tocsr()
     par = AlphaParameters.from_rho(rho_inf)
-    size = float(problem.mesh.lengths.sum())
+    stepper: _NumpyStepper | CompiledStepper
+    if select_engine(problem, engine)[0] == "compiled":
+        from .compiled import CompiledStepper
+
+        stepper = CompiledStepper(problem, (par.alpha_m, par.alpha_f, par.gamma, par.beta))
+    else:
+        stepper = _NumpyStepper(problem, par)
+    newton = Newton(tol * float(problem.mesh.lengths.sum()), max_iter, modified)
     u = elim.reduce(problem.q0 if q0 is None else q0)
     v = np.zeros_like(u) if v0 is None else elim.reduce(v0)
     qdd = initial_acceleration(problem, u, 0.0)
@@ -135,8 +177,6 @@ def generalized_alpha(
     n_steps = int(round(t_end / dt))
     if abs(n_steps * dt - t_end) > 1e-9 * t_end:
         n_steps = int(np.ceil(t_end / dt - 1e-9))
-    lu = None
-    lu_h = None
     qdd_prev: np.ndarray | None = None
     h_prev: float | None = None
     for k in range(1, n_steps + 1):
@@ -145,7 +185,7 @@ def generalized_alpha(
         pieces, halvings = 1, 0
         while True:
             h = h_nominal / pieces
-            trial = (u, v, a, qdd, t, lu, lu_h)
+            trial = (u, v, a, qdd, t)
             ok = True
             total_its = 0
             # Predict the acceleration by linear extrapolation when the step size repeats.
@@ -153,7 +193,7 @@ def generalized_alpha(
                 2 * qdd - qdd_prev if pieces == 1 and qdd_prev is not None and h_prev == h else None
             )
             for _ in range(pieces):
-                result = _step(forces, M, par, trial, h, tol * size, max_iter, modified, guess)
+                result = stepper.step(trial, h, newton, guess)
                 guess = None
                 if result is None:
                     ok = False
@@ -166,67 +206,96 @@ def generalized_alpha(
                 raise SolverError(f"Newton failed at t = {t:.6g} s even with the step cut to {h:.3g} s")
             halvings += 1
             pieces *= 2
-            lu = None
+            stepper.invalidate()
         qdd_prev, h_prev = (qdd, h) if pieces == 1 else (None, None)
-        u, v, a, qdd, t, lu, lu_h = trial
+        u, v, a, qdd, t = trial
         step += 1
-        yield DynamicState(t, elim.expand(u), elim.Z @ v, elim.Z @ qdd, total_its, step, h_nominal)
+        yield DynamicState(t, *stepper.full(u, v, qdd), total_its, step, h_nominal)
 
 
-def _step(
-    forces: _Forces,
-    M: sp.csc_matrix,
-    par: AlphaParameters,
-    state: tuple,
-    h: float,
-    tol: float,
-    max_iter: int,
-    modified: bool,
-    guess: np.ndarray | None = None,
-) -> tuple[tuple, int] | None:
-    """One generalized-alpha step from the acceleration ``guess`` (default: the last
-    one); ``None`` when Newton fails."""
-    u, v, a, qdd, t, lu, lu_h = state
-    am, af, gamma, beta = par.alpha_m, par.alpha_f, par.gamma, par.beta
-    t1 = t + h
-    qdd1 = qdd.copy() if guess is None else guess.copy()
-    a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
-    u1 = u + h * v + h * h * ((0.5 - beta) * a + beta * a1)
-    c = (1 - af) / (1 - am) * beta * h * h  # d u+ / d qdd+
-    if lu_h != h:
-        lu = None
-    previous = np.inf
-    for it in range(1, max_iter + 1):
-        g, K = forces(u1, t1, tangent=lu is None or not modified)
-        r = M @ qdd1 - g
-        if not np.all(np.isfinite(r)):
-            return None
-        if lu is None or not modified:
-            assert K is not None
-            S = (M + c * K).tocsc()
-            try:
-                lu = spla.splu(S)
-            except RuntimeError:
+def _converged(change: float, previous: float, tol: float) -> bool:
+    """Newton has converged when the error left after a correction ``change`` is below
+    ``tol``: from the second iteration on it is estimated from the contraction
+    ``theta = change/previous`` as ``theta/(1 - theta) change`` (Hairer & Wanner,
+    Solving ODEs II, IV.8), on the first by ``change`` itself."""
+    if change <= tol:
+        return True
+    if not np.isfinite(previous):
+        return False
+    theta = change / previous
+    return theta < 1.0 and theta / (1.0 - theta) * change <= tol
+
+
+class _NumpyStepper:
+    """Generalized-alpha steps with SciPy sparse matrices and SuperLU (any problem)."""
+
+    def __init__(self, problem: Problem, par: AlphaParameters) -> None:
+        self.forces = _Forces(problem)
+        self.forces.to_nets = (problem.mesh.nets_map @ problem.elimination.Z).tocsr()
+        self.M = problem.M_free
+        self.elimination = problem.elimination
+        self.par = par
+        self.lu: spla.SuperLU | None = None
+        self.lu_h: float | None = None
+
+    def invalidate(self) -> None:
+        self.lu = None
+
+    def full(
+        self, u: np.ndarray, v: np.ndarray, qdd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Full ``q, v, qdd`` of a free state."""
+        Z = self.elimination.Z
+        return self.elimination.expand(u), Z @ v, Z @ qdd
+
+    def step(
+        self, state: State, h: float, newton: Newton, guess: np.ndarray | None
+    ) -> tuple[State, int] | None:
+        """One step from ``state`` (time ``t``) to ``t + h``, Newton from the acceleration
+        ``guess`` (default: the last one): ``(state, iterations)``, ``None`` on failure."""
+        u, v, a, qdd, t = state
+        tol, max_iter, modified = newton
+        forces, M = self.forces, self.M
+        am, af, gamma, beta = self.par.alpha_m, self.par.alpha_f, self.par.gamma, self.par.beta
+        t1 = t + h
+        qdd1 = qdd.copy() if guess is None else guess.copy()
+        a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
+        u1 = u + h * v + h * h * ((0.5 - beta) * a + beta * a1)
+        c = (1 - af) / (1 - am) * beta * h * h  # d u+ / d qdd+
+        if self.lu_h != h:
+            self.lu = None
+        previous = np.inf
+        for it in range(1, max_iter + 1):
+            g, K = forces(u1, t1, tangent=self.lu is None or not modified)
+            r = M @ qdd1 - g
+            if not np.all(np.isfinite(r)):
                 return None
-            lu_h = h
-        dqdd = -lu.solve(r)
-        du = c * dqdd
-        qdd1 += dqdd
-        u1 += du
-        change = float(np.abs(forces.to_nets @ du).max())
-        if not np.isfinite(change):
+            if self.lu is None or not modified:
+                assert K is not None
+                S = (M + c * K).tocsc()
+                try:
+                    self.lu = spla.splu(S)
+                except RuntimeError:
+                    return None
+                self.lu_h = h
+            dqdd = -self.lu.solve(r)
+            du = c * dqdd
+            qdd1 += dqdd
+            u1 += du
+            change = float(np.abs(forces.to_nets @ du).max())
+            if not np.isfinite(change):
+                return None
+            if _converged(change, previous, tol):
+                break
+            # Modified Newton: refactorise when the iteration contracts too slowly.
+            if modified and it > 1 and change > 0.25 * previous:
+                self.lu = None
+            previous = change
+        else:
             return None
-        if change <= tol:
-            break
-        # Modified Newton: refactorise when the iteration contracts too slowly.
-        if modified and it > 1 and change > 0.25 * previous:
-            lu = None
-        previous = change
-    else:
-        return None
-    a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
-    v1 = v + h * ((1 - gamma) * a + gamma * a1)
-    return (u1, v1, a1, qdd1, t1, lu, lu_h), it
+        a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
+        v1 = v + h * ((1 - gamma) * a + gamma * a1)
+        return (u1, v1, a1, qdd1, t1), it
 
 
 def solve_ivp_states(

@@ -241,6 +241,7 @@ class StructuralModel:
         d0 = np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)
         ds = np.linalg.norm(r0x, axis=-1)
         out = {
+            "x": xg,
             "N": interpolation(s.Sx, s.Sy),
             "ds": ds,
             "dv": wg[None, :] * self.mesh.lengths[:, None] * ds,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -160,14 +161,18 @@ class Problem:
         """Node index of ``"start"``, ``"end"`` or the node nearest ``[x, y]``."""
         return self.reference.nearest_node(point)
 
-    def energies(self, q: np.ndarray, v: np.ndarray | None = None) -> dict[str, float]:
-        """Kinetic, gravitational (zero at the reference) and strain energy."""
-        strain, _, _ = self.internal(q, tangent=False)
+    def energies(
+        self, q: np.ndarray, v: np.ndarray | None = None, strain: Callable[[np.ndarray], float] | None = None
+    ) -> dict[str, float]:
+        """Kinetic, gravitational (zero at the reference) and strain energy; ``strain``
+        computes the strain energy instead of :meth:`internal` (e.g.
+        :meth:`bezbeam.solver.compiled.CompiledModel.energy`)."""
+        strain_energy = self.internal(q, tangent=False)[0] if strain is None else strain(q)
         kinetic = 0.0 if v is None else 0.5 * float(v @ (self.M @ v))
         gravity = -float(self.gravity_force @ (q - self.q0))
         return {
             "kinetic": kinetic,
             "gravitational": gravity,
-            "strain": float(strain),
-            "total": kinetic + gravity + float(strain),
+            "strain": float(strain_energy),
+            "total": kinetic + gravity + float(strain_energy),
         }

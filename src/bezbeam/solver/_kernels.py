@@ -1,0 +1,452 @@
+"""numba kernels of the compiled engine (:mod:`bezbeam.solver.compiled`).
+
+Imported only through that module, which sets numba's cache directory first. The
+formulas are those of :class:`bezbeam.solver.elastic.StructuralModel` (default
+options: mean curvature, nodal penalty, optional arc-strain correction), written
+point by point; the tests hold the two implementations equal to round-off.
+
+Element DOFs are six 2D vectors ``V_j`` per element (the element's node vectors: ANCF
+``r, r_x, r_y`` of both nodes, or the Bézier position, handle and director); the
+shape-function values passed in are already composed with the element's gather, so
+``r_x = sum_j Sx_j V_j``. Element forces and tangents are ``(n, 12)`` and
+``(n, 12, 12)`` with DOF ``2 j + c``.
+
+Banded matrices are symmetric, stored by columns of their lower triangle:
+``band[j, k] = A[j + k, j]`` for ``k = 0..b``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# Reassociation and fused multiply-add, but no assumption that values are finite: the
+# Newton iteration detects overflow and NaN.
+_FAST = {"reassoc", "contract", "nsz", "arcp"}
+
+
+@njit(cache=True, fastmath=_FAST)
+def structural_forces(
+    ev: np.ndarray,
+    Sx: np.ndarray,
+    Sy: np.ndarray,
+    Sn: np.ndarray,
+    ds: np.ndarray,
+    dv: np.ndarray,
+    gamma0: np.ndarray,
+    legendre: np.ndarray,
+    elem: np.ndarray,
+    stiff: np.ndarray,
+    correct: bool,
+    tangent: bool,
+    fe: np.ndarray,
+    Ke: np.ndarray,
+) -> float:
+    """Energy; element forces ``fe`` ``(n, 12)`` and tangents ``Ke`` ``(n, 12, 12)`` (overwritten).
+
+    ``ev (n, 6, 2)`` element vectors; ``Sx, Sy (n, q, 6)`` at the axis Gauss points;
+    ``Sn (n, 2, 6)`` director shapes at both nodes; ``ds, dv (n, q)``; ``gamma0 (n, q, 2)``;
+    ``legendre (2, q)`` = P2, P1 at the points; ``elem (n, 6)`` = theta0, L0, |d0_A|^2,
+    |d0_B|^2, arc P2 and P1 coefficients at the reference; ``stiff`` = EA, kGA, EI, k.
+
+    Structure used: the arc-strain correction and the bending depend on the element
+    DOFs only through the director angle change ``phi`` (gradient ``gphi``, Hessian
+    ``Hphi`` in element DOFs), so their force is a multiple of ``gphi`` and their
+    tangent a combination of ``gphi gphi^T``, ``Hphi`` and rank-one couplings
+    ``y gphi^T + gphi y^T`` with the line strains. Only the upper triangle is summed.
+    """
+    n, q = Sx.shape[0], Sx.shape[1]
+    EA, kGA, EI, kpen = stiff[0], stiff[1], stiff[2], stiff[3]
+    energy = 0.0
+    gphi = np.empty(12)  # d phi / d element DOFs
+    y = np.empty(12)  # sum over points of the line-strain gradient weighted for the coupling
+    Kzz = np.empty((4, 4))
+    ke = np.empty((12, 12))
+    g0 = np.empty(4)
+    g1 = np.empty(4)
+    for e in range(n):
+        da0 = da1 = db0 = db1 = 0.0
+        for j in range(6):
+            da0 += Sn[e, 0, j] * ev[e, j, 0]
+            da1 += Sn[e, 0, j] * ev[e, j, 1]
+            db0 += Sn[e, 1, j] * ev[e, j, 0]
+            db1 += Sn[e, 1, j] * ev[e, j, 1]
+        phi = math.atan2(da0 * db1 - da1 * db0, da0 * db0 + da1 * db1)
+        ra2 = da0 * da0 + da1 * da1
+        rb2 = db0 * db0 + db1 * db1
+        # d phi / d da = -perp(da)/|da|^2, d phi / d db = perp(db)/|db|^2, perp(d) = (-d1, d0)
+        pa0, pa1 = da1 / ra2, -da0 / ra2
+        pb0, pb1 = -db1 / rb2, db0 / rb2
+        for j in range(6):
+            gphi[2 * j] = Sn[e, 0, j] * pa0 + Sn[e, 1, j] * pb0
+            gphi[2 * j + 1] = Sn[e, 0, j] * pa1 + Sn[e, 1, j] * pb1
+        theta0, L0 = elem[e, 0], elem[e, 1]
+        p2 = phi * phi
+        if correct:
+            pa = p2 / 48.0 + p2 * p2 / 1300.0 - elem[e, 4]
+            ps = -(3.0 * p2 * phi / 160.0 + p2 * p2 * phi / 4320.0) - elem[e, 5]
+            dpa = phi / 24.0 + p2 * phi / 325.0
+            dps = -(9.0 * p2 / 160.0 + p2 * p2 / 864.0)
+            ddpa = 1.0 / 24.0 + 3.0 * p2 / 325.0
+            ddps = -(9.0 * phi / 80.0 + p2 * phi / 216.0)
+        else:
+            pa = ps = dpa = dps = ddpa = ddps = 0.0
+        kappa = (phi - theta0) / L0
+        f_phi = EI * kappa  # force coefficient of gphi
+        beta = EI / L0  # tangent coefficient of gphi gphi^T
+        gam_h = EI * kappa  # tangent coefficient of Hphi
+        for k in range(12):
+            fe[e, k] = 0.0
+            y[k] = 0.0
+        if tangent:
+            for r in range(12):
+                for k in range(r, 12):
+                    ke[r, k] = 0.0
+        for p in range(q):
+            a0 = a1 = d0 = d1 = 0.0
+            for j in range(6):
+                a0 += Sx[e, p, j] * ev[e, j, 0]
+                a1 += Sx[e, p, j] * ev[e, j, 1]
+                d0 += Sy[e, p, j] * ev[e, j, 0]
+                d1 += Sy[e, p, j] * ev[e, j, 1]
+            rho2 = d0 * d0 + d1 * d1
+            inv = 1.0 / (math.sqrt(rho2) * ds[e, p])
+            u0 = a0 * d1 - a1 * d0  # a x d
+            u1 = a0 * d0 + a1 * d1  # a . d
+            P2, P1 = legendre[0, p], legendre[1, p]
+            gam0 = u0 * inv - gamma0[e, p, 0] - pa * P2
+            gam1 = u1 * inv - gamma0[e, p, 1] - ps * P1
+            w = dv[e, p]
+            s0, s1 = EA * gam0 * w, kGA * gam1 * w
+            energy += 0.5 * (s0 * gam0 + s1 * gam1)
+            # gradients of the two line strains w.r.t. z = (a, d)
+            g0[0], g0[1] = d1 * inv, -d0 * inv
+            g0[2], g0[3] = (-a1 - u0 / rho2 * d0) * inv, (a0 - u0 / rho2 * d1) * inv
+            g1[0], g1[1] = d0 * inv, d1 * inv
+            g1[2], g1[3] = (a0 - u1 / rho2 * d0) * inv, (a1 - u1 / rho2 * d1) * inv
+            fz0 = s0 * g0[0] + s1 * g1[0]
+            fz1 = s0 * g0[1] + s1 * g1[1]
+            fz2 = s0 * g0[2] + s1 * g1[2]
+            fz3 = s0 * g0[3] + s1 * g1[3]
+            for j in range(6):
+                sx, sy = Sx[e, p, j], Sy[e, p, j]
+                fe[e, 2 * j] += sx * fz0 + sy * fz2
+                fe[e, 2 * j + 1] += sx * fz1 + sy * fz3
+            # arc-strain correction: the strains carry -pa(phi) P2 and -ps(phi) P1
+            f_phi -= s0 * dpa * P2 + s1 * dps * P1
+            if not tangent:
+                continue
+            beta += EA * w * (dpa * P2) ** 2 + kGA * w * (dps * P1) ** 2 - s0 * ddpa * P2 - s1 * ddps * P1
+            gam_h -= s0 * dpa * P2 + s1 * dps * P1
+            c0, c1 = -EA * w * dpa * P2, -kGA * w * dps * P1  # coupling: (c0 g0 + c1 g1) gphi^T
+            for j in range(6):
+                sx, sy = Sx[e, p, j], Sy[e, p, j]
+                for c in range(2):
+                    y[2 * j + c] += sx * (c0 * g0[c] + c1 * g1[c]) + sy * (c0 * g0[2 + c] + c1 * g1[2 + c])
+            # Kzz = sum_m D_m w g_m g_m^T + s_m H_m (H_aa = 0)
+            for r in range(4):
+                for k in range(4):
+                    Kzz[r, k] = EA * w * g0[r] * g0[k] + kGA * w * g1[r] * g1[k]
+            i3 = inv / rho2
+            for m in range(2):
+                sm = s0 if m == 0 else s1
+                u = u0 if m == 0 else u1
+                if m == 0:  # B d = (d1, -d0), B^T a = (-a1, a0), B = [[0, 1], [-1, 0]]
+                    bd0, bd1, ba0, ba1 = d1, -d0, -a1, a0
+                    B00, B01, B10, B11 = 0.0, 1.0, -1.0, 0.0
+                else:
+                    bd0, bd1, ba0, ba1 = d0, d1, a0, a1
+                    B00, B01, B10, B11 = 1.0, 0.0, 0.0, 1.0
+                h02 = B00 * inv - bd0 * d0 * i3
+                h03 = B01 * inv - bd0 * d1 * i3
+                h12 = B10 * inv - bd1 * d0 * i3
+                h13 = B11 * inv - bd1 * d1 * i3
+                Kzz[0, 2] += sm * h02
+                Kzz[0, 3] += sm * h03
+                Kzz[1, 2] += sm * h12
+                Kzz[1, 3] += sm * h13
+                Kzz[2, 0] += sm * h02
+                Kzz[3, 0] += sm * h03
+                Kzz[2, 1] += sm * h12
+                Kzz[3, 1] += sm * h13
+                c3 = 3.0 * u * i3 / rho2
+                Kzz[2, 2] += sm * (-2.0 * ba0 * d0 * i3 - u * i3 + c3 * d0 * d0)
+                Kzz[3, 3] += sm * (-2.0 * ba1 * d1 * i3 - u * i3 + c3 * d1 * d1)
+                off = sm * (-(ba0 * d1 + d0 * ba1) * i3 + c3 * d0 * d1)
+                Kzz[2, 3] += off
+                Kzz[3, 2] += off
+            # ke += Cz^T Kzz Cz, Cz = [Sx; Sy] (x) I2, upper triangle
+            for j in range(6):
+                xj, yj = Sx[e, p, j], Sy[e, p, j]
+                for k in range(j, 6):
+                    xk, yk = Sx[e, p, k], Sy[e, p, k]
+                    xx, xy, yx, yy = xj * xk, xj * yk, yj * xk, yj * yk
+                    for ci in range(2):
+                        for ck in range(2):
+                            ke[2 * j + ci, 2 * k + ck] += (
+                                xx * Kzz[ci, ck]
+                                + xy * Kzz[ci, 2 + ck]
+                                + yx * Kzz[2 + ci, ck]
+                                + yy * Kzz[2 + ci, 2 + ck]
+                            )
+        # cross-section penalty at both nodes
+        cp = 0.5 * kpen * L0
+        eps_a = 0.5 * (ra2 - elem[e, 2])
+        eps_b = 0.5 * (rb2 - elem[e, 3])
+        energy += 0.5 * EI * kappa * kappa * L0 + 0.5 * cp * (eps_a * eps_a + eps_b * eps_b)
+        for j in range(6):
+            sa, sb = Sn[e, 0, j], Sn[e, 1, j]
+            fe[e, 2 * j] += f_phi * gphi[2 * j] + cp * (eps_a * sa * da0 + eps_b * sb * db0)
+            fe[e, 2 * j + 1] += f_phi * gphi[2 * j + 1] + cp * (eps_a * sa * da1 + eps_b * sb * db1)
+        if not tangent:
+            continue
+        # d2 phi/d da2 = -h(da), d2 phi/d db2 = h(db), h(d) = ROT90/|d|^2 - 2 g d^T/|d|^2, g = perp(d)/|d|^2
+        ga0, ga1 = -da1 / ra2, da0 / ra2
+        gb0, gb1 = -db1 / rb2, db0 / rb2
+        # node blocks: gam_h * Hphi + penalty cp (d d^T + eps I)
+        A00 = gam_h * (2.0 * ga0 * da0 / ra2) + cp * (da0 * da0 + eps_a)
+        A01 = gam_h * (1.0 / ra2 + 2.0 * ga0 * da1 / ra2) + cp * da0 * da1
+        A10 = gam_h * (-1.0 / ra2 + 2.0 * ga1 * da0 / ra2) + cp * da1 * da0
+        A11 = gam_h * (2.0 * ga1 * da1 / ra2) + cp * (da1 * da1 + eps_a)
+        B00 = gam_h * (-2.0 * gb0 * db0 / rb2) + cp * (db0 * db0 + eps_b)
+        B01 = gam_h * (-1.0 / rb2 - 2.0 * gb0 * db1 / rb2) + cp * db0 * db1
+        B10 = gam_h * (1.0 / rb2 - 2.0 * gb1 * db0 / rb2) + cp * db1 * db0
+        B11 = gam_h * (-2.0 * gb1 * db1 / rb2) + cp * (db1 * db1 + eps_b)
+        for j in range(6):
+            saj, sbj = Sn[e, 0, j], Sn[e, 1, j]
+            for k in range(j, 6):
+                aa, bb = saj * Sn[e, 0, k], sbj * Sn[e, 1, k]
+                ke[2 * j, 2 * k] += aa * A00 + bb * B00
+                ke[2 * j, 2 * k + 1] += aa * A01 + bb * B01
+                ke[2 * j + 1, 2 * k] += aa * A10 + bb * B10
+                ke[2 * j + 1, 2 * k + 1] += aa * A11 + bb * B11
+        for r in range(12):
+            for k in range(r, 12):
+                ke[r, k] += beta * gphi[r] * gphi[k] + y[r] * gphi[k] + gphi[r] * y[k]
+        for r in range(12):
+            Ke[e, r, r] = ke[r, r]
+            for k in range(r + 1, 12):
+                Ke[e, r, k] = ke[r, k]
+                Ke[e, k, r] = ke[r, k]
+    return energy
+
+
+@njit(cache=True)
+def gather(u: np.ndarray, q_fixed: np.ndarray, vfree: np.ndarray, ev: np.ndarray) -> None:
+    """Element vectors ``ev (n, 6, 2)`` from free coordinates: ``vfree (n, 6, 2)`` holds
+    each element DOF's free index, or ``-1`` with its value in ``q_fixed (n, 6, 2)``."""
+    n = ev.shape[0]
+    for e in range(n):
+        for j in range(6):
+            for c in range(2):
+                k = vfree[e, j, c]
+                ev[e, j, c] = q_fixed[e, j, c] if k < 0 else u[k]
+
+
+@njit(cache=True)
+def scatter_force(fe: np.ndarray, vfree: np.ndarray, g: np.ndarray) -> None:
+    """``g -= E^T fe`` over the free element DOFs."""
+    n = fe.shape[0]
+    for e in range(n):
+        for j in range(6):
+            for c in range(2):
+                k = vfree[e, j, c]
+                if k >= 0:
+                    g[k] -= fe[e, 2 * j + c]
+
+
+@njit(cache=True)
+def scatter_band(Ke: np.ndarray, vfree: np.ndarray, scale: float, band: np.ndarray) -> None:
+    """``band += scale E^T blockdiag(Ke) E`` (lower band, free DOFs)."""
+    n = Ke.shape[0]
+    for e in range(n):
+        for r in range(12):
+            i = vfree[e, r // 2, r % 2]
+            if i < 0:
+                continue
+            for k in range(12):
+                j = vfree[e, k // 2, k % 2]
+                if j < 0 or j > i:
+                    continue
+                band[j, i - j] += scale * Ke[e, r, k]
+
+
+@njit(cache=True)
+def ldl_band(band: np.ndarray) -> bool:
+    """In-place ``A = L D L^T`` of a symmetric banded matrix, no pivoting (right-looking:
+    each column updates the trailing block along contiguous rows). On return
+    ``band[j, 0] = D_j`` and ``band[j, k] = L[j + k, j]``. ``False`` for a zero or
+    non-finite pivot."""
+    n, w = band.shape
+    for j in range(n):
+        d = band[j, 0]
+        if d == 0.0 or not math.isfinite(d):
+            return False
+        m = min(w - 1, n - 1 - j)
+        for i in range(1, m + 1):
+            a_i = band[j, i]  # A[j + i, j]
+            if a_i == 0.0:
+                continue
+            l_i = a_i / d
+            row = band[j + i]
+            for k in range(i, m + 1):  # A[j + k, j + i] -= L[j + i, j] A[j + k, j]
+                row[k - i] -= l_i * band[j, k]
+        inv = 1.0 / d
+        for i in range(1, m + 1):
+            band[j, i] *= inv
+    return True
+
+
+@njit(cache=True, fastmath=_FAST)
+def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
+    """``x = A^-1 r`` from the factors of :func:`ldl_band`."""
+    n, w = band.shape
+    for i in range(n):
+        x[i] = r[i]
+    for j in range(n):  # L y = r
+        xj = x[j]
+        row = band[j]
+        for k in range(1, min(w, n - j)):
+            x[j + k] -= row[k] * xj
+    for j in range(n - 1, -1, -1):  # D L^T x = y
+        row = band[j]
+        s = x[j] / row[0]
+        for k in range(1, min(w, n - j)):
+            s -= row[k] * x[j + k]
+        x[j] = s
+
+
+@njit(cache=True)
+def csr_matvec(
+    indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, x: np.ndarray, y: np.ndarray
+) -> None:
+    """``y = A x`` for a CSR matrix."""
+    for i in range(indptr.size - 1):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            s += data[k] * x[indices[k]]
+        y[i] = s
+
+
+@njit(cache=True)
+def csr_absmax(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, x: np.ndarray) -> float:
+    """``max |A x|`` for a CSR matrix (``nan`` if any entry is not finite)."""
+    out = 0.0
+    for i in range(indptr.size - 1):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            s += data[k] * x[indices[k]]
+        if not math.isfinite(s):
+            return math.nan
+        out = max(out, abs(s))
+    return out
+
+
+@njit(cache=True)
+def ga_step(
+    u: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    qdd: np.ndarray,
+    qdd1: np.ndarray,
+    h: float,
+    alpha: np.ndarray,
+    tol: float,
+    max_iter: int,
+    modified: bool,
+    f_ext: np.ndarray,
+    model: tuple,
+    vfree: np.ndarray,
+    q_fixed: np.ndarray,
+    mass: tuple,
+    nets: tuple,
+    band: np.ndarray,
+    factor: np.ndarray,
+    work: tuple,
+    out: np.ndarray,
+    expand: tuple,
+    full: np.ndarray,
+) -> int:
+    """One generalized-alpha step (the algorithm of :func:`bezbeam.solver.dynamics._NumpyStepper.step`).
+
+    ``qdd1`` holds the starting acceleration and is overwritten; ``alpha`` =
+    ``(alpha_m, alpha_f, gamma, beta)``; ``model`` = the arguments of
+    :func:`structural_forces` from ``Sx`` to ``correct``; ``mass`` = CSR arrays and the
+    lower band of ``M``; ``nets`` = CSR arrays of the map to the control nets;
+    ``factor = [valid, h]`` describes ``band``'s factors (kept across steps: modified
+    Newton); ``work = (ev, fe, Ke)``. On success ``out`` rows are ``u+, v+, a+, qdd+``,
+    ``full`` rows the full ``q+, v+, qdd+`` (``expand = (free, q_p)`` of the
+    elimination), and the Newton iteration count is returned; ``-1`` on failure.
+    """
+    am, af, gamma, beta = alpha[0], alpha[1], alpha[2], alpha[3]
+    Sx, Sy, Sn, ds, dv, gamma0, legendre, elem, stiff, correct = model
+    M_indptr, M_indices, M_data, M_band = mass
+    N_indptr, N_indices, N_data = nets
+    ev, fe, Ke = work
+    nf = u.size
+    a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
+    u1 = u + h * v + h * h * ((0.5 - beta) * a + beta * a1)
+    c = (1 - af) / (1 - am) * beta * h * h
+    if factor[1] != h:
+        factor[0] = 0.0
+    g = np.empty(nf)
+    r = np.empty(nf)
+    dq = np.empty(nf)
+    du = np.empty(nf)
+    previous = np.inf
+    its = -1
+    for it in range(1, max_iter + 1):
+        refactor = factor[0] == 0.0 or not modified
+        gather(u1, q_fixed, vfree, ev)
+        structural_forces(ev, Sx, Sy, Sn, ds, dv, gamma0, legendre, elem, stiff, correct, refactor, fe, Ke)
+        g[:] = f_ext
+        scatter_force(fe, vfree, g)
+        csr_matvec(M_indptr, M_indices, M_data, qdd1, r)
+        finite = True
+        for i in range(nf):
+            r[i] -= g[i]
+            if not math.isfinite(r[i]):
+                finite = False
+        if not finite:
+            return -1
+        if refactor:
+            band[:, :] = M_band
+            scatter_band(Ke, vfree, c, band)
+            factor[0] = 0.0
+            if not ldl_band(band):
+                return -1
+            factor[0], factor[1] = 1.0, h
+        ldl_solve(band, r, dq)
+        for i in range(nf):
+            dq[i] = -dq[i]
+            du[i] = c * dq[i]
+            qdd1[i] += dq[i]
+            u1[i] += du[i]
+        change = csr_absmax(N_indptr, N_indices, N_data, du)
+        if not math.isfinite(change):
+            return -1
+        theta = change / previous  # converged: see bezbeam.solver.dynamics._converged
+        if change <= tol or (it > 1 and theta < 1.0 and theta / (1.0 - theta) * change <= tol):
+            its = it
+            break
+        if modified and it > 1 and change > 0.25 * previous:
+            factor[0] = 0.0
+        previous = change
+    if its < 0:
+        return -1
+    a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
+    out[0] = u1
+    out[1] = v + h * ((1 - gamma) * a + gamma * a1)
+    out[2] = a1
+    out[3] = qdd1
+    free, q_p = expand
+    full[0] = q_p
+    full[1] = 0.0
+    full[2] = 0.0
+    for i in range(nf):
+        full[0, free[i]] += u1[i]
+        full[1, free[i]] = out[1, i]
+        full[2, free[i]] = qdd1[i]
+    return its

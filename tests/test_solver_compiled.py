@@ -1,0 +1,224 @@
+"""The compiled engine (numba) against the NumPy engine, finite differences and dense
+linear algebra.
+
+The kernels reimplement the structural model point by point, so every check here is
+against the independent NumPy implementation (element forces, tangents, whole
+trajectories), against central differences of the kernel's own force (its tangent), or
+against dense ``numpy.linalg`` (the banded factorisation).
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bezbeam.io.scenario import read_scenario
+from bezbeam.isogeo import as_chain, mesh_chain
+from bezbeam.solver import compiled
+from bezbeam.solver.constraints import LinearConstraint
+from bezbeam.solver.dynamics import generalized_alpha, select_engine
+from bezbeam.solver.loads import Gravity, PointLoad, Ramp
+from bezbeam.solver.problem import Problem, Support
+from bezbeam.solver.section import Material, Section
+from conftest import quarter_circle_chain
+
+PENDULUM = Path(__file__).resolve().parents[1] / "samples" / "pendulum.toml"
+SECTION, MATERIAL = Section(0.02, 0.05), Material(2.0e9, 0.3, 1200.0)
+
+
+def arch(element="bezier", continuity="C1", options=None, supports=None, loads=None, elements=6):
+    ref = mesh_chain(quarter_circle_chain(1.0, 2), elements=elements, continuity=continuity)
+    return Problem(
+        ref,
+        element,
+        SECTION,
+        MATERIAL,
+        "structural",
+        options or {},
+        supports if supports is not None else [Support(0, "clamp")],
+        loads or [],
+    )
+
+
+def perturbed(problem, rng, size=0.05):
+    return problem.q0 + size * rng.standard_normal(problem.ndof)
+
+
+def to_vectors(problem, f_np, K_np):
+    """NumPy element force/tangent (control-point basis) in the element vectors."""
+    _, G = compiled._element_vectors(problem.mesh.E)
+    T = np.einsum("ekj,cd->ekcjd", G, np.eye(2)).reshape(-1, 12, 12)  # d points / d vectors
+    f = np.einsum("eki,ek->ei", T, f_np)
+    K = np.einsum("eki,ekl,elj->eij", T, K_np, T)
+    return f, K
+
+
+CASES = [
+    ("bezier", "C1", {}),
+    ("ancf", "C1", {}),
+    ("bezier", "C0", {}),
+    ("bezier", "C1", {"membrane_correction": False}),
+    ("ancf", "C1", {"penalty": 10.0}),
+]
+
+
+@pytest.mark.parametrize(("element", "continuity", "options"), CASES)
+def test_element_forces_equal_numpy_model(element, continuity, options, rng):
+    pr = arch(element, continuity, options)
+    fast = compiled.CompiledModel(pr.mesh, pr.model)
+    for q in (pr.q0, perturbed(pr, rng), perturbed(pr, rng, 0.3)):
+        ref = pr.model.element_forces(pr.mesh.element_dofs(q))
+        f_ref, K_ref = to_vectors(pr, ref.force, ref.tangent)
+        energy, f, K = fast.forces(q)
+        scale_f, scale_K = np.abs(f_ref).max(), np.abs(K_ref).max()
+        floor = 1e-14 * scale_K * np.abs(q).max()  # round-off of a force (e.g. at rest)
+        assert energy == pytest.approx(ref.energy, rel=1e-12, abs=floor * np.abs(q).max())
+        assert np.abs(f - f_ref).max() <= 1e-11 * scale_f + floor
+        assert np.abs(K - K_ref).max() <= 1e-11 * scale_K
+        assert np.array_equal(K, np.swapaxes(K, 1, 2))
+
+
+def test_tangent_is_derivative_of_force(rng):
+    pr = arch("ancf")
+    fast = compiled.CompiledModel(pr.mesh, pr.model)
+    q = perturbed(pr, rng, 0.2)
+    _, _, K = fast.forces(q)
+    dofs = fast.dofs.reshape(-1, 12)
+    worst = 0.0
+    for e in (0, 3, 5):
+        for j in range(12):
+            h = 1e-6
+            qp, qm = q.copy(), q.copy()
+            qp[dofs[e, j]] += h
+            qm[dofs[e, j]] -= h
+            fd = (fast.forces(qp, False)[1][e] - fast.forces(qm, False)[1][e]) / (2 * h)
+            worst = max(worst, np.abs(fd - K[e, :, j]).max() / np.abs(K[e]).max())
+    print(f"\ncompiled tangent vs central differences: {worst:.1e}")
+    assert worst < 1e-6
+
+
+def test_banded_ldl_matches_dense(rng):
+    k = compiled._kernels()
+    n, b = 40, 5
+    A = np.zeros((n, n))
+    for i in range(n):
+        for j in range(max(0, i - b), i + 1):
+            A[i, j] = A[j, i] = rng.standard_normal()
+    A += np.diag(np.abs(A).sum(axis=1) + 1.0)
+    A[3, 3] -= 2 * A[3, 3]  # indefinite: LDL^T without pivoting still works
+    band = np.zeros((n, b + 1))
+    for j in range(n):
+        for d in range(min(b + 1, n - j)):
+            band[j, d] = A[j + d, j]
+    assert k.ldl_band(band)
+    r = rng.standard_normal(n)
+    x = np.empty(n)
+    k.ldl_solve(band, r, x)
+    np.testing.assert_allclose(x, np.linalg.solve(A, r), rtol=1e-12, atol=1e-12)
+    singular = np.zeros((4, 2))
+    assert not k.ldl_band(singular)
+
+
+def pendulum(element="bezier", elements=8):
+    return read_scenario(PENDULUM).with_overrides(element=element, elements=elements).problem()
+
+
+def run(problem, engine, t_end=0.2, dt=1e-3, **kw):
+    return list(generalized_alpha(problem, t_end, dt, rho_inf=0.8, engine=engine, **kw))
+
+
+@pytest.mark.parametrize("element", ["bezier", "ancf"])
+def test_pendulum_trajectory_equals_numpy_engine(element):
+    pr = pendulum(element)
+    a, b = run(pr, "compiled"), run(pr, "numpy")
+    assert [s.iterations for s in a] == [s.iterations for s in b]
+    dq = max(np.abs(x.q - y.q).max() for x, y in zip(a, b))
+    dv = max(np.abs(x.v - y.v).max() for x, y in zip(a, b))
+    print(f"\n{element}: compiled vs NumPy over {len(a) - 1} steps: |dq| {dq:.1e} m, |dv| {dv:.1e} m/s")
+    assert dq < 1e-10 and dv < 1e-8
+
+
+def test_curved_clamped_arch_with_ramped_force_equals_numpy_engine():
+    """C0 Bézier arch, clamped, gravity and a ramped point force: a prescribed support
+    value, a time function and a curved reference all go through the compiled step."""
+    loads = [Gravity((0.0, -9.81)), PointLoad(-1, (-50.0, -20.0), 0.0, Ramp(0.05))]
+    pr = arch("bezier", "C0", loads=loads, supports=[Support(0, "clamp"), Support(-1, "pin")])
+    pr_free = arch("bezier", "C0", loads=loads, supports=[Support(0, "clamp")])
+    for p in (pr, pr_free):
+        assert select_engine(p)[0] == "compiled"
+        a, b = run(p, "compiled", 0.05, 5e-4), run(p, "numpy", 0.05, 5e-4)
+        assert [s.iterations for s in a] == [s.iterations for s in b]
+        moved = np.abs(a[-1].q - p.q0).max()
+        assert moved > 1e-4
+        assert max(np.abs(x.q - y.q).max() for x, y in zip(a, b)) < 1e-10 * max(moved, 1.0)
+
+
+def test_halving_on_the_compiled_engine():
+    """Too few Newton iterations: steps are halved the same way on both engines."""
+    pr = pendulum("bezier", 4)
+    a, b = run(pr, "compiled", 0.1, 5e-3, max_iter=3), run(pr, "numpy", 0.1, 5e-3, max_iter=3)
+    assert any(s.iterations > 3 for s in a)
+    assert [s.iterations for s in a] == [s.iterations for s in b]
+    assert max(np.abs(x.q - y.q).max() for x, y in zip(a, b)) < 1e-10
+
+
+def test_reduced_force_and_energy_match_problem(rng):
+    pr = pendulum("ancf")
+    stepper = compiled.CompiledStepper(pr, (0.1, 0.4, 0.8, 0.4))
+    u = pr.elimination.reduce(perturbed(pr, rng, 0.01))
+    energy, g = stepper.internal(u)
+    e_ref, Q, _ = pr.internal(pr.elimination.expand(u), tangent=False)
+    np.testing.assert_allclose(g, -(pr.elimination.Z.T @ Q), rtol=1e-11, atol=1e-11 * np.abs(Q).max())
+    assert energy == pytest.approx(e_ref, rel=1e-12)
+    strain = compiled.CompiledModel(pr.mesh, pr.model).energy
+    q = pr.elimination.expand(u)
+    assert pr.energies(q, strain=strain)["strain"] == pytest.approx(pr.energies(q)["strain"], rel=1e-12)
+
+
+def unsupported_problems():
+    base = read_scenario(PENDULUM).with_overrides(elements=4)
+    pr = base.problem()
+    moment = [PointLoad(-1, (0.0, 0.0), 1.0)]
+    frame = as_chain(np.array([[0.0, 0.0], [0.3, 0.0], [0.7, 0.0], [1.0, 0.0]]))
+    return [
+        (base.with_overrides(elastic="continuum").problem(), "continuum"),
+        (arch(options={"curvature": "gauss"}), "gauss"),
+        (arch(options={"axial_stabilization": 1.0}), "axial_stabilization"),
+        (
+            Problem(pr.reference, "bezier", pr.section, pr.material, "structural", {}, [], moment),
+            "moments",
+        ),
+        (
+            Problem(
+                mesh_chain(frame, elements=2),
+                "bezier",
+                SECTION,
+                MATERIAL,
+                "structural",
+                {},
+                [],
+                [],
+                constraints=[LinearConstraint((0, 1), (1.0, -1.0), 0.0)],  # x0 = y0 couples two
+            ),
+            "linear constraints",
+        ),
+    ]
+
+
+def test_unsupported_problems_fall_back_with_a_reason():
+    for pr, words in unsupported_problems():
+        engine, why = select_engine(pr, "auto")
+        assert engine == "numpy" and words in why
+        with pytest.raises(ValueError, match="compiled engine cannot run"):
+            select_engine(pr, "compiled")
+    with pytest.raises(ValueError, match="unknown engine"):
+        select_engine(pendulum(), "fortran")
+    assert select_engine(pendulum(), "numpy") == ("numpy", None)
+
+
+def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("BEZBEAM_CACHE_DIR", str(tmp_path))
+    assert compiled.cache_dir() == tmp_path / "numba"
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "x"))
+    assert compiled.cache_dir() == tmp_path / "x"

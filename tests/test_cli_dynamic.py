@@ -159,3 +159,33 @@ def test_interrupt_keeps_rows_and_exits_130(tmp_path, monkeypatch, capsys):
     assert len(data["t"]) == 9  # rows 1..9 written, the 10th interrupted
     np.testing.assert_allclose(data["t"], np.arange(9) * 1e-3, rtol=0, atol=1e-12)
     assert summary["steps"] == 8
+
+
+def test_engine_is_reported_and_checked(tmp_path, capsys):
+    """`auto` runs the compiled engine and says so; `--engine numpy` gives the same rows;
+    a model the compiled engine does not cover is an input error when it is demanded."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    common = ["--t-end", "0.02", "--elements", "4", "-q", "--no-vtk"]
+    assert main(["run", str(PENDULUM), *common, "-o", str(a)]) == 0
+    assert main(["run", str(PENDULUM), *common, "--engine", "numpy", "-o", str(b)]) == 0
+    assert summary_of(a)["engine"] == "compiled" and summary_of(b)["engine"] == "numpy"
+    rows_a, rows_b = read_sensors(a / "sensors.csv"), read_sensors(b / "sensors.csv")
+    np.testing.assert_allclose(rows_a["end_y"], rows_b["end_y"], rtol=0, atol=1e-12)
+    text = PENDULUM.read_text().replace('elastic = "structural"', 'elastic = "continuum"')
+    text = text.replace("rho_inf = 0.8", 'rho_inf = 0.8\nengine = "compiled"')
+    scenario = tmp_path / "continuum.toml"
+    scenario.write_text(text)
+    capsys.readouterr()
+    assert main(["run", str(scenario), "-q", "-o", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "analysis.engine" in err and "continuum" in err, err
+    assert not (tmp_path / "c").exists()
+    auto = tmp_path / "auto.toml"
+    auto.write_text(text.replace('engine = "compiled"', 'engine = "auto"'))
+    assert main(["run", str(auto), "--t-end", "0.005", "-q", "--no-vtk", "-o", str(tmp_path / "d")]) == 0
+    summary = summary_of(tmp_path / "d")
+    assert summary["engine"] == "numpy" and "continuum" in summary["engine_note"]
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('engine = "compiled"', 'engine = "fortran"'))
+    assert main(["run", str(bad), "-q", "-o", str(tmp_path / "e")]) == 2
+    assert "analysis.engine" in capsys.readouterr().err

@@ -222,3 +222,17 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     assert compiled.cache_dir() == tmp_path / "numba"
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "x"))
     assert compiled.cache_dir() == tmp_path / "x"
+
+
+def test_static_run_does_not_load_numba(tmp_path):
+    """The kernels are for the time integrator: a static run never imports numba."""
+    import subprocess
+    import sys
+
+    arch_toml = Path(__file__).resolve().parents[1] / "samples" / "arch.toml"
+    code = (
+        "import sys; from bezbeam.cli import main;"
+        f" status = main(['run', {str(arch_toml)!r}, '-q', '--no-vtk', '-o', {str(tmp_path / 'out')!r}]);"
+        " assert status == 0 and 'numba' not in sys.modules, 'numba imported'"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)

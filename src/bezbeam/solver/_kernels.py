@@ -299,9 +299,11 @@ def ldl_band(band: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True)
 def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
-    """``x = A^-1 r`` from the factors of :func:`ldl_band`."""
+    """``x = A^-1 r`` from the factors of :func:`ldl_band` (the back substitution sums
+    with four accumulators: a single one makes each row wait for 11 dependent
+    multiply-adds)."""
     n, w = band.shape
     for i in range(n):
         x[i] = r[i]
@@ -312,10 +314,19 @@ def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
             x[j + k] -= row[k] * xj
     for j in range(n - 1, -1, -1):  # D L^T x = y
         row = band[j]
-        s = x[j] / row[0]
-        for k in range(1, min(w, n - j)):
-            s -= row[k] * x[j + k]
-        x[j] = s
+        m = min(w, n - j)
+        s0, s1, s2, s3 = x[j] / row[0], 0.0, 0.0, 0.0
+        k = 1
+        while k + 3 < m:
+            s0 -= row[k] * x[j + k]
+            s1 -= row[k + 1] * x[j + k + 1]
+            s2 -= row[k + 2] * x[j + k + 2]
+            s3 -= row[k + 3] * x[j + k + 3]
+            k += 4
+        while k < m:
+            s0 -= row[k] * x[j + k]
+            k += 1
+        x[j] = (s0 + s1) + (s2 + s3)
 
 
 @njit(cache=True)

@@ -35,6 +35,7 @@ import scipy.sparse as sp
 
 from .dynamics import Newton, State
 from .elastic import StructuralModel
+from .loads import constant
 from .mesh import BeamMesh
 from .problem import Problem
 
@@ -212,6 +213,9 @@ class CompiledStepper:
         Zt = elim.Z.T.tocsr()
         loads = problem.loads
         self.loads = [(Zt @ vec, time) for vec, time in loads.gravity + loads.forces]
+        self._constant: np.ndarray | None = None
+        if all(time is constant for _, time in self.loads):
+            self._constant = self.external(0.0)
         self.bandwidth = width
 
     def invalidate(self) -> None:
@@ -219,7 +223,9 @@ class CompiledStepper:
         self.factor[0] = 0.0
 
     def external(self, t: float) -> np.ndarray:
-        """Reduced external force at ``t``."""
+        """Reduced external force at ``t`` (computed once when no load varies in time)."""
+        if self._constant is not None:
+            return self._constant
         f = np.zeros(self.n_free)
         for vec, time in self.loads:
             f += time(t) * vec

@@ -215,6 +215,462 @@ def test_bad_brep(tmp_path, case):
     assert str(f) in str(info.value)
 
 
+# ---------------------------------------------------------------- BREP pre-validation
+# A straight edge from (0,0,0) to (2,0,0) on a line curve (V1); TRIANGLE_V3 is a planar
+# triangle face with its triangulation and polygons on it, as OpenCASCADE 7.8 writes it.
+MINI_BREP = """DBRep_DrawableShape
+
+CASCADE Topology V1, (c) Matra-Datavision
+Locations 0
+Curve2ds 0
+Curves 1
+1 0 0 0 1 0 0
+Polygon3D 0
+PolygonOnTriangulations 0
+Surfaces 0
+Triangulations 0
+
+TShapes 3
+Ve
+1e-07
+0 0 0
+0 0
+
+0101101
+*
+Ve
+1e-07
+2 0 0
+0 0
+
+0101101
+*
+Ed
+ 1e-07 1 1 0
+1  1 0 0 2
+0
+
+0101000
++3 0 -2 0 *
+
++1 0
+"""
+TRIANGLE_V3 = """DBRep_DrawableShape
+
+CASCADE Topology V3, (c) Open Cascade
+Locations 0
+Curve2ds 0
+Curves 3
+1 0 0 0 1 0 0
+1 2 0 0 -0.89442719099991586 0.44721359549995793 0
+1 0 1 0 0 -1 0
+Polygon3D 0
+PolygonOnTriangulations 3
+2 1 2
+p 1 1 0 2
+2 2 3
+p 1 1 0 2.23606797749979
+2 3 1
+p 1 1 0 1
+Surfaces 1
+1 0.80901699437494745 0.30901699437494745 0 0 0 1 1 0 -0 -0 1 0
+Triangulations 1
+3 1 1 0 0
+0 0 0 2 0 0 0 1 0 -0.809016994374947 -0.309016994374947 1.19098300562505 -0.309016994374947 \
+-0.809016994374947 0.690983005625053 2 3 1
+
+TShapes 8
+Ve
+1e-07
+0 0 0
+0 0
+
+0101101
+*
+Ve
+1e-07
+2 0 0
+0 0
+
+0101101
+*
+Ed
+ 1e-07 1 1 0
+1  1 0 0 2
+6  1 1 0
+0
+
+0101000
++8 0 -7 0 *
+Ve
+1e-07
+0 1 0
+0 0
+
+0101101
+*
+Ed
+ 1e-07 1 1 0
+1  2 0 0 2.23606797749979
+6  2 1 0
+0
+
+0101000
++7 0 -5 0 *
+Ed
+ 1e-07 1 1 0
+1  3 0 0 1
+6  3 1 0
+0
+
+0101000
++5 0 -8 0 *
+Wi
+
+0101100
++6 0 +4 0 +3 0 *
+Fa
+0  1e-07 1 0
+2  1
+1101000
++2 0 *
+
++1 0
+"""
+LINE7 = "1 0 0 0 1 0 0\n"  # MINI_BREP's curve
+BSPLINE = "7 0 0 1 2 2 0 0 0 2 0 0 0 2 2 2\n"  # the same segment as a degree-1 B-spline
+LOCATION = "1\n1 0 0 1\n0 1 0 0\n0 0 1 0\n"  # a translation by (1, 0, 0)
+VERSION_LINE = "expected the version line 'CASCADE Topology V1, (c) Matra-Datavision' (or V2, or "
+VERSION_LINE += "'CASCADE Topology V3, (c) Open Cascade'), found "
+
+# case: (file, old text, new text, where, what)
+BAD_BREP_TEXT = {
+    "empty": (MINI_BREP, MINI_BREP, "", "line 1 (header)", VERSION_LINE + "''"),
+    "bad-header": (
+        MINI_BREP,
+        "V1, (c)",
+        "V4, (c)",
+        "line 3 (header)",
+        VERSION_LINE + "'CASCADE Topology V4, (c) Matra-Datavision'",
+    ),
+    "header-tail": (
+        MINI_BREP,
+        "Datavision\n",
+        "Datavision x\n",
+        "line 3 (header)",
+        VERSION_LINE + "'CASCADE Topology V1, (c) Matra-Datavision x'",
+    ),
+    "truncated": (
+        MINI_BREP,
+        MINI_BREP[MINI_BREP.index("1  1 0 0 2\n") :],
+        "1  1 0 0",
+        "line 30 (TShapes section)",
+        "edge 1: the file ends early: expected 2 numbers (the curve range)",
+    ),
+    "wrong-count": (
+        MINI_BREP,
+        "Curves 1",
+        "Curves 2",
+        "line 8 (Curves section)",
+        "curve 2: expected the curve type (an integer), found 'Polygon3D'",
+    ),
+    "count-1e9": (
+        MINI_BREP,
+        "TShapes 3",
+        "TShapes 1000000000",
+        "line 13 (TShapes section)",
+        "the TShapes count 1000000000 is more than the rest of the file can hold",
+    ),
+    "poles-1e9": (
+        MINI_BREP,
+        LINE7,
+        "7 0 0 1 1000000000 2 0 0 0 2 0 0 0 2 2 2\n",
+        "line 7 (Curves section)",
+        "curve 1: the B-spline curve's 1000000000 poles and 2 knots are more than the rest of the file holds",
+    ),
+    "nan": (
+        MINI_BREP,
+        LINE7,
+        "1 0 0 nan 1 0 0\n",
+        "line 7 (Curves section)",
+        "curve 1: the line's point: expected 3 numbers, found 2 then 'nan'",
+    ),
+    "overflow": (
+        MINI_BREP,
+        LINE7,
+        "1 0 0 0 1e999 0 0\n",
+        "line 7 (Curves section)",
+        "curve 1: the line's direction: the number '1e999' overflows",
+    ),
+    "zero-direction": (
+        MINI_BREP,
+        LINE7,
+        "1 0 0 0 0 0 0\n",
+        "line 7 (Curves section)",
+        "curve 1: the line's direction has zero length",
+    ),
+    "curve-type": (
+        MINI_BREP,
+        LINE7,
+        "10 0 0 0 1 0 0\n",
+        "line 7 (Curves section)",
+        "curve 1: the curve type must be in 1..9, found 10",
+    ),
+    "section-name": (
+        MINI_BREP,
+        "Polygon3D 0",
+        "Polygon3d 0",
+        "line 8 (Polygon3D section)",
+        "expected the Polygon3D section, found 'Polygon3d'",
+    ),
+    "degree": (
+        MINI_BREP,
+        LINE7,
+        "7 0 0 0 2 2 0 0 0 2 0 0 0 2 2 2\n",
+        "line 7 (Curves section)",
+        "curve 1: the B-spline curve's degree must be in 1..25, found 0",
+    ),
+    "knots": (
+        MINI_BREP,
+        LINE7,
+        "7 0 0 1 2 2 0 0 0 2 0 0 0 2 0 2\n",
+        "line 7 (Curves section)",
+        "curve 1: the B-spline curve's knots must increase, found 0.0 then 0.0",
+    ),
+    "multiplicity": (
+        MINI_BREP,
+        LINE7,
+        "7 0 0 1 2 2 0 0 0 2 0 0 0 3 2 2\n",
+        "line 7 (Curves section)",
+        "curve 1: the B-spline curve's knot 1 multiplicity must be in 1..2, found 3",
+    ),
+    "pole-count": (
+        MINI_BREP,
+        LINE7,
+        "7 0 0 1 3 2 0 0 0 1 0 0 2 0 0 0 2 2 2\n",
+        "line 7 (Curves section)",
+        "curve 1: the B-spline curve has 3 poles; degree 1 and its multiplicities give 2",
+    ),
+    "weight": (
+        MINI_BREP,
+        LINE7,
+        "7 1 0 1 2 2 0 0 0 1 2 0 0 0 0 2 2 2\n",
+        "line 7 (Curves section)",
+        "curve 1: the B-spline curve has a weight 0; weights must be positive",
+    ),
+    "trim-range": (
+        MINI_BREP,
+        LINE7,
+        "8 -1 2\n" + BSPLINE,
+        "line 7 (Curves section)",
+        "curve 1: the trimmed range -1..2 leaves the basis B-spline curve's 0..2",
+    ),
+    "parallel-axes": (
+        MINI_BREP,
+        LINE7,
+        "2 0 0 0 1 0 0 1 0 0 0 1 0 1\n",
+        "line 7 (Curves section)",
+        "curve 1: the circle's axis and X direction are parallel",
+    ),
+    "radius": (
+        MINI_BREP,
+        LINE7,
+        "2 0 0 0 0 0 1 1 0 0 0 1 0 -1\n",
+        "line 7 (Curves section)",
+        "curve 1: the circle's radius -1 is negative",
+    ),
+    "ellipse": (
+        MINI_BREP,
+        LINE7,
+        "3 0 0 0 0 0 1 1 0 0 0 1 0 1 2\n",
+        "line 7 (Curves section)",
+        "curve 1: the ellipse's major radius 1 is smaller than its minor radius 2",
+    ),
+    "singular-location": (
+        MINI_BREP,
+        "Locations 0\n",
+        "Locations 1\n1\n0 0 0 0\n0 1 0 0\n0 0 1 0\n",
+        "line 8 (Locations section)",
+        "location 1: the matrix's determinant 0 is zero or overflows",
+    ),
+    "location-alias": (
+        MINI_BREP,
+        "Locations 0\n",
+        "Locations 2\n" + LOCATION + "2 1 1 0\n",
+        "line 10 (Locations section)",
+        "location 2: a composite location must be a product, not one location",
+    ),
+    "location-forward": (
+        MINI_BREP,
+        "Locations 0\n",
+        "Locations 2\n" + LOCATION + "2 2 1 0\n",
+        "line 9 (Locations section)",
+        "location 2: a location number must be in 0..1, found 2",
+    ),
+    "flag": (
+        MINI_BREP,
+        " 1e-07 1 1 0",
+        " 1e-07 2 1 0",
+        "line 29 (TShapes section)",
+        "edge 1: the same parameter flag must be in 0..1, found 2",
+    ),
+    "curve-number": (
+        MINI_BREP,
+        "1  1 0 0 2",
+        "1  2 0 0 2",
+        "line 30 (TShapes section)",
+        "edge 1: the curve number must be in 1..1, found 2",
+    ),
+    "location-number": (
+        MINI_BREP,
+        "1  1 0 0 2",
+        "1  1 1 0 2",
+        "line 30 (TShapes section)",
+        "edge 1: the location number must be in 0..0, found 1",
+    ),
+    "shape-type": (
+        MINI_BREP,
+        "Ed\n",
+        "Eg\n",
+        "line 28 (TShapes section)",
+        "shape 1: expected a shape type (Ve, Ed, Wi, Fa, Sh, So, CS, Co), found 'Eg'",
+    ),
+    "shape-flags": (
+        MINI_BREP,
+        "0101000",
+        "010100",
+        "line 33 (TShapes section)",
+        "edge 1: expected the shape flags (seven 0 or 1), found '010100'",
+    ),
+    "sub-shape-below": (
+        MINI_BREP,
+        "+3 0 -2 0 *",
+        "+3 0 -1 0 *",
+        "line 34 (TShapes section)",
+        "edge 1: -1 is not a shape defined above (numbers 2..3)",
+    ),
+    "sub-shape-kind": (
+        MINI_BREP,
+        "2 0 0\n0 0\n\n0101101\n*",
+        "2 0 0\n0 0\n\n0101101\n+3 0 *",
+        "line 27 (TShapes section)",
+        "vertex 2: +3 is a vertex, which cannot be part of a vertex",
+    ),
+    "no-final-shape": (
+        MINI_BREP,
+        "+1 0\n",
+        "",
+        "line 34 (TShapes section)",
+        "the final shape reference: the file ends early: expected a shape reference like '+1 0'",
+    ),
+    "trailing-text": (
+        MINI_BREP,
+        "+1 0\n",
+        "+1 0\nx\n",
+        "line 37 (TShapes section)",
+        "unexpected text after the final shape reference: 'x'",
+    ),
+    "face-next-line": (
+        TRIANGLE_V3,
+        "2  1\n1101000",
+        "3  1\n1101000",
+        "line 76 (TShapes section)",
+        "face 1: the line after a face must be empty or '2 <triangulation number>'",
+    ),
+    "face-no-surface": (
+        TRIANGLE_V3,
+        "0  1e-07 1 0",
+        "0  1e-07 0 0",
+        "line 75 (TShapes section)",
+        "face 1: a face without a surface (number 0) is not supported: gmsh crashes on it",
+    ),
+    "triangle-node": (
+        TRIANGLE_V3,
+        "0.690983005625053 2 3 1\n",
+        "0.690983005625053 2 3 4\n",
+        "line 22 (Triangulations section)",
+        "triangulation 1: a triangle's node number must be in 1..3, found 4",
+    ),
+    "normals-flag": (
+        TRIANGLE_V3,
+        "3 1 1 0 0",
+        "3 1 1 2 0",
+        "line 21 (Triangulations section)",
+        "triangulation 1: the normals flag must be in 0..1, found 2",
+    ),
+    "polygon-p": (
+        TRIANGLE_V3,
+        "p 1 1 0 2\n",
+        "q 1 1 0 2\n",
+        "line 13 (PolygonOnTriangulations section)",
+        "polygon on triangulation 1: expected 'p' after the node numbers, found 'q'",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_BREP_TEXT))
+def test_brep_validator_rejects(tmp_path, case):
+    text, old, new, where, what = BAD_BREP_TEXT[case]
+    assert text.count(old) == 1
+    data = text.replace(old, new).encode()
+    with pytest.raises(InputError) as info:
+        brep.validate(data, "f.brep")
+    assert (info.value.where, info.value.what) == (where, what)
+    assert str(info.value) == f"f.brep: {where}: {what}" and "\n" not in str(info.value)
+    f = tmp_path / "f.brep"
+    f.write_bytes(data)
+    t = time.perf_counter()
+    with pytest.raises(InputError) as info:
+        read_cad(f)
+    assert time.perf_counter() - t < 1
+    if data:  # an empty file is refused before the validator
+        assert (info.value.where, info.value.what) == (where, what)
+    else:
+        assert info.value.what == "the file is empty"
+
+
+GOOD_BREP_TEXT = {
+    "line": (MINI_BREP, "", ""),
+    "bspline": (MINI_BREP, LINE7, BSPLINE),
+    "trimmed": (MINI_BREP, LINE7, "8 0 2\n" + BSPLINE),
+    "crlf": (MINI_BREP, "\n", "\r\n"),
+    "no-drawable-line": (MINI_BREP, "DBRep_DrawableShape\n\n", ""),
+    "locations": (MINI_BREP, "Locations 0\n", "Locations 2\n" + LOCATION + "2 1 1 1 1 0\n"),
+    "triangle-v3": (TRIANGLE_V3, "", ""),
+    "normals-v3": (TRIANGLE_V3, "3 1 1 0 0\n", "3 1 1 1 0\n"),
+}
+
+
+@pytest.mark.parametrize("case", list(GOOD_BREP_TEXT))
+def test_brep_validator_accepts(tmp_path, case):
+    text, old, new = GOOD_BREP_TEXT[case]
+    text = text.replace(old, new) if old else text
+    if case == "normals-v3":  # three normals follow the triangles
+        text = text.replace(" 2 3 1\n", " 2 3 1 0 0 1 0 0 1 0 0 1\n")
+    brep.validate(text.encode(), "f.brep")
+    f = tmp_path / "f.brep"
+    f.write_bytes(text.encode())
+    curves = read_cad(f)
+    assert len(curves) == (3 if GOOD_BREP_TEXT[case][0] is TRIANGLE_V3 else 1)
+    if case == "line":
+        (c,) = curves
+        assert c.exact and np.allclose(c.points, [[0, 0, 0], [2, 0, 0]])
+
+
+@needs_samples
+@pytest.mark.parametrize("name", [s for s in SAMPLE_FILES if s.endswith(".brep")])
+def test_brep_validator_accepts_samples(name):
+    data = (SAMPLES / name).read_bytes()
+    brep.validate(data, name)
+    # the same file in format V2, which adds the UV end points to each curve on a surface
+    v2 = data.replace(b"CASCADE Topology V1", b"CASCADE Topology V2")
+    with pytest.raises(InputError, match="TShapes section"):
+        brep.validate(v2, name)
+    head, shapes = v2.split(b"TShapes", 1)
+    shapes = re.sub(rb"(?m)^([23] [^\r\n]*)", rb"\1\n0 0 1 1", shapes)
+    brep.validate(head + b"TShapes" + shapes, name)
+
+
 def test_unknown_suffix_and_missing(tmp_path):
     f = tmp_path / "x.brp"
     f.write_text("x")
@@ -289,26 +745,26 @@ def fuzz_main(suffix: str, cases: int, rng_seed: int, workdir: str) -> None:
     """The fuzz loop, run in a child process: gmsh/OpenCASCADE can crash the process
     (SIGFPE / SIGSEGV) on mutated input, which must not take pytest down with it."""
     _gmsh.RELATIVE_TOLERANCE = 1e-3  # coarse fits keep the (identical) fitting code fast
-    seeds = (
-        sorted((SAMPLES / "geo").glob("*.geo"))
-        if suffix == ".geo"
-        else [SAMPLES / "brep/gmsh_rod.brep", SAMPLES / "brep/pythonocc_wire.brep"]
-    )
+    seeds = sorted((SAMPLES / suffix[1:]).glob(f"*{suffix}"))
     rng = np.random.default_rng(rng_seed)
     datas = [s.read_bytes() for s in seeds]
-    ok = bad = 0
+    ok = bad = early = 0
     t = time.perf_counter()
     for k in range(cases):
         f = Path(workdir) / f"m{k % 7}{suffix}"
         f.write_bytes(mutate(datas[k % len(datas)], rng))
         try:
             curves = read_cad(f)
-        except InputError:
+        except InputError as exc:
             bad += 1
+            early += exc.where.startswith("line ")  # the reader's own checks, before gmsh
         else:
             ok += 1
             assert all(np.all(np.isfinite(c.points)) for c in curves)
-    print(f"FUZZ {suffix}: {ok} imported, {bad} InputError, {time.perf_counter() - t:.1f} s")
+    print(
+        f"FUZZ {suffix}: {ok} imported, {bad} InputError ({early} before gmsh, {bad - early} from gmsh), "
+        f"{time.perf_counter() - t:.1f} s"
+    )
 
 
 def run_fuzz(tmp_path, suffix, seed, cases=2000, read_timeout=20.0):
@@ -336,7 +792,7 @@ def test_fuzz_geo(tmp_path):
 
 @needs_samples
 def test_fuzz_brep(tmp_path):
-    # OpenCASCADE crashes or loops on many mutated BREP files; each read runs in a
-    # worker process that is killed after the timeout (3 s here), so a case costs
-    # ~0.3 s: 100 cases keep the suite short (2,000 take ~10 minutes).
-    run_fuzz(tmp_path, ".brep", 6, cases=100, read_timeout=3.0)
+    # brep.validate refuses almost every mutated file before OpenCASCADE (which can
+    # crash or loop on them) sees it; the rest is read in the gmsh worker process,
+    # killed after the timeout (3 s here, far above any read of these samples).
+    run_fuzz(tmp_path, ".brep", 6, read_timeout=3.0)

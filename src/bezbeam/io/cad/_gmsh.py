@@ -188,7 +188,8 @@ def read_model(path: str | Path, tolerance: float | None, fmt: str) -> list[CadC
 
             atexit.register(_shutdown_pool)
         try:
-            return _POOL[0].submit(read_model_here, file, tolerance, fmt).result(timeout=READ_TIMEOUT)
+            future = _POOL[0].submit(_read_in_worker, file, tolerance, fmt, RELATIVE_TOLERANCE)
+            return future.result(timeout=READ_TIMEOUT)
         except BrokenProcessPool:
             _discard_pool()
             raise InputError(file, "", f"gmsh crashed reading this {fmt} file (it is malformed)") from None
@@ -211,6 +212,16 @@ def _discard_pool() -> None:
     for process in list(getattr(pool, "_processes", {}).values()):
         process.kill()
     pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _read_in_worker(
+    path: str, tolerance: float | None, fmt: str, relative_tolerance: float
+) -> list[CadCurve]:
+    """:func:`read_model_here` in the worker with the caller's RELATIVE_TOLERANCE: the
+    worker imports this module afresh, so a value the caller set would not reach it."""
+    global RELATIVE_TOLERANCE
+    RELATIVE_TOLERANCE = relative_tolerance
+    return read_model_here(path, tolerance, fmt)
 
 
 def read_model_here(path: str | Path, tolerance: float | None, fmt: str) -> list[CadCurve]:

@@ -106,17 +106,20 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    for name, marker in (("bezbeam", "o"), ("exudyn", "s")):
+    for name, marker, color in (("bezbeam", "o", "tab:blue"), ("exudyn", "s", "tab:red")):
         for dt, ls in ((1e-3, "-"), (5e-4, "--"), (2.5e-4, ":")):
             pts = sorted((r[3], r[4], r[1]) for r in rows if r[0] == name and r[2] == dt)
             if pts:
                 w, e, n = zip(*pts)
-                ax.loglog(w, e, marker=marker, linestyle=ls, label=f"{name}, dt = {dt:g}")
+                label = f"{'bezbeam (Bézier)' if name == 'bezbeam' else 'Exudyn GE beam'}, dt = {dt:g}"
+                ax.loglog(w, e, marker=marker, linestyle=ls, color=color, label=label)
                 for wi, ei, ni in pts:
                     ax.annotate(str(ni), (wi, ei), fontsize=7, xytext=(3, 3), textcoords="offset points")
     ax.set_xlabel("wall time of the solve (s)")
     ax.set_ylabel("max tip error over 0 <= t <= 1 s (m)")
-    ax.set_title(f"Flexible pendulum, reference: bezbeam N = {n_ref}, dt = {dt_ref:g}")
+    ax.set_title(
+        f"Flexible pendulum; labels: N; reference: bezbeam N = {n_ref}, dt = {dt_ref:g}", fontsize=10
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

@@ -5,7 +5,7 @@ of array operations and a SuperLU call per Newton iteration) and, on large ones,
 assembling and factorising a general sparse matrix. This engine runs the whole Newton
 iteration of a step in one compiled call (:func:`bezbeam.solver._kernels.ga_step`):
 element forces and tangents point by point, a direct scatter into a banded matrix
-(a beam numbered node by node has half-bandwidth 11 to 15), and a banded ``L D L^T``
+(a beam numbered node by node has half-bandwidth 11), and a banded ``L D L^T``
 factorisation without pivoting (``M/c + K_T`` is symmetric and dominated by the mass
 term at the step sizes the integrator uses; a zero or non-finite pivot fails the step,
 which the integrator then halves like a failed Newton iteration).

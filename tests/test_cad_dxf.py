@@ -249,6 +249,7 @@ def _mutate(data: bytes, rng: random.Random) -> bytes:
     return b"\n".join(lines)
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # bad numbers give InputError, not warnings
 def test_fuzz(tmp_path):
     rng = random.Random(55)
 

@@ -385,6 +385,7 @@ def _fuzz(tmp_path, seeds: list[bytes], suffix: str, n: int) -> tuple[int, int]:
     return ok, bad
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # bad numbers give InputError, not warnings
 def test_fuzz_step(tmp_path):
     seeds = [(STEP_HEAD + STEP_BODY + STEP_TAIL).encode()]
     if SAMPLES.is_dir():  # a slice of a real file: header, units and its first curves
@@ -396,6 +397,7 @@ def test_fuzz_step(tmp_path):
     _fuzz(tmp_path, seeds, ".stp", 2000)
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # bad numbers give InputError, not warnings
 def test_fuzz_iges(tmp_path):
     recs = [(126, IGES_126.format(K=3, M=3)), (110, "110,0.,0.,0.,1.,0.,0.;"), (100, "100,0.,0.,0.,1.,0.,0.,1.;"),
             (124, "124,0.,-1.,0.,5.,1.,0.,0.,0.,0.,0.,1.,0.;"), (110, "110,1.,0.,0.,2.,0.,0.;"),

@@ -275,6 +275,7 @@ def _mutate(data: bytes, rng: random.Random) -> bytes:
     return bytes(b)
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # bad numbers give InputError, not warnings
 def test_fuzz(tmp_path):
     rng = random.Random(20240505)
     small = b"""<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 50 50" width="5cm" height="5cm">

@@ -37,7 +37,12 @@ def read_cad(path: str | os.PathLike[str]) -> list[CadCurve]:
     if not path.is_file():
         raise InputError(str(path), "", "No such file")
     module = importlib.import_module(f"{__name__}.{name}")
-    curves = module.read(path)
+    import numpy as np
+
+    # Absurd numbers in a file overflow in arithmetic; the readers reject non-finite
+    # results with an InputError, so NumPy's RuntimeWarnings would only be noise.
+    with np.errstate(all="ignore"):
+        curves = module.read(path)
     if not curves:
         raise InputError(str(path), "", "the file has no curves")
     return curves

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from bezbeam.io.scenario import read_scenario
-from bezbeam.isogeo import as_chain, mesh_chain
+from bezbeam.isogeo import mesh_chain
 from bezbeam.solver import compiled
 from bezbeam.solver.constraints import LinearConstraint
 from bezbeam.solver.dynamics import generalized_alpha, select_engine
@@ -179,7 +179,6 @@ def unsupported_problems():
     base = read_scenario(PENDULUM).with_overrides(elements=4)
     pr = base.problem()
     moment = [PointLoad(-1, (0.0, 0.0), 1.0)]
-    frame = as_chain(np.array([[0.0, 0.0], [0.3, 0.0], [0.7, 0.0], [1.0, 0.0]]))
     return [
         (base.with_overrides(elastic="continuum").problem(), "continuum"),
         (arch(options={"curvature": "gauss"}), "gauss"),
@@ -187,20 +186,6 @@ def unsupported_problems():
         (
             Problem(pr.reference, "bezier", pr.section, pr.material, "structural", {}, [], moment),
             "moments",
-        ),
-        (
-            Problem(
-                mesh_chain(frame, elements=2),
-                "bezier",
-                SECTION,
-                MATERIAL,
-                "structural",
-                {},
-                [],
-                [],
-                constraints=[LinearConstraint((0, 1), (1.0, -1.0), 0.0)],  # x0 = y0 couples two
-            ),
-            "linear constraints",
         ),
     ]
 
@@ -214,6 +199,54 @@ def test_unsupported_problems_fall_back_with_a_reason():
     with pytest.raises(ValueError, match="unknown engine"):
         select_engine(pendulum(), "fortran")
     assert select_engine(pendulum(), "numpy") == ("numpy", None)
+
+
+def test_too_wide_a_band_falls_back(monkeypatch):
+    monkeypatch.setattr(compiled, "MAX_BANDWIDTH", 5)
+    engine, why = select_engine(pendulum(), "auto")
+    assert engine == "numpy" and "half-bandwidth 11 (> 5)" in why
+
+
+FRAME = Path(__file__).resolve().parents[1] / "samples" / "frame_svg.toml"
+
+
+def test_l_frame_with_rigid_joint_equals_numpy_engine():
+    """Two beams joined rigidly at a corner (the SVG sample): the elimination couples the
+    beams' end coordinates and the free coordinates are renumbered for the band."""
+    sc = read_scenario(FRAME).with_overrides(analysis="dynamic", elements=8)
+    pr = sc.problem()
+    stepper = compiled.CompiledStepper(pr, (0.1, 0.4, 0.8, 0.4))
+    print(f"\nL-frame: {pr.elimination.n_free} free coordinates, half-bandwidth {stepper.bandwidth}")
+    assert stepper.bandwidth < 2 * 12  # at most two beams' bands side by side
+    a, b = run(pr, "compiled", 0.01, 1e-3), run(pr, "numpy", 0.01, 1e-3)
+    assert [s.iterations for s in a] == [s.iterations for s in b]
+    moved = np.abs(a[-1].q - pr.q0).max()
+    assert moved > 1e-6
+    assert max(np.abs(x.q - y.q).max() for x, y in zip(a, b)) < 1e-9 * moved
+
+
+def test_general_linear_constraint_equals_numpy_engine():
+    """x = y at the free end of the pendulum (a constraint coupling two coordinates)."""
+    base = pendulum("bezier", 4)
+    tip = base.mesh.node_dofs(-1, ("position",))
+    c = LinearConstraint((int(tip[0]), int(tip[1])), (1.0, -1.0), float(base.q0[tip[0]] - base.q0[tip[1]]))
+    pr = Problem(
+        base.reference,
+        "bezier",
+        base.section,
+        base.material,
+        "structural",
+        {},
+        [Support(0, "pin")],
+        [Gravity((0.0, -9.81))],
+        constraints=[c],
+    )
+    assert select_engine(pr)[0] == "compiled"
+    a, b = run(pr, "compiled", 0.05), run(pr, "numpy", 0.05)
+    assert [s.iterations for s in a] == [s.iterations for s in b]
+    assert max(np.abs(x.q - y.q).max() for x, y in zip(a, b)) < 1e-10
+    q = a[-1].q
+    assert abs((q[tip[0]] - q[tip[1]]) - (base.q0[tip[0]] - base.q0[tip[1]])) < 1e-12
 
 
 def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):

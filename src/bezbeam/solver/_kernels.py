@@ -233,44 +233,78 @@ def structural_forces(
     return energy
 
 
+# The element map (``emap``): element DOF ``r = 2 (6 e + j) + c`` of element vector
+# ``j``, component ``c``, is ``fixed[r]`` (supported), ``u[simple[r]]`` (a free
+# coordinate itself: ``simple[r] >= 0``), or, where ``simple[r] == -2`` (a coordinate
+# that a joint or constraint eliminated), ``fixed[r] + sum_p w[p] u[idx[p]]`` over
+# ``p`` in ``ptr[r]:ptr[r + 1]`` (the rows of ``Z``, CSR). ``simple[r] == -1`` is fixed.
+
+
 @njit(cache=True)
-def gather(u: np.ndarray, q_fixed: np.ndarray, vfree: np.ndarray, ev: np.ndarray) -> None:
-    """Element vectors ``ev (n, 6, 2)`` from free coordinates: ``vfree (n, 6, 2)`` holds
-    each element DOF's free index, or ``-1`` with its value in ``q_fixed (n, 6, 2)``."""
+def gather(u: np.ndarray, emap: tuple, ev: np.ndarray) -> None:
+    """Element vectors ``ev (n, 6, 2)`` from free coordinates ``u`` (see ``emap`` above)."""
+    simple, fixed, ptr, idx, w = emap
     n = ev.shape[0]
     for e in range(n):
         for j in range(6):
             for c in range(2):
-                k = vfree[e, j, c]
-                ev[e, j, c] = q_fixed[e, j, c] if k < 0 else u[k]
+                r = 12 * e + 2 * j + c
+                k = simple[r]
+                if k >= 0:
+                    ev[e, j, c] = u[k]
+                else:
+                    s = fixed[r]
+                    for p in range(ptr[r], ptr[r + 1]):
+                        s += w[p] * u[idx[p]]
+                    ev[e, j, c] = s
 
 
 @njit(cache=True)
-def scatter_force(fe: np.ndarray, vfree: np.ndarray, g: np.ndarray) -> None:
-    """``g -= E^T fe`` over the free element DOFs."""
+def scatter_force(fe: np.ndarray, emap: tuple, g: np.ndarray) -> None:
+    """``g -= Z^T E^T fe`` (the map of :func:`gather`)."""
+    simple, fixed, ptr, idx, w = emap
     n = fe.shape[0]
     for e in range(n):
-        for j in range(6):
-            for c in range(2):
-                k = vfree[e, j, c]
-                if k >= 0:
-                    g[k] -= fe[e, 2 * j + c]
+        for k in range(12):
+            r = 12 * e + k
+            i = simple[r]
+            if i >= 0:
+                g[i] -= fe[e, k]
+            else:
+                for p in range(ptr[r], ptr[r + 1]):
+                    g[idx[p]] -= w[p] * fe[e, k]
 
 
 @njit(cache=True)
-def scatter_band(Ke: np.ndarray, vfree: np.ndarray, scale: float, band: np.ndarray) -> None:
-    """``band += scale E^T blockdiag(Ke) E`` (lower band, free DOFs)."""
+def _scatter_row(Ke: np.ndarray, e: int, a: int, i: int, wa: float, emap: tuple, band: np.ndarray) -> None:
+    """Row ``a`` of element ``e``'s tangent, weighted ``wa``, into row ``i`` of the lower band."""
+    simple, fixed, ptr, idx, w = emap
+    for b in range(12):
+        rb = 12 * e + b
+        j = simple[rb]
+        if 0 <= j <= i:
+            band[j, i - j] += wa * Ke[e, a, b]
+        elif j == -2:
+            for pb in range(ptr[rb], ptr[rb + 1]):
+                jj = idx[pb]
+                if jj <= i:
+                    band[jj, i - jj] += wa * w[pb] * Ke[e, a, b]
+
+
+@njit(cache=True)
+def scatter_band(Ke: np.ndarray, emap: tuple, scale: float, band: np.ndarray) -> None:
+    """``band += scale Z^T E^T blockdiag(Ke) E Z`` (lower band; the map of :func:`gather`)."""
+    simple, fixed, ptr, idx, w = emap
     n = Ke.shape[0]
     for e in range(n):
-        for r in range(12):
-            i = vfree[e, r // 2, r % 2]
-            if i < 0:
-                continue
-            for k in range(12):
-                j = vfree[e, k // 2, k % 2]
-                if j < 0 or j > i:
-                    continue
-                band[j, i - j] += scale * Ke[e, r, k]
+        for a in range(12):
+            ra = 12 * e + a
+            i = simple[ra]
+            if i >= 0:
+                _scatter_row(Ke, e, a, i, scale, emap, band)
+            elif i == -2:
+                for pa in range(ptr[ra], ptr[ra + 1]):
+                    _scatter_row(Ke, e, a, idx[pa], scale * w[pa], emap, band)
 
 
 @njit(cache=True)
@@ -357,20 +391,19 @@ def csr_absmax(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, x: np.
 
 @njit(cache=True)
 def ga_step(
-    u: np.ndarray,
-    v: np.ndarray,
-    a: np.ndarray,
-    qdd: np.ndarray,
-    qdd1: np.ndarray,
+    u_in: np.ndarray,
+    v_in: np.ndarray,
+    a_in: np.ndarray,
+    qdd_in: np.ndarray,
+    qdd_guess: np.ndarray,
     h: float,
     alpha: np.ndarray,
     tol: float,
     max_iter: int,
     modified: bool,
-    f_ext: np.ndarray,
+    f_in: np.ndarray,
     model: tuple,
-    vfree: np.ndarray,
-    q_fixed: np.ndarray,
+    emap: tuple,
     mass: tuple,
     nets: tuple,
     band: np.ndarray,
@@ -382,21 +415,34 @@ def ga_step(
 ) -> int:
     """One generalized-alpha step (the algorithm of :func:`bezbeam.solver.dynamics._NumpyStepper.step`).
 
-    ``qdd1`` holds the starting acceleration and is overwritten; ``alpha`` =
+    Vectors in and out are in the free coordinates' own order; inside, everything runs
+    in the banded numbering ``pos`` (``expand[0]``: free coordinate ``i`` is row
+    ``pos[i]``). ``qdd_guess`` is Newton's starting acceleration; ``alpha`` =
     ``(alpha_m, alpha_f, gamma, beta)``; ``model`` = the arguments of
-    :func:`structural_forces` from ``Sx`` to ``correct``; ``mass`` = CSR arrays and the
-    lower band of ``M``; ``nets`` = CSR arrays of the map to the control nets;
+    :func:`structural_forces` from ``Sx`` to ``correct``; ``emap`` = the element map
+    (above); ``mass`` = CSR arrays and the lower band of ``M``; ``nets`` = CSR
+    arrays of the map to the control nets;
     ``factor = [valid, h]`` describes ``band``'s factors (kept across steps: modified
     Newton); ``work = (ev, fe, Ke)``. On success ``out`` rows are ``u+, v+, a+, qdd+``,
-    ``full`` rows the full ``q+, v+, qdd+`` (``expand = (free, q_p)`` of the
-    elimination), and the Newton iteration count is returned; ``-1`` on failure.
+    ``full`` rows the full ``q+, v+, qdd+`` (``expand = (pos, permuted, Z as CSR, q_p)``), and the
+    Newton iteration count is returned; ``-1`` on failure.
     """
     am, af, gamma, beta = alpha[0], alpha[1], alpha[2], alpha[3]
     Sx, Sy, Sn, ds, dv, gamma0, legendre, elem, stiff, correct = model
     M_indptr, M_indices, M_data, M_band = mass
     N_indptr, N_indices, N_data = nets
+    pos, permuted, Z_indptr, Z_indices, Z_data, q_p = expand
     ev, fe, Ke = work
-    nf = u.size
+    nf = u_in.size
+    if permuted:  # into the banded numbering
+        u, v, a, qdd = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
+        qdd1, f_ext = np.empty(nf), np.empty(nf)
+        for i in range(nf):
+            k = pos[i]
+            u[k], v[k], a[k], qdd[k] = u_in[i], v_in[i], a_in[i], qdd_in[i]
+            qdd1[k], f_ext[k] = qdd_guess[i], f_in[i]
+    else:
+        u, v, a, qdd, qdd1, f_ext = u_in, v_in, a_in, qdd_in, qdd_guess.copy(), f_in
     a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
     u1 = u + h * v + h * h * ((0.5 - beta) * a + beta * a1)
     c = (1 - af) / (1 - am) * beta * h * h
@@ -410,10 +456,10 @@ def ga_step(
     its = -1
     for it in range(1, max_iter + 1):
         refactor = factor[0] == 0.0 or not modified
-        gather(u1, q_fixed, vfree, ev)
+        gather(u1, emap, ev)
         structural_forces(ev, Sx, Sy, Sn, ds, dv, gamma0, legendre, elem, stiff, correct, refactor, fe, Ke)
         g[:] = f_ext
-        scatter_force(fe, vfree, g)
+        scatter_force(fe, emap, g)
         csr_matvec(M_indptr, M_indices, M_data, qdd1, r)
         finite = True
         for i in range(nf):
@@ -424,7 +470,7 @@ def ga_step(
             return -1
         if refactor:
             band[:, :] = M_band
-            scatter_band(Ke, vfree, c, band)
+            scatter_band(Ke, emap, c, band)
             factor[0] = 0.0
             if not ldl_band(band):
                 return -1
@@ -448,16 +494,15 @@ def ga_step(
     if its < 0:
         return -1
     a1 = (af * qdd + (1 - af) * qdd1 - am * a) / (1 - am)
-    out[0] = u1
-    out[1] = v + h * ((1 - gamma) * a + gamma * a1)
-    out[2] = a1
-    out[3] = qdd1
-    free, q_p = expand
-    full[0] = q_p
-    full[1] = 0.0
-    full[2] = 0.0
-    for i in range(nf):
-        full[0, free[i]] += u1[i]
-        full[1, free[i]] = out[1, i]
-        full[2, free[i]] = qdd1[i]
+    v1 = v + h * ((1 - gamma) * a + gamma * a1)
+    if permuted:  # back to the free coordinates' order
+        for i in range(nf):
+            k = pos[i]
+            out[0, i], out[1, i], out[2, i], out[3, i] = u1[k], v1[k], a1[k], qdd1[k]
+    else:
+        out[0], out[1], out[2], out[3] = u1, v1, a1, qdd1
+    csr_matvec(Z_indptr, Z_indices, Z_data, out[0], full[0])
+    csr_matvec(Z_indptr, Z_indices, Z_data, out[1], full[1])
+    csr_matvec(Z_indptr, Z_indices, Z_data, out[3], full[2])
+    full[0] += q_p
     return its

@@ -11,12 +11,14 @@ term at the step sizes the integrator uses; a zero or non-finite pivot fails the
 which the integrator then halves like a failed Newton iteration).
 
 It covers what the NumPy engine does for the structural model with its default
-bending (``curvature = "mean"``, no ``axial_stabilization``), supports (the
-elimination keeps a subset of the coordinates), and gravity and point forces with any
-time function; point moments (configuration-dependent), joints (which couple
-coordinates) and the continuum model run on the NumPy engine:
-:func:`unsupported` says why. Both engines take the same Newton path; the tests hold
-their states equal to round-off.
+bending (``curvature = "mean"``, no ``axial_stabilization``), supports, joints and
+linear constraints (any elimination ``q = q_p + Z u``: the coordinates a joint
+eliminates are combinations of free ones; the free coordinates are renumbered by
+reversed Cuthill-McKee when that narrows the band, e.g. for frames), and gravity and
+point forces with any time function. Point moments (configuration-dependent), the
+continuum model, and matrices whose band stays wider than :data:`MAX_BANDWIDTH` run on
+the NumPy engine: :func:`unsupported` says why. Both engines take the same Newton
+path; the tests hold their states equal to round-off.
 
 numba compiles the kernels on first use (``cache=True``) into ``NUMBA_CACHE_DIR``,
 set here to ``$BEZBEAM_CACHE_DIR`` or ``~/.cache/bezbeam/numba`` when the user has
@@ -28,7 +30,7 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -38,6 +40,8 @@ from .elastic import StructuralModel
 from .loads import constant
 from .mesh import BeamMesh
 from .problem import Problem
+
+MAX_BANDWIDTH = 96  # beyond it the banded factorisation loses to a sparse LU
 
 
 def cache_dir() -> Path:
@@ -81,10 +85,51 @@ def unsupported(problem: Problem) -> str | None:
         return reason
     if problem.loads.follower:
         return "point moments (configuration-dependent loads) run on the NumPy engine"
-    Z = problem.elimination.Z.tocsc()
-    if not (Z.nnz == Z.shape[1] and np.all(Z.data == 1.0) and np.all(np.diff(Z.indptr) == 1)):
-        return "joints and general linear constraints run on the NumPy engine"
+    index, _ = _element_vectors(problem.mesh.E)
+    width = _layout(problem, 2 * index[:, :, None] + np.arange(2)).width
+    if width > MAX_BANDWIDTH:
+        return (
+            f"the iteration matrix has half-bandwidth {width} (> {MAX_BANDWIDTH}) after reordering:"
+            " the NumPy engine's sparse LU suits it better"
+        )
     return None
+
+
+class _Layout(NamedTuple):
+    Zel: sp.csr_matrix  # element DOF -> free coordinate (12 n x n_free)
+    perm: np.ndarray  # banded numbering -> free coordinate
+    pos: np.ndarray  # free coordinate -> banded numbering
+    width: int  # half-bandwidth of M + c K in the banded numbering
+
+
+def _layout(problem: Problem, dofs: np.ndarray) -> _Layout:
+    """The free coordinates numbered for a narrow band: as they are, or reversed
+    Cuthill-McKee when that is narrower (joints couple the ends of beams numbered far
+    apart)."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    Z = problem.elimination.Z.tocsr()
+    Zel = Z[dofs.ravel()].tocsr()
+    Zel.eliminate_zeros()
+    n = dofs.shape[0]
+    owner = sp.csr_matrix(
+        (np.ones(12 * n), (np.repeat(np.arange(n), 12), np.arange(12 * n))), shape=(n, 12 * n)
+    )
+    incidence = (owner @ abs(Zel)).tocsr()
+    pattern = (incidence.T @ incidence + abs(problem.M_free)).tocsr()
+    pattern.data[:] = 1.0
+
+    def width(p: np.ndarray | None) -> int:
+        c = (pattern if p is None else pattern[p][:, p]).tocoo()
+        return int(np.abs(c.row - c.col).max(initial=0))
+
+    identity = np.arange(Z.shape[1])
+    rcm = np.asarray(reverse_cuthill_mckee(pattern, symmetric_mode=True), dtype=np.int64)
+    w0, w1 = width(None), width(rcm)
+    perm, w = (identity, w0) if w0 <= w1 else (rcm, w1)
+    pos = np.empty_like(perm)
+    pos[perm] = np.arange(perm.size)
+    return _Layout(Zel, perm, pos, w)
 
 
 def _element_vectors(E: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
@@ -183,28 +228,43 @@ class CompiledStepper:
         self.k, self.model, dofs = compiled.k, compiled.model, compiled.dofs
         mesh, elim = problem.mesh, problem.elimination
         n = mesh.n_elements
-        # element DOF -> free index (or -1 and a fixed value)
-        free_of = np.full(mesh.ndof, -1, dtype=np.int64)
-        free_of[elim.free] = np.arange(elim.n_free)
-        self.vfree = free_of[dofs]
-        self.q_fixed = elim.q_p[dofs]
         self.n_free, self.ndof = elim.n_free, mesh.ndof
-        self.expansion = (elim.free.astype(np.int64), elim.q_p.copy())
+        layout = _layout(problem, dofs)
+        perm, pos, width = layout.perm, layout.pos, layout.width
+        # element DOF -> free coordinates in the banded numbering (see _kernels: emap)
+        Zel = layout.Zel
+        counts = np.diff(Zel.indptr)
+        fixed = elim.q_p[dofs.ravel()]
+        first = Zel.data[np.minimum(Zel.indptr[:-1], Zel.nnz - 1)] if Zel.nnz else np.zeros(counts.size)
+        single = (counts == 1) & (first == 1.0) & (fixed == 0.0)
+        simple = np.where(counts == 0, -1, -2)
+        simple[single] = pos[Zel.indices[Zel.indptr[:-1][single]]]
+        coupled = sp.csr_matrix(Zel.multiply((simple == -2)[:, None]))
+        coupled.eliminate_zeros()
+        self.map = (
+            simple.astype(np.int64),
+            fixed.copy(),
+            coupled.indptr.astype(np.int64),
+            pos[coupled.indices].astype(np.int64),
+            coupled.data.copy(),
+        )
+        Z = elim.Z.tocsr()
+        self.expansion = (
+            pos.astype(np.int64),
+            bool(np.any(perm != np.arange(perm.size))),
+            Z.indptr.astype(np.int64),
+            Z.indices.astype(np.int64),
+            Z.data.copy(),
+            elim.q_p.copy(),
+        )
         self._full: tuple[np.ndarray, np.ndarray] | None = None
-        used = self.vfree.reshape(n, 12)
-        width = 0
-        for e in range(n):
-            f = used[e][used[e] >= 0]
-            if f.size:
-                width = max(width, int(f.max() - f.min()))
-        M = problem.M_free.tocsr()
+        M = problem.M_free.tocsr()[perm][:, perm].tocsr()
         Mc = M.tocoo()
-        width = max(width, int(np.abs(Mc.row - Mc.col).max(initial=0)))
         band = np.zeros((self.n_free, width + 1))
         low = Mc.row >= Mc.col
         np.add.at(band, (Mc.col[low], Mc.row[low] - Mc.col[low]), Mc.data[low])
         self.mass = (M.indptr.astype(np.int64), M.indices.astype(np.int64), M.data.copy(), band)
-        nets = (mesh.nets_map @ elim.Z).tocsr()
+        nets = (mesh.nets_map @ elim.Z).tocsr()[:, perm].tocsr()
         self.nets = (nets.indptr.astype(np.int64), nets.indices.astype(np.int64), nets.data.copy())
         self.band = np.zeros_like(band)
         self.factor = np.zeros(2)
@@ -234,18 +294,20 @@ class CompiledStepper:
     def internal(self, u: np.ndarray) -> tuple[float, np.ndarray]:
         """Strain energy and reduced ``-Z^T Q(u)`` (for tests and diagnostics)."""
         ev, fe, Ke = self.work
-        self.k.gather(u, self.q_fixed, self.vfree, ev)
+        pos = self.expansion[0]
+        up = np.empty_like(u)
+        up[pos] = u
+        self.k.gather(up, self.map, ev)
         energy = self.k.structural_forces(ev, *self.model, False, fe, Ke)
         g = np.zeros(self.n_free)
-        self.k.scatter_force(fe, self.vfree, g)
-        return float(energy), g
+        self.k.scatter_force(fe, self.map, g)
+        return float(energy), g[pos]
 
     def step(
         self, state: State, h: float, newton: Newton, guess: np.ndarray | None
     ) -> tuple[State, int] | None:
         """One step from ``state`` (time ``t``) to ``t + h``: ``(state, iterations)`` or ``None``."""
         u, v, a, qdd, t = state
-        qdd1 = (qdd if guess is None else guess).copy()
         out = np.empty((4, self.n_free))
         full = np.empty((3, self.ndof))
         its = self.k.ga_step(
@@ -253,7 +315,7 @@ class CompiledStepper:
             v,
             a,
             qdd,
-            qdd1,
+            qdd if guess is None else guess,
             float(h),
             self.alpha,
             float(newton.tol),
@@ -261,8 +323,7 @@ class CompiledStepper:
             bool(newton.modified),
             self.external(t + h),
             self.model,
-            self.vfree,
-            self.q_fixed,
+            self.map,
             self.mass,
             self.nets,
             self.band,
@@ -285,9 +346,6 @@ class CompiledStepper:
         if self._full is not None and self._full[0] is u:
             f = self._full[1]
             return f[0], f[1], f[2]
-        free, q_p = self.expansion
-        out = np.zeros((3, self.ndof))
-        out[0] = q_p
-        out[0, free] += u
-        out[1, free], out[2, free] = v, qdd
-        return out[0], out[1], out[2]
+        _, _, ptr, idx, w, q_p = self.expansion
+        Z = sp.csr_matrix((w, idx, ptr), shape=(self.ndof, self.n_free))
+        return q_p + Z @ u, Z @ v, Z @ qdd

@@ -96,6 +96,7 @@ def test_l_frame_from_svg_dynamic_run():
         gap = np.linalg.norm(pr.mesh.point_operator(*a) @ st.q - pr.mesh.point_operator(*b) @ st.q)
         worst_gap = max(worst_gap, gap)
         worst_angle = max(worst_angle, abs(legs_angle(pr, st.q)[0] - angle0))
+    print(f"\nL-frame from SVG: joint gap {worst_gap:.1e} m, corner angle change {worst_angle:.1e} rad")
     assert np.linalg.norm(st.q - pr.q0) > 1e-6  # it moved
     assert worst_gap < 1e-13
     assert worst_angle < 1e-3

@@ -74,6 +74,7 @@ def test_rigid_corner_holds_during_a_dynamic_run(tmp_path, element):
         worst_joint = max(worst_joint, gap, constraint_residual(pr, st.q))
         worst_angle = max(worst_angle, abs(corner_angle(pr, st.q) - angle0))
     tip = pr.positions(st.q, [pr.sensor("end", "end")])[0]
+    print(f"\n{element} frame: joint residual {worst_joint:.1e}, corner angle change {worst_angle:.1e} rad")
     assert tip[1] < 1.0  # the beam sags
     assert worst_joint < 1e-12
     assert worst_angle < 1e-3

@@ -36,17 +36,6 @@ def gmsh_session():
     gmsh.finalize()
 
 
-def _oracle_copy(path: Path, tmp: Path) -> Path:
-    """gmsh applies assembly placements, the reader keeps part coordinates: the oracle
-    reads a copy whose ITEM_DEFINED_TRANSFORMATIONs map each placement onto itself."""
-    text = path.read_text(encoding="latin-1")
-    text = re.sub(r"ITEM_DEFINED_TRANSFORMATION\(([^,]*),([^,]*),\s*#(\d+)\s*,\s*#\d+\s*\)",
-                  r"ITEM_DEFINED_TRANSFORMATION(\1,\2,#\3,#\3)", text)  # fmt: skip
-    out = tmp / path.name
-    out.write_text(text, encoding="latin-1")
-    return out
-
-
 def _gmsh_distance(gmsh, path: Path, curves, to_gmsh: float) -> tuple[float, float]:
     """Largest distance (relative to the model size) of 50 points per curve from gmsh's
     curves: nearest of dense samples, then Gauss-Newton on gmsh's value/derivative."""
@@ -100,6 +89,52 @@ def _gmsh_distance(gmsh, path: Path, curves, to_gmsh: float) -> tuple[float, flo
     return worst_exact, worst_approx
 
 
+def _gmsh_unmatched(gmsh, curves, to_gmsh) -> tuple[int, int, list[int]]:
+    """The other direction, on the model ``_gmsh_distance`` opened: every non-degenerate
+    gmsh curve must lie (21 points) within 1e-9 of the model size on one of ``curves``
+    that has the same end points.
+    Returns (gmsh curves, distinct curves of ours matched, unmatched gmsh tags)."""
+    from scipy.spatial import cKDTree
+
+    samples = {}
+    for _, t in gmsh.model.getEntities(1):
+        lo, hi = gmsh.model.getParametrizationBounds(1, t)
+        samples[t] = np.array(gmsh.model.getValue(1, t, np.linspace(lo[0], hi[0], 21))).reshape(-1, 3)
+    size = float(np.ptp(np.vstack(list(samples.values())), axis=0).max())
+    samples = {t: X for t, X in samples.items() if np.ptp(X, axis=0).max() > 1e-9 * size}
+    funcs, P, own = [], [], []
+    for k, c in enumerate(curves):
+        f, df = nurbs_functions(c.degree, c.knots, c.points * to_gmsh(c), c.weights)
+        u = np.linspace(c.knots[c.degree], c.knots[-c.degree - 1], 200)
+        funcs.append((f, df, u[0], u[-1]))
+        P.append(f(u))
+        own.append(np.full((len(u), 2), [k, 0.0]))
+        own[-1][:, 1] = u
+    P, own = np.vstack(P), np.vstack(own)
+    tree = cKDTree(P)
+    matched, unmatched = set(), []
+    for t, X in samples.items():
+        _, idx = tree.query(X[10], k=min(32, len(P)))
+        hits = []
+        for k in dict.fromkeys(int(own[j, 0]) for j in idx):
+            f, df, lo, hi = funcs[k]
+            _, jj = cKDTree(P[own[:, 0] == k]).query(X)
+            u = own[own[:, 0] == k][jj, 1]
+            for _ in range(30):
+                r, d = f(u) - X, df(u)
+                u = np.clip(u - np.einsum("ij,ij->i", r, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300),
+                            lo, hi)  # fmt: skip
+            ends = f(np.array([lo, hi]))
+            same_ends = min(np.abs(ends - X[[0, -1]]).max(), np.abs(ends - X[[-1, 0]]).max()) <= 1e-9 * size
+            if same_ends and np.linalg.norm(f(u) - X, axis=1).max() <= 1e-9 * size:
+                hits.append(k)
+        if hits:  # the same curve, not a part of one: on it and with the same end points
+            matched.add(next((k for k in hits if k not in matched), hits[0]))
+        else:
+            unmatched.append(t)
+    return len(samples), len(matched), unmatched
+
+
 @needs_samples
 # IGES first: gmsh rejects a target unit for IGES (OpenCASCADE then gives mm), and the "M"
 # set for STEP stays in OpenCASCADE's static settings for the rest of the process
@@ -113,9 +148,13 @@ def test_sample_matches_gmsh(name, gmsh_session, tmp_path):
     curves = read_cad(path)
     assert curves and len({c.name for c in curves}) == len(curves)
     if name in STEP_FILES:
+        # gmsh places assembly instances (ITEM_DEFINED_TRANSFORMATION) as the reader does
         gmsh_session.option.setString("Geometry.OCCTargetUnit", "M")
-        worst, approx = _gmsh_distance(gmsh_session, _oracle_copy(path, tmp_path), curves,
-                                       lambda c: c.info["unit_to_m"])  # fmt: skip
+        worst, approx = _gmsh_distance(gmsh_session, path, curves, lambda c: c.info["unit_to_m"])
+        n_gmsh, n_matched, unmatched = _gmsh_unmatched(gmsh_session, curves, lambda c: c.info["unit_to_m"])
+        print(f"{name}: {len(curves)} curves of ours, {n_gmsh} gmsh curves, {n_matched} of ours match one")
+        assert not unmatched, f"gmsh curves not matched by ours: {unmatched[:10]}"
+        assert n_matched == n_gmsh == len(curves)
     else:
         if name in GMSH_CANNOT_READ:
             with pytest.raises(Exception, match="TransferProcess"):
@@ -227,6 +266,145 @@ def test_step_trim_by_edge_restricts_knots(tmp_path):
     np.testing.assert_allclose(f1(u), f0(u), atol=1e-14)
 
 
+# a part (the cubic #5 in a wireframe representation joined to the part's SHAPE_REPRESENTATION
+# #14) placed twice in a sub-assembly #31 (#34: translated, #35: turned 90 degrees about z),
+# the sub-assembly placed once in the top #40 (#42: turned -90 degrees about x, raised by 100);
+# the part's `from` placement #23 sits at (1, 0, 0); #60 is a free curve in no representation
+STEP_ASSEMBLY = """#1=CARTESIAN_POINT('',(0.,0.,0.));
+#2=CARTESIAN_POINT('',(1.,1.,0.));
+#3=CARTESIAN_POINT('',(2.,-1.,0.));
+#4=CARTESIAN_POINT('',(3.,0.,0.));
+#5=B_SPLINE_CURVE_WITH_KNOTS('',3,(#1,#2,#3,#4),.UNSPECIFIED.,.F.,.F.,(4,4),(0.,1.),.UNSPECIFIED.);
+#10=GEOMETRIC_CURVE_SET('',(#5));
+#11=(GEOMETRIC_REPRESENTATION_CONTEXT(3)GLOBAL_UNIT_ASSIGNED_CONTEXT((#12))REPRESENTATION_CONTEXT('',''));
+#12=(LENGTH_UNIT()NAMED_UNIT(*)SI_UNIT(.MILLI.,.METRE.));
+#13=GEOMETRICALLY_BOUNDED_WIREFRAME_SHAPE_REPRESENTATION('',(#10,#23),#11);
+#14=SHAPE_REPRESENTATION('part',(#23),#11);
+#15=SHAPE_REPRESENTATION_RELATIONSHIP('','',#14,#13);
+#20=DIRECTION('',(0.,0.,1.));
+#21=DIRECTION('',(1.,0.,0.));
+#22=CARTESIAN_POINT('',(1.,0.,0.));
+#23=AXIS2_PLACEMENT_3D('',#22,#20,#21);
+#24=CARTESIAN_POINT('',(10.,0.,0.));
+#25=AXIS2_PLACEMENT_3D('',#24,#20,#21);
+#26=CARTESIAN_POINT('',(0.,5.,0.));
+#27=DIRECTION('',(0.,1.,0.));
+#28=AXIS2_PLACEMENT_3D('',#26,#20,#27);
+#29=CARTESIAN_POINT('',(0.,0.,0.));
+#30=AXIS2_PLACEMENT_3D('',#29,#20,#21);
+#31=SHAPE_REPRESENTATION('sub',(#30,#25,#28),#11);
+#32=ITEM_DEFINED_TRANSFORMATION('','',#23,#25);
+#33=ITEM_DEFINED_TRANSFORMATION('','',#23,#28);
+#34=(REPRESENTATION_RELATIONSHIP('','',#14,#31)REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION(#32)SHAPE_REPRESENTATION_RELATIONSHIP());
+#35=(REPRESENTATION_RELATIONSHIP('','',#14,#31)REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION(#33)SHAPE_REPRESENTATION_RELATIONSHIP());
+#36=CARTESIAN_POINT('',(0.,0.,100.));
+#37=DIRECTION('',(0.,-1.,0.));
+#38=AXIS2_PLACEMENT_3D('',#36,#37,#21);
+#39=AXIS2_PLACEMENT_3D('',#29,#20,#21);
+#40=SHAPE_REPRESENTATION('top',(#39,#38),#11);
+#41=ITEM_DEFINED_TRANSFORMATION('','',#30,#38);
+#42=(REPRESENTATION_RELATIONSHIP('','',#31,#40)REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION(#41)SHAPE_REPRESENTATION_RELATIONSHIP());
+#50=NEXT_ASSEMBLY_USAGE_OCCURRENCE('a','','',#80,#75,$);
+#51=NEXT_ASSEMBLY_USAGE_OCCURRENCE('b','','',#80,#75,$);
+#52=NEXT_ASSEMBLY_USAGE_OCCURRENCE('c','','',#85,#80,$);
+#53=PRODUCT_DEFINITION_SHAPE('','',#50);
+#54=PRODUCT_DEFINITION_SHAPE('','',#51);
+#55=PRODUCT_DEFINITION_SHAPE('','',#52);
+#56=CONTEXT_DEPENDENT_SHAPE_REPRESENTATION(#34,#53);
+#57=CONTEXT_DEPENDENT_SHAPE_REPRESENTATION(#35,#54);
+#58=CONTEXT_DEPENDENT_SHAPE_REPRESENTATION(#42,#55);
+#60=QUASI_UNIFORM_CURVE('',1,(#2,#3,#4),.POLYLINE_FORM.,.F.,.U.);
+#70=APPLICATION_CONTEXT('automotive design');
+#71=PRODUCT_CONTEXT('',#70,'mechanical');
+#72=PRODUCT_DEFINITION_CONTEXT('part definition',#70,'design');
+#73=PRODUCT('part','part','',(#71));
+#74=PRODUCT_DEFINITION_FORMATION('','',#73);
+#75=PRODUCT_DEFINITION('design','',#74,#72);
+#76=PRODUCT_DEFINITION_SHAPE('','',#75);
+#77=SHAPE_DEFINITION_REPRESENTATION(#76,#14);
+#78=PRODUCT('sub','sub','',(#71));
+#79=PRODUCT_DEFINITION_FORMATION('','',#78);
+#80=PRODUCT_DEFINITION('design','',#79,#72);
+#81=PRODUCT_DEFINITION_SHAPE('','',#80);
+#82=SHAPE_DEFINITION_REPRESENTATION(#81,#31);
+#83=PRODUCT('top','top','',(#71));
+#84=PRODUCT_DEFINITION_FORMATION('','',#83);
+#85=PRODUCT_DEFINITION('design','',#84,#72);
+#86=PRODUCT_DEFINITION_SHAPE('','',#85);
+#87=SHAPE_DEFINITION_REPRESENTATION(#86,#40);
+"""
+
+
+def test_step_assembly_placements(tmp_path):
+    c = {x.name: x for x in read_cad(_step(tmp_path, STEP_ASSEMBLY))}
+    assert set(c) == {"#5@#50/#52", "#5@#51/#52", "#60"}  # two instances (NAUO #50, #51 in #52)
+    P = np.array([[0, 0, 0], [1, 1, 0], [2, -1, 0], [3, 0, 0.0]])
+    o_from = np.array([1.0, 0, 0])
+    Rz = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]])  # columns: the placement's x, y, z axes
+    Rc = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0.0]])  # x = (1,0,0), z = (0,-1,0), y = z x x
+
+    def top(x):  # the sub-assembly's origin placement #30 is the identity
+        return x @ Rc.T + [0, 0, 100]
+
+    # x_parent = R_to R_from^T (x - o_from) + o_to: the `from` frame goes onto the `to` frame
+    # (gmsh/OpenCASCADE agree where `from` is the identity, as in real files; for this shifted
+    # `from` placement they apply R_from^T (R_to x + o_to - o_from) instead)
+    np.testing.assert_allclose(c["#5@#50/#52"].points, top(P - o_from + [10, 0, 0]), atol=1e-13)
+    np.testing.assert_allclose(c["#5@#51/#52"].points, top((P - o_from) @ Rz.T + [0, 5, 0]), atol=1e-13)
+    np.testing.assert_array_equal(c["#5@#51/#52"].knots, [0, 0, 0, 0, 1, 1, 1, 1])
+    assert c["#5@#50/#52"].info["instance"] == "#50/#52" and c["#5@#50/#52"].exact
+    np.testing.assert_array_equal(c["#60"].points[:, :2], [[1, 1], [2, -1], [3, 0]])  # not placed
+    # rep_1/rep_2 the other way round (the `from` placement tells the child) gives the same
+    swapped = STEP_ASSEMBLY.replace("RELATIONSHIP('','',#14,#31)", "RELATIONSHIP('','',#31,#14)", 1)
+    d = {x.name: x for x in read_cad(_step(tmp_path, swapped, "s.stp"))}
+    assert set(d) == set(c)
+    np.testing.assert_allclose(d["#5@#50/#52"].points, c["#5@#50/#52"].points, atol=1e-13)
+    # without the CONTEXT_DEPENDENT_SHAPE_REPRESENTATIONs the relationship ids name the path
+    bare = re.sub(r"#5[678]=CONTEXT_DEPENDENT[^;]*;\n", "", STEP_ASSEMBLY)
+    assert {x.name for x in read_cad(_step(tmp_path, bare, "b.stp"))} == {"#5@#34/#42", "#5@#35/#42", "#60"}
+    # a rational circle placed: weights unchanged, still a circle of radius 2 about the moved centre
+    circ = STEP_ASSEMBLY.replace("#10=GEOMETRIC_CURVE_SET('',(#5));", "#10=GEOMETRIC_CURVE_SET('',(#61));")
+    circ += "#61=CIRCLE('',#30,2.);\n"
+    e = {x.name: x for x in read_cad(_step(tmp_path, circ, "c.stp"))}["#61@#51/#52"]
+    f, _ = nurbs_functions(e.degree, e.knots, e.points, e.weights)
+    centre = top((np.zeros(3) - o_from) @ Rz.T + [0, 5, 0])
+    r = np.linalg.norm(f(np.linspace(e.knots[0], e.knots[-1], 41)) - centre, axis=1)
+    np.testing.assert_allclose(r, 2.0, rtol=1e-14)
+    assert e.rational
+
+
+ASM_BAD = {
+    "idt_args": ("#32=ITEM_DEFINED_TRANSFORMATION('','',#23,#25);", "#32=ITEM_DEFINED_TRANSFORMATION('',#23,#25);",
+                 "#32: ITEM_DEFINED_TRANSFORMATION needs 4 parameters, got 3"),
+    "missing_placement": ("#33=ITEM_DEFINED_TRANSFORMATION('','',#23,#28);",
+                          "#33=ITEM_DEFINED_TRANSFORMATION('','',#23,#99);", "#33: references the missing placement #99"),
+    "not_a_placement": ("#41=ITEM_DEFINED_TRANSFORMATION('','',#30,#38);",
+                        "#41=ITEM_DEFINED_TRANSFORMATION('','',#30,#36);",
+                        "#41: #36 is not an AXIS2_PLACEMENT_3D \\(got CARTESIAN_POINT\\)"),
+    "parallel_axes": ("#38=AXIS2_PLACEMENT_3D('',#36,#37,#21);", "#38=AXIS2_PLACEMENT_3D('',#36,#37,#37);",
+                      "#41 ITEM_DEFINED_TRANSFORMATION: #38: ref_direction is parallel to the axis"),
+    "zero_axis": ("#37=DIRECTION('',(0.,-1.,0.));", "#37=DIRECTION('',(0.,0.,0.));",
+                  "#41 ITEM_DEFINED_TRANSFORMATION: #37: zero direction"),
+    "missing_rep": ("RELATIONSHIP('','',#31,#40)", "RELATIONSHIP('','',#31,#98)",
+                    "#42: references the missing representation #98"),
+    "cycle": ("#40=SHAPE_REPRESENTATION('top',(#39,#38),#11);",
+              "#40=SHAPE_REPRESENTATION('top',(#39,#38),#11);\n#43=ITEM_DEFINED_TRANSFORMATION('','',#39,#23);\n"
+              "#44=(REPRESENTATION_RELATIONSHIP('','',#40,#14)REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION(#43)"
+              "SHAPE_REPRESENTATION_RELATIONSHIP());",
+              "#4[24]: assembly placements are circular"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", sorted(ASM_BAD))
+def test_bad_step_assembly(case, tmp_path):
+    old, new, msg = ASM_BAD[case]
+    assert old in STEP_ASSEMBLY
+    p = _step(tmp_path, STEP_ASSEMBLY.replace(old, new, 1))
+    with pytest.raises(InputError, match=msg) as e:
+        read_cad(p)
+    assert str(e.value).startswith(f"{p}: #") and "\n" not in str(e.value)
+
+
 IGES_126 = (
     "126,{K},{M},0,0,1,0,0.,0.,0.,0.,1.,1.,1.,1.,1.,1.,1.,1.,0.,0.,0.,1.,1.,0.,2.,-1.,0.,3.,0.,0.,0.,1.;"
 )
@@ -294,6 +472,14 @@ BAD = {
         "x.stp",
         STEP_HEAD + STEP_BODY.replace("(#1,#2,#3,#4)", "(#1,#2,#3,#99)") + STEP_TAIL,
     ),
+    "step_placement_args": (
+        "x.stp",
+        STEP_HEAD
+        + STEP_ASSEMBLY.replace(
+            "ITEM_DEFINED_TRANSFORMATION('','',#23,#25)", "ITEM_DEFINED_TRANSFORMATION('','',#23)"
+        )
+        + STEP_TAIL,
+    ),  # fmt: skip
     "unknown_suffix": ("x.xyz", "hello"),
 }
 
@@ -387,7 +573,7 @@ def _fuzz(tmp_path, seeds: list[bytes], suffix: str, n: int) -> tuple[int, int]:
 
 @pytest.mark.filterwarnings("error::RuntimeWarning")  # bad numbers give InputError, not warnings
 def test_fuzz_step(tmp_path):
-    seeds = [(STEP_HEAD + STEP_BODY + STEP_TAIL).encode()]
+    seeds = [(STEP_HEAD + STEP_BODY + STEP_TAIL).encode(), (STEP_HEAD + STEP_ASSEMBLY + STEP_TAIL).encode()]
     if SAMPLES.is_dir():  # a slice of a real file: header, units and its first curves
         text = (SAMPLES / "step" / "occt_trj9_io1-id-214.stp").read_text(encoding="latin-1")
         head, data = text.split("DATA;", 1)

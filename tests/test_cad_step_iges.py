@@ -595,3 +595,77 @@ def test_fuzz_iges(tmp_path):
             for n in ("iges5x_f104x.igs", "pythonocc_curve_geom_plate.igs")
         ]
     _fuzz(tmp_path, seeds, ".igs", 2000)
+
+
+def _conic_record(Q, L, F, p1, p2, form):
+    values = [Q[0, 0], 2 * Q[0, 1], Q[1, 1], L[0], L[1], F, 0.0, p1[0], p1[1], p2[0], p2[1]]
+    return (104, "104," + ",".join(repr(float(x)) for x in values) + ";"), form
+
+
+def test_iges_conics_in_general_position(tmp_path):
+    """Rotated and shifted ellipse, hyperbola and parabola (B, D, E != 0): read through a
+    rigid move to standard position; the arcs lie on the file's conics (the ellipse to
+    round-off, the others within their reported deviation) from start to end point."""
+    th, c = 0.6, np.array([2.0, -1.0])
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+
+    def implicit(D2):  # x^T Q x + L x + F for a standard diag D2 (z^T D2 z = 1) moved by R, c
+        Q = R @ D2 @ R.T
+        return Q, -2 * Q @ c, float(c @ Q @ c) - 1.0
+
+    def on(t_std):  # file point from a standard-position point
+        return c + R @ t_std
+
+    cases = {}
+    Q, L, F = implicit(np.diag([1 / 4.0, 1.0]))  # ellipse a = 2, b = 1
+    cases["ellipse"] = (Q, L, F, on([2.0, 0.0]), on([0.0, 1.0]), 1)
+    Q, L, F = implicit(np.diag([1.0, -1 / 4.0]))  # hyperbola x^2 - y^2/4 = 1
+    cases["hyperbola"] = (
+        Q,
+        L,
+        F,
+        on([np.cosh(-0.5), 2 * np.sinh(-0.5)]),
+        on([np.cosh(0.8), 2 * np.sinh(0.8)]),
+        2,
+    )
+    # parabola y = x^2 / 2 in standard coordinates: z^T diag(1/2, 0) z - z_y = 0, moved by R, c
+    Qs = np.diag([0.5, 0.0])
+    Qp = R @ Qs @ R.T
+    Lp = -2 * Qp @ c - R @ np.array([0.0, 1.0])
+    Fp = float(c @ Qp @ c) + float(R @ np.array([0.0, 1.0]) @ c)
+    cases["parabola"] = (Qp, Lp, Fp, on([-1.0, 0.5]), on([1.5, 1.125]), 3)
+    recs, forms = zip(*(_conic_record(Q, L, F, p1, p2, form) for Q, L, F, p1, p2, form in cases.values()))
+    curves = read_cad(_iges(tmp_path, list(recs), form=0))
+    assert len(curves) == 3
+    for (kind, (Q, L, F, p1, p2, _)), curve in zip(cases.items(), curves):
+        f, _ = nurbs_functions(curve.degree, curve.knots, curve.points, curve.weights)
+        x = f(np.linspace(curve.knots[0], curve.knots[-1], 400))[:, :2]
+        value = np.einsum("ni,ij,nj->n", x, Q, x) + x @ L + F
+        grad = np.linalg.norm(2 * x @ Q + L, axis=1)
+        distance = np.abs(value) / grad
+        np.testing.assert_allclose(x[0], p1, atol=1e-12)
+        np.testing.assert_allclose(x[-1], p2, atol=1e-12)
+        limit = 1e-13 if curve.exact else curve.deviation * 1.01 + 1e-13
+        print(
+            f"{kind}: exact {curve.exact}, max distance to the conic {distance.max():.1e} (limit {limit:.1e})"
+        )
+        assert distance.max() <= limit
+    assert [c.exact for c in curves] == [True, False, False]
+
+
+@pytest.mark.parametrize(
+    ("coefficients", "form", "message"),
+    [
+        (
+            (1.0, 0.5, 1.0, 0.3, 0.2, 5.0),
+            1,
+            "not a real ellipse",
+        ),  # x^2 + xy/2 + y^2 + ... + 5 > 0 everywhere
+        ((1.0, 2.0, 1.0, 0.0, 0.0, -1.0), 3, "degenerate parabola"),  # (x + y)^2 = 1: two lines
+        ((1.0, 0.0, -1.0, 0.0, 0.0, 0.0), 2, "not a hyperbola"),  # x^2 = y^2: two lines
+    ],
+)
+def test_iges_degenerate_conics_are_refused(tmp_path, coefficients, form, message):
+    text = "104," + ",".join(repr(x) for x in (*coefficients, 0.0, 1.0, 0.0, 0.0, 1.0)) + ";"
+    with pytest.raises(InputError, match=f"DE 1: {message}"):
+        read_cad(_iges(tmp_path, [(104, text)], form=form))

@@ -4,7 +4,9 @@ Entities: 126 (rational B-spline curve, exact as stored; PROP3 = 1 gives a
 polynomial curve), 110 (line), 100 (circular arc, exact rational quadratic),
 104 (conic arc: form 1 ellipse exact as an affine image of a circular arc; forms 2
 hyperbola and 3 parabola approximated by cubic Hermite pieces with
-:func:`bezbeam.isogeo.bspline.approximate` at 1e-6 x size, ``exact=False``), 102
+:func:`bezbeam.isogeo.bspline.approximate` at 1e-6 x size, ``exact=False``; a conic
+in general position, with a rotated or shifted equation, is moved rigidly to standard
+position, read there and moved back), 102
 (composite curve: one CadCurve per constituent, named ``DE n.k``), all with their
 124 transformation (field 7, nested 124s applied in turn). Entities with use flag 05
 (2D parametric) and curves used as parameter-space curves (142 BPTR, 508 loops)
@@ -14,6 +16,7 @@ are skipped. Names ``DE <n>``; ``info["unit_to_m"]`` from the Global section.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +77,49 @@ def _free(text: str, pd: str, rd: str, file: str, where: str) -> list:
         i += 1
     out.append(None)
     return out
+
+
+TINY = 1e-12  # of the largest conic coefficient
+
+
+def _standard_position(form: int, A: float, B: float, C: float, D: float, E: float, F: float) -> bool:
+    """Whether a normalised conic is in the standard position the reader evaluates."""
+    if abs(B) > TINY:
+        return False
+    if form in (1, 2):
+        return abs(D) <= TINY and abs(E) <= TINY
+    return abs(F) <= TINY and (
+        (abs(A) <= TINY and abs(E) <= TINY and abs(D) > TINY)
+        or (abs(C) <= TINY and abs(D) <= TINY and abs(E) > TINY)
+    )
+
+
+def _to_standard_position(
+    form: int, A: float, B: float, C: float, D: float, E: float, F: float
+) -> tuple[tuple[float, ...], np.ndarray, np.ndarray]:
+    """Coefficients in standard position, and the centre (vertex) and rotation ``R``
+    (det +1) with ``x = centre + R z`` from standard to file coordinates."""
+    Q = np.array([[A, 0.5 * B], [0.5 * B, C]])
+    L = np.array([D, E])
+    w, V = np.linalg.eigh(Q)
+    if form in (1, 2):
+        if abs(np.linalg.det(Q)) <= TINY * TINY:
+            raise ValueError("degenerate conic: no centre")
+        if np.linalg.det(V) < 0:
+            V[:, 1] = -V[:, 1]
+        centre = np.linalg.solve(Q, -0.5 * L)
+        f = F + 0.5 * float(L @ centre)
+        return (float(w[0]), 0.0, float(w[1]), 0.0, 0.0, f), centre, V
+    k = int(np.argmax(np.abs(w)))  # parabola: one eigenvalue is zero
+    lam = float(w[k])
+    V = np.c_[V[:, k], V[:, 1 - k]]
+    if np.linalg.det(V) < 0:
+        V[:, 1] = -V[:, 1]
+    d, e = V.T @ L
+    if abs(lam) <= TINY or abs(e) <= TINY:
+        raise ValueError("degenerate parabola (a pair of lines)")
+    shift = np.array([-d / (2 * lam), -(F - d * d / (4 * lam)) / e])
+    return (lam, 0.0, 0.0, 0.0, float(e), 0.0), V @ shift, V
 
 
 class _Iges:
@@ -292,14 +338,32 @@ class _Iges:
         if not scale > 0:
             raise self.err(de, "degenerate conic: all coefficients zero")
         A, B, C, D, E, F = (x / scale for x in (A, B, C, D, E, F))
-        tiny = 1e-12
         if form == 0:  # older files leave the form blank: classify by the coefficients
             disc = B * B - 4 * A * C
-            form = 1 if disc < -tiny else 2 if disc > tiny else 3
+            form = 1 if disc < -TINY else 2 if disc > TINY else 3
             info = dict(info, form=form)
+        if form not in (1, 2, 3) or _standard_position(form, A, B, C, D, E, F):
+            return self._standard_conic(de, name, form, (A, B, C, D, E, F, zt, x1, y1, x2, y2), info)
+        # A conic in general position: move it to standard position (centre or vertex at
+        # the origin, axes along x and y), read it there, and move the result back (rigid:
+        # an ellipse stays exact).
+        try:
+            coefficients, centre, R = _to_standard_position(form, A, B, C, D, E, F)
+        except ValueError as exc:
+            raise self.err(de, str(exc)) from None
+        (x1, y1), (x2, y2) = (R.T @ (np.array(p) - centre) for p in ((x1, y1), (x2, y2)))
+        c = self._standard_conic(de, name, form, (*coefficients, zt, x1, y1, x2, y2), info)
+        points = c.points.copy()
+        points[:, :2] = centre + points[:, :2] @ R.T
+        return replace(c, points=points)
+
+    def _standard_conic(self, de, name, form, v, info) -> CadCurve:
+        """A conic arc in standard position (the coefficients normalised)."""
+        A, B, C, D, E, F, zt, x1, y1, x2, y2 = v
+        tiny = TINY
         if form == 1:
             if abs(B) > tiny or abs(D) > tiny or abs(E) > tiny or not (A * F < 0 and C * F < 0):
-                raise self.err(de, "ellipse not in standard position (B, D, E must be 0; A, C opposite to F)")
+                raise self.err(de, "not a real ellipse (in standard position A and C must be opposite to F)")
             a, b = math.sqrt(-F / A), math.sqrt(-F / C)
             t0, t1 = math.atan2(y1 / b, x1 / a), math.atan2(y2 / b, x2 / a)
             if abs(x2 - x1) + abs(y2 - y1) <= 1e-12 * max(a, b):
@@ -311,7 +375,7 @@ class _Iges:
             return CadCurve(name, c.entity, 2, c.knots, c.points, c.weights, info=info)
         if form == 2:
             if abs(B) > tiny or abs(D) > tiny or abs(E) > tiny or not A * C < 0 or F == 0:
-                raise self.err(de, "hyperbola not in standard position")
+                raise self.err(de, "not a hyperbola (in standard position A and C of opposite signs, F != 0)")
             if -F / A > 0:  # x = ±a cosh t, y = b sinh t
                 a, b, sx = math.sqrt(-F / A), math.sqrt(F / C), math.copysign(1.0, x1)
                 u0, u1 = math.asinh(y1 / b), math.asinh(y2 / b)
@@ -332,7 +396,7 @@ class _Iges:
                     return np.c_[a * np.cosh(u), sy * b * np.sinh(u), np.zeros(len(u))]
         elif form == 3:
             if abs(B) > tiny or abs(F) > tiny:
-                raise self.err(de, "parabola not in standard position")
+                raise self.err(de, "degenerate parabola")
             if abs(A) <= tiny and abs(E) <= tiny and abs(D) > tiny:  # x = -C y^2 / D
                 u0, u1 = y1, y2
 
@@ -350,7 +414,7 @@ class _Iges:
                 def der(u):
                     return np.c_[np.ones(len(u)), -2 * A * u / E, np.zeros(len(u))]
             else:
-                raise self.err(de, "parabola not in standard position")
+                raise self.err(de, "degenerate parabola")
         else:
             raise self.err(de, f"conic form {form} not supported")
         if u0 == u1:

@@ -46,7 +46,7 @@ def perturbed(problem, rng, size=0.05):
 
 def to_vectors(problem, f_np, K_np):
     """NumPy element force/tangent (control-point basis) in the element vectors."""
-    _, G = compiled._element_vectors(problem.mesh.E)
+    _, G = compiled._element_vectors(problem.mesh)
     T = np.einsum("ekj,cd->ekcjd", G, np.eye(2)).reshape(-1, 12, 12)  # d points / d vectors
     f = np.einsum("eki,ek->ei", T, f_np)
     K = np.einsum("eki,ekl,elj->eij", T, K_np, T)
@@ -269,3 +269,13 @@ def test_static_run_does_not_load_numba(tmp_path):
         " assert status == 0 and 'numba' not in sys.modules, 'numba imported'"
     )
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+
+
+def test_engine_names_agree():
+    from bezbeam.cli import build_parser
+    from bezbeam.io.scenario import ENGINES as SCENARIO_ENGINES
+    from bezbeam.solver.dynamics import ENGINES
+
+    run = build_parser()._subparsers._group_actions[0].choices["run"]
+    (cli,) = [a.choices for a in run._actions if a.dest == "engine"]
+    assert SCENARIO_ENGINES == ENGINES == tuple(cli)

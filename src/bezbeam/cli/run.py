@@ -40,7 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--t-end", type=float, dest="t_end", help="override analysis.t_end")
     p.add_argument(
         "--engine",
-        choices=("auto", "compiled", "numpy"),
+        choices=("auto", "compiled", "numpy"),  # = bezbeam.solver.dynamics.ENGINES (test)
         help="override analysis.engine (generalized-alpha: compiled numba step or NumPy/SciPy)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")

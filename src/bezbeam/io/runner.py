@@ -196,9 +196,9 @@ def _dynamic(
         states = solve_ivp_states(problem, scenario.t_end, scenario.dt, method)
     strain = None
     if engine[0] == "compiled":
-        from ..solver.compiled import CompiledModel
+        from ..solver.compiled import compiled_model
 
-        strain = CompiledModel(problem.mesh, problem.model).energy
+        strain = compiled_model(problem).energy
     sensors = problem.sensors
     reference = problem.positions(problem.q0, sensors)
     extra = ENERGY_COLUMNS if scenario.energies else ()

@@ -29,7 +29,11 @@ MODELS = ("structural", "continuum")
 SUPPORT_TYPES = ("pin", "clamp", "fixed")
 ANALYSES = ("dynamic", "static", "modes")
 INTEGRATORS = ("generalized-alpha", "radau", "bdf")
-ENGINES = ("auto", "compiled", "numpy")  # bezbeam.solver.dynamics.ENGINES (kept light here)
+ENGINES = (
+    "auto",
+    "compiled",
+    "numpy",
+)  # = bezbeam.solver.dynamics.ENGINES, without loading the solver (test)
 TIME_TYPES = ("constant", "ramp", "sine", "table")
 JOINT_TYPES = ("rigid", "pin")
 _REQUIRED = object()

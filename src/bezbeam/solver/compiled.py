@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import os
 import sys
+import weakref
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -72,7 +73,7 @@ def model_unsupported(mesh: BeamMesh, model: object) -> str | None:
     if len(model.line_sets) != 1:
         return "axial_stabilization runs on the NumPy engine"
     try:
-        _element_vectors(mesh.E)
+        _element_vectors(mesh)
     except ValueError as exc:
         return str(exc)
     return None
@@ -85,8 +86,7 @@ def unsupported(problem: Problem) -> str | None:
         return reason
     if problem.loads.follower:
         return "point moments (configuration-dependent loads) run on the NumPy engine"
-    index, _ = _element_vectors(problem.mesh.E)
-    width = _layout(problem, 2 * index[:, :, None] + np.arange(2)).width
+    width = _layout(problem).width
     if width > MAX_BANDWIDTH:
         return (
             f"the iteration matrix has half-bandwidth {width} (> {MAX_BANDWIDTH}) after reordering:"
@@ -102,12 +102,25 @@ class _Layout(NamedTuple):
     width: int  # half-bandwidth of M + c K in the banded numbering
 
 
-def _layout(problem: Problem, dofs: np.ndarray) -> _Layout:
+# Computed once per mesh / problem: the engine choice, the stepper and the energy
+# kernel all ask (the problem's mesh, supports and constraints do not change).
+_VECTORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_LAYOUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _layout(problem: Problem) -> _Layout:
     """The free coordinates numbered for a narrow band: as they are, or reversed
     Cuthill-McKee when that is narrower (joints couple the ends of beams numbered far
     apart)."""
+    if problem not in _LAYOUTS:
+        _LAYOUTS[problem] = _new_layout(problem)
+    return _LAYOUTS[problem]
+
+
+def _new_layout(problem: Problem) -> _Layout:
     from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+    dofs = _element_dofs(_element_vectors(problem.mesh)[0])
     Z = problem.elimination.Z.tocsr()
     Zel = Z[dofs.ravel()].tocsr()
     Zel.eliminate_zeros()
@@ -132,23 +145,39 @@ def _layout(problem: Problem, dofs: np.ndarray) -> _Layout:
     return _Layout(Zel, perm, pos, w)
 
 
-def _element_vectors(E: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
+def _element_dofs(index: np.ndarray) -> np.ndarray:
+    """Global DOF ``(n, 6, 2)`` of every element DOF, from the node-vector index."""
+    return 2 * index[:, :, None] + np.arange(2)[None, None, :]
+
+
+def _element_vectors(mesh: BeamMesh) -> tuple[np.ndarray, np.ndarray]:
     """Node-vector index ``(n, 6)`` and gather ``G (n, 6, 6)`` with
     ``element point k = sum_j G[e, k, j] V[index[e, j]]``, ``V_j = q[2 j: 2 j + 2]``.
 
-    Raises ``ValueError`` when ``E`` does not act on 2-vectors alike in x and y."""
+    Raises ``ValueError`` when the element map ``E`` does not act on 2-vectors alike in
+    x and y."""
+    if mesh not in _VECTORS:
+        _VECTORS[mesh] = _split_gather(mesh.E)
+    found = _VECTORS[mesh]
+    if isinstance(found, str):
+        raise ValueError(found)
+    return found
+
+
+def _split_gather(E: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray] | str:
+    """:func:`_element_vectors` of an element map, or why it has none."""
     coo = sp.coo_matrix(E)
     keep = coo.data != 0
     row, col, val = coo.row[keep], coo.col[keep], coo.data[keep]
     n = E.shape[0] // 12
     element, point, comp = row // 12, (row % 12) // 2, row % 2
     if np.any(col % 2 != comp):
-        raise ValueError("the element gather mixes x and y")
+        return "the element gather mixes x and y"
     pairs, slot_of = np.unique(element * E.shape[1] + col // 2, return_inverse=True)
     pair_element = pairs // E.shape[1]
     counts = np.bincount(pair_element, minlength=n)
     if counts.max(initial=0) > 6:
-        raise ValueError("an element couples more than six node vectors")
+        return "an element couples more than six node vectors"
     first = np.concatenate([[0], np.cumsum(counts)[:-1]])
     slot = np.arange(pairs.size) - first[pair_element]
     index = np.zeros((n, 6), dtype=np.int64)
@@ -157,7 +186,7 @@ def _element_vectors(E: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
     G = np.zeros((2, n, 6, 6))
     G[comp, element, point, slot[slot_of]] = val
     if not np.array_equal(G[0], G[1]):
-        raise ValueError("the element gather mixes x and y")
+        return "the element gather mixes x and y"
     return index, G[0]
 
 
@@ -173,7 +202,7 @@ class CompiledModel:
         if reason:
             raise ValueError(reason)
         self.k = _kernels()
-        index, G = _element_vectors(mesh.E)
+        index, G = _element_vectors(mesh)
         ls = model.line_sets[0]
         xg = ls["x"]
         s = mesh.shapes(xg, 0.0 * xg)
@@ -194,7 +223,7 @@ class CompiledModel:
             np.array([model.D_line[0, 0], model.D_line[1, 1], model.EI, model.k_penalty]),
             bool(model.membrane_correction),
         )
-        self.dofs = 2 * index[:, :, None] + np.arange(2)[None, None, :]
+        self.dofs = _element_dofs(index)
         self.n_elements = n
         self.work = (np.zeros((n, 6, 2)), np.zeros((n, 12)), np.zeros((n, 12, 12)))
 
@@ -211,6 +240,20 @@ class CompiledModel:
         return float(self.k.structural_forces(q[self.dofs], *self.model, False, fe, Ke))
 
 
+_MODELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def compiled_model(problem: Problem) -> CompiledModel:
+    """The problem's :class:`CompiledModel`, built once (the stepper and the energies
+    of a run share it)."""
+    if problem not in _MODELS:
+        model = problem.model
+        if not isinstance(model, StructuralModel):
+            raise ValueError(model_unsupported(problem.mesh, model))
+        _MODELS[problem] = CompiledModel(problem.mesh, model)
+    return _MODELS[problem]
+
+
 class CompiledStepper:
     """Generalized-alpha steps of ``problem`` on the compiled engine.
 
@@ -222,14 +265,12 @@ class CompiledStepper:
         reason = unsupported(problem)
         if reason:
             raise ValueError(reason)
-        model = problem.model
-        assert isinstance(model, StructuralModel)
-        compiled = CompiledModel(problem.mesh, model)
+        compiled = compiled_model(problem)
         self.k, self.model, dofs = compiled.k, compiled.model, compiled.dofs
         mesh, elim = problem.mesh, problem.elimination
         n = mesh.n_elements
         self.n_free, self.ndof = elim.n_free, mesh.ndof
-        layout = _layout(problem, dofs)
+        layout = _layout(problem)
         perm, pos, width = layout.perm, layout.pos, layout.width
         # element DOF -> free coordinates in the banded numbering (see _kernels: emap)
         Zel = layout.Zel

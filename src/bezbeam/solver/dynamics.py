@@ -78,7 +78,6 @@ class _Forces:
         self.p = problem
         self.Z = problem.elimination.Z
         self.Zt = self.Z.T.tocsr()
-        self.to_nets = self.Z  # set by the integrator: free coordinates -> control nets
 
     def __call__(
         self, u: np.ndarray, t: float, tangent: bool = True
@@ -231,7 +230,7 @@ class _NumpyStepper:
 
     def __init__(self, problem: Problem, par: AlphaParameters) -> None:
         self.forces = _Forces(problem)
-        self.forces.to_nets = (problem.mesh.nets_map @ problem.elimination.Z).tocsr()
+        self.to_nets = (problem.mesh.nets_map @ problem.elimination.Z).tocsr()  # free -> control nets
         self.M = problem.M_free
         self.elimination = problem.elimination
         self.par = par
@@ -282,7 +281,7 @@ class _NumpyStepper:
             du = c * dqdd
             qdd1 += dqdd
             u1 += du
-            change = float(np.abs(forces.to_nets @ du).max())
+            change = float(np.abs(self.to_nets @ du).max())
             if not np.isfinite(change):
                 return None
             if _converged(change, previous, tol):

@@ -30,9 +30,21 @@ TURNING_SUPPORTS = ("clamp", "fixed")
 """Supports that hold the cross-section, so that a motion may turn it (``angle``)."""
 JOINT_TYPES = ("rigid", "pin")
 """Joints where beams meet."""
-LOAD_TYPES = ("gravity", "point", "distributed")
+CURVE_JOINT_ALIASES = {"fixed": "rigid", "revolute": "pin"}
+"""The body-joint words a curve joint (a ``[[joint]]`` without ``connects``) also takes."""
+BODY_JOINT_TYPES = ("revolute", "prismatic", "fixed")
+"""Joints with ``connects = [A, B]``: positions equal and rotations free; relative motion
+along ``direction`` with rotations equal; a rigid connection."""
+GROUND = "ground"
+"""A joint or spring side that is fixed in space."""
+BEAM = "beam"
+"""A joint or spring side that is the beam node at the joint's point."""
+CONTOUR_JOINTS = ("revolute", "fixed")
+"""``[[body]] joints``: the joint made where a beam touches a ``from`` body's contour."""
+LOAD_TYPES = ("gravity", "point", "distributed", "torque")
 """Loads: gravity, a point force and/or moment at a node, a distributed load (``q`` per
-reference length, fixed direction, and/or a follower ``pressure``) on all or one curve."""
+reference length, fixed direction, and/or a follower ``pressure``) on all or one curve, a
+torque on a rigid body."""
 TIME_TYPES = ("constant", "ramp", "sine", "table", "expression")
 """Time functions of a load (``expression``: a formula in ``t``, see below)."""
 FORMULA_VARIABLE = "t"
@@ -95,6 +107,17 @@ RETARDATION = 0.0
 """``[material] retardation``: Kelvin-Voigt retardation time (s) of the material damping (0: none)."""
 MASS_INERTIA = 0.0
 """``[[mass]] inertia``: rotary inertia of an attached mass about its node (kg m^2)."""
+BODY_ANGLE = 0.0
+"""``[[body]] angle``: the body's angle at the reference (rad)."""
+BODY_RADIUS = 0.02
+"""The circle drawn for a body without ``outline`` or ``radius``, times the structure's size."""
+OUTLINE_SAMPLES = 16
+"""Points per cubic segment of a ``from`` body's drawn outline."""
+CIRCLE_SAMPLES = 48
+"""Points of a circular body's drawn outline."""
+JOINT_TOLERANCE = 1e-6
+"""A joint's point is on a beam (or a beam touches a contour) within this distance, times the
+structure's size (its bounding box's largest side)."""
 GRAVITY = (0.0, -9.81)
 INITIAL_CENTER = (0.0, 0.0)
 """The point an initial angular velocity turns about, unless ``center`` says."""
@@ -179,6 +202,10 @@ MAX_SENSORS = 1_000
 MAX_SUPPORTS = 1_000
 MAX_LOADS = 1_000
 MAX_JOINTS = 10_000
+MAX_BODIES = 1_000
+"""Rigid bodies of a scenario (and springs)."""
+MAX_OUTLINE = 10_000
+"""Points of a body's outline."""
 MAX_MODES = 1_000
 """Modes or buckling modes of one run (and never more than the free coordinates)."""
 MAX_STRING = 1_000

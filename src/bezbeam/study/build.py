@@ -257,10 +257,12 @@ def find_joints(scenario: Scenario, reference: Any) -> list[tuple[int, int, str]
     kinds = {}
     for i, j in enumerate(scenario.joints):
         hit = [
-            k for k, g in enumerate(groups) if np.linalg.norm(positions[g[0]] - np.array(j.at)) <= 1e-6 * size
+            k
+            for k, g in enumerate(groups)
+            if np.linalg.norm(positions[g[0]] - np.array(j.at)) <= V.JOINT_TOLERANCE * size
         ]
         if not hit:
-            raise InputError(file, f"joint[{i}].at", f"no two curves meet at {list(j.at)}")
+            raise InputError(file, f"{j.key or f'joint[{i}]'}.at", f"no two curves meet at {list(j.at)}")
         kinds[hit[0]] = j.type
     return [(g[0], other, kinds.get(k, "rigid")) for k, g in enumerate(groups) for other in g[1:]]
 

@@ -124,8 +124,10 @@ def check_limits(sc: Any) -> None:
         ("support", sc.supports, V.MAX_SUPPORTS),
         ("mass", getattr(sc, "masses", ()), V.MAX_SUPPORTS),
         ("load", sc.loads, V.MAX_LOADS),
-        ("joint", sc.joints, V.MAX_JOINTS),
+        ("joint", (*sc.joints, *getattr(sc, "body_joints", ())), V.MAX_JOINTS),
         ("output.sensors", sc.sensors, V.MAX_SENSORS),
+        ("body", getattr(sc, "bodies", ()), V.MAX_BODIES),
+        ("spring", getattr(sc, "springs", ()), V.MAX_BODIES),
     ):
         _at_most(file, key, len(items), limit, "entries")
     if sc.analysis == "dynamic":

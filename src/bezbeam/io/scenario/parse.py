@@ -24,6 +24,18 @@ import numpy as np
 from ... import vocabulary as V
 from ...errors import GeometryError, InputError
 from ...isogeo.bezier import as_chain, chain_from_line
+from .bodies import (
+    BodyJointSpec,
+    BodySpec,
+    SpringSpec,
+    body_names,
+    parse_bodies,
+    parse_body_joint,
+    parse_curve_joint,
+    parse_spring,
+    parse_torque,
+    split_joints,
+)
 from .limits import check_cad_file, check_limits, check_nesting, read_table_text, read_toml_bytes
 from .motion import InitialSpec, SupportSpec, Where, _formula, initial_spec, support_spec
 from .schema import REQUIRED, Table, as_vector, did_you_mean, type_name
@@ -31,8 +43,11 @@ from .schema import REQUIRED, Table, as_vector, did_you_mean, type_name
 
 @dataclass(frozen=True)
 class JointSpec:
+    """A joint between curves (``rigid`` or ``pin``); ``key`` its table (``joint[3]``)."""
+
     at: tuple[float, float]
     type: str
+    key: str = ""
 
 
 @dataclass(frozen=True)
@@ -41,7 +56,8 @@ class LoadSpec:
     tabulated one carries its rows as ``t`` and ``f``, an expression its text as ``f``
     and the parsed :class:`~bezbeam.formula.Formula` as ``formula``). A distributed load
     has ``q`` (N/m of reference length), ``pressure`` (N/m, follower) and ``curve`` (a
-    curve's name; ``None``: every curve)."""
+    curve's name; ``None``: every curve). A torque load has ``body`` (its name) and
+    ``torque`` (N m, counter-clockwise)."""
 
     type: str
     g: tuple[float, float] = V.GRAVITY
@@ -52,6 +68,8 @@ class LoadSpec:
     q: tuple[float, float] = (0.0, 0.0)
     pressure: float = 0.0
     curve: str | None = None
+    body: str | None = None
+    torque: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -167,6 +185,10 @@ class Scenario:
     masses: tuple[MassSpec, ...] = ()
     retardation: float = V.RETARDATION
     """``[material] retardation`` (s): Kelvin-Voigt material damping (0: none)."""
+    bodies: tuple[BodySpec, ...] = ()
+    body_joints: tuple[BodyJointSpec, ...] = ()
+    """The ``[[joint]]`` tables with ``connects`` (``joints``: those between curves)."""
+    springs: tuple[SpringSpec, ...] = ()
     document: dict = field(default_factory=dict, repr=False, compare=False)
 
     def with_overrides(self, **changes: Any) -> Scenario:
@@ -407,7 +429,7 @@ def _time_spec(t: Table) -> dict:
     return spec
 
 
-def _load(t: Table, names: tuple[str, ...]) -> LoadSpec:
+def _load(t: Table, names: tuple[str, ...], bodies: tuple[str, ...] = ()) -> LoadSpec:
     kind = t.choice("type", V.LOAD_TYPES)
     time: dict = {"type": "constant"}
     if t.has("ramp") and t.has("time"):
@@ -426,13 +448,16 @@ def _load(t: Table, names: tuple[str, ...]) -> LoadSpec:
             "time",
             f"must be a table ({{ type = ... }}) or a formula in t (a string), got {type_name(raw_time)}",
         )
-    if kind == "gravity":
-        for key in ("at", "force", "moment", "q", "pressure", "curve"):
+    if kind == "torque":
+        body, torque = parse_torque(t, bodies)
+        spec = LoadSpec("torque", body=body, torque=torque, time=time)
+    elif kind == "gravity":
+        for key in ("at", "force", "moment", "q", "pressure", "curve", "body", "torque"):
             if t.has(key):
                 raise t.error(key, "a gravity load acts everywhere: it takes only g (and a time function)")
         spec = LoadSpec("gravity", g=t.vector("g", V.GRAVITY), time=time)
     elif kind == "distributed":
-        for key in ("at", "force", "moment", "g"):
+        for key in ("at", "force", "moment", "g", "body", "torque"):
             if t.has(key):
                 raise t.error(
                     key, "a distributed load takes q = [qx, qy] and/or pressure = p, and optionally curve"
@@ -452,9 +477,10 @@ def _load(t: Table, names: tuple[str, ...]) -> LoadSpec:
             time=time,
         )
     else:
-        for key in ("q", "pressure", "curve"):
+        for key in ("q", "pressure", "curve", "body", "torque"):
             if t.has(key):
-                raise t.error(key, "belongs to a distributed load (type = 'distributed')")
+                kind = "torque" if key in ("body", "torque") else "distributed"
+                raise t.error(key, f"belongs to a {kind} load (type = {kind!r})")
         force = t.vector("force", (0.0, 0.0))
         moment = t.number("moment", 0.0)
         if force == (0.0, 0.0) and moment == 0.0 and not (t.has("force") or t.has("moment")):
@@ -479,14 +505,8 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
         mesh_raw = data.get("mesh")
         kinks = isinstance(mesh_raw, dict) and mesh_raw.get("continuity") == "C0"
         curves, names = _geometry(top.table("geometry"), kinks)
-    joints = []
-    for joint in top.tables("joint"):
-        joints.append(
-            JointSpec(
-                as_vector(joint, "at", joint.raw("at")), joint.choice("type", V.JOINT_TYPES, V.JOINT_TYPES[0])
-            )
-        )
-        joint.finish()
+    curve_joints, connecting = split_joints(top)
+    joints = [JointSpec(*parse_curve_joint(joint), key=joint.where) for joint in curve_joints]
     section = _section(top.table("section"))
     resultants = section["resultants"]
     E: float | None = None
@@ -542,9 +562,14 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
             "material.retardation (Kelvin-Voigt damping) is implemented for the structural model only",
         )
     model.finish()
+    bodies, curves, names = parse_bodies(top, curves, names, section["width"], rho)
+    seen: set[str] = set()
+    body_joints = tuple(parse_body_joint(j, i, body_names(bodies), seen) for i, j in connecting)
+    seen = set()
+    springs = tuple(parse_spring(s, i, body_names(bodies), seen) for i, s in enumerate(top.tables("spring")))
     supports = [support_spec(s, _where(s, "at")) for s in top.tables("support")]
     initial = initial_spec(top.table("initial", {}))
-    loads = tuple(_load(t, names) for t in top.tables("load"))
+    loads = tuple(_load(t, names, body_names(bodies)) for t in top.tables("load"))
     masses = []
     for m in top.tables("mass"):
         masses.append(
@@ -625,6 +650,9 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
         plot=plot,
         masses=tuple(masses),
         retardation=retardation,
+        bodies=bodies,
+        body_joints=body_joints,
+        springs=springs,
         document=copy.deepcopy(data),
     )
     check_limits(scenario)

@@ -152,3 +152,77 @@ def time_toml(spec: dict) -> str:
 
 
 assert set(TIME_KEYS) == set(V.TIME_TYPES)
+
+
+def _num(value: float) -> str:
+    return repr(float(value))
+
+
+def _pair(p: Point) -> str:
+    return f"[{_num(p[0])}, {_num(p[1])}]"
+
+
+def mechanism_toml(bodies: tuple, joints: tuple, springs: tuple, torques: tuple = ()) -> str:
+    """The ``[[body]]``, ``[[joint]]`` (with ``connects``), ``[[spring]]`` and torque
+    ``[[load]]`` tables of parsed specs (:mod:`bezbeam.io.scenario.bodies`; ``torques``
+    the :class:`~bezbeam.io.scenario.LoadSpec` of type ``torque``), as a scenario file
+    writes them: read back, they give the same specs."""
+    lines: list[str] = []
+    for b in bodies:
+        lines += ["", "[[body]]", f"name = {json.dumps(b.name)}"]
+        if b.source is not None:
+            lines.append(f"from = {json.dumps(b.source)}")
+            if b.joints is not None:
+                lines.append(f"joints = {json.dumps(b.joints)}")
+        else:
+            lines += [f"mass = {_num(b.mass)}", f"inertia = {_num(b.inertia)}", f"center = {_pair(b.center)}"]
+            if b.angle != V.BODY_ANGLE:
+                lines.append(f"angle = {_num(b.angle)}")
+            if b.outline:
+                lines.append("outline = [" + ", ".join(_pair(p) for p in b.outline) + "]")
+            if b.radius:
+                lines.append(f"radius = {_num(b.radius)}")
+        if b.velocity != (0.0, 0.0):
+            lines.append(f"velocity = {_pair(b.velocity)}")
+        if b.angular_velocity:
+            lines.append(f"angular_velocity = {_num(b.angular_velocity)}")
+    for j in joints:
+        lines += [
+            "",
+            "[[joint]]",
+            f"name = {json.dumps(j.name)}",
+            f"type = {json.dumps(j.type)}",
+            f"connects = {json.dumps(list(j.connects))}",
+            f"at = {_pair(j.at)}",
+        ]
+        if j.direction is not None:
+            lines.append(f"direction = {_pair(j.direction)}")
+        if j.angle is not None:
+            lines.append(f"angle = {json.dumps(j.angle.text)}")
+        for key in ("stiffness", "damping"):
+            if getattr(j, key):
+                lines.append(f"{key} = {_num(getattr(j, key))}")
+    for s in springs:
+        lines += [
+            "",
+            "[[spring]]",
+            f"name = {json.dumps(s.name)}",
+            f"connects = {json.dumps(list(s.connects))}",
+            f"at = [{_pair(s.at[0])}, {_pair(s.at[1])}]",
+            f"stiffness = {_num(s.stiffness)}",
+        ]
+        if s.damping:
+            lines.append(f"damping = {_num(s.damping)}")
+        if s.length is not None:
+            lines.append(f"length = {_num(s.length)}")
+    for ld in torques:
+        lines += [
+            "",
+            "[[load]]",
+            'type = "torque"',
+            f"body = {json.dumps(ld.body)}",
+            f"torque = {_num(ld.torque)}",
+        ]
+        if ld.time.get("type", "constant") != "constant":
+            lines.append(f"time = {time_toml(ld.time)}")
+    return "\n".join(lines) + "\n"

@@ -9,7 +9,9 @@ alternative (meshio's ``TimeSeriesWriter``: fixed reference points, fields per s
 :class:`SeriesOutput` feeds both series of a run from the solver's states through a
 sampling function it is given: ``beam`` (the sampled body, quads) and ``control``
 (the control polygon, lines, with the displacement of every control point from the
-reference nets). 2D vectors are written as 3-vectors with ``z = 0``.
+reference nets) and, for a problem with rigid bodies, ``bodies`` (each body's outline
+moved with it, one polygon cell per body, cell data ``body`` its index). 2D vectors are
+written as 3-vectors with ``z = 0``.
 """
 
 from __future__ import annotations
@@ -111,8 +113,10 @@ class SeriesWriter:
         points: np.ndarray,
         cells: Cells,
         point_data: dict[str, np.ndarray] | None = None,
+        cell_data: dict[str, list[np.ndarray]] | None = None,
     ) -> Path:
-        """Write step ``step`` at time ``t`` and rewrite the collection; returns the ``.vtu``."""
+        """Write step ``step`` at time ``t`` and rewrite the collection; returns the ``.vtu``
+        (``cell_data``: one array per cell block)."""
         import meshio
 
         if not self.entries:
@@ -120,7 +124,7 @@ class SeriesWriter:
         if step in self.steps:
             raise ValueError(f"step {step} of series {self.name!r} written twice")
         data = {k: _xyz(v) for k, v in (point_data or {}).items()}
-        mesh = meshio.Mesh(_xyz(points), cells, point_data=data)
+        mesh = meshio.Mesh(_xyz(points), cells, point_data=data, cell_data=cell_data or {})
         file = self.folder / f"{self.name}_{step:06d}.vtu"
         temporary = file.with_name(f".{file.name}.tmp")
         try:
@@ -199,6 +203,10 @@ class SeriesOutput:
     xdmf
         Also write ``beam.xdmf`` / ``control.xdmf`` (+ ``.h5``); call :meth:`start`
         with the reference state first.
+    bodies
+        ``bodies(q) -> (points, polygons, ids)``: the rigid bodies' outlines of a state
+        (``polygons`` a list of point-index arrays, ``ids`` each one's body index), or
+        ``None`` (no ``bodies`` series).
     """
 
     def __init__(
@@ -209,6 +217,7 @@ class SeriesOutput:
         every: int = 10,
         xdmf: bool = False,
         compression: str | None = "zlib",
+        bodies=None,
     ) -> None:
         if every < 1:
             raise ValueError(f"every must be at least 1, got {every}")
@@ -216,6 +225,8 @@ class SeriesOutput:
         self.beam = SeriesWriter(out_dir, "beam", compression)
         self.control = SeriesWriter(out_dir, "control", compression)
         self.reference_nets = reference_nets
+        self.body_sample = bodies
+        self.bodies = SeriesWriter(out_dir, "bodies", compression) if bodies is not None else None
         self._pending: tuple[int, float, np.ndarray, np.ndarray | None] | None = None
         self._written: set[int] = set()
         self._xdmf: list[XdmfSeriesWriter] = []
@@ -246,6 +257,11 @@ class SeriesOutput:
             self.beam.write(step, t, points, [("quad", quads)], point_data)
         if step not in self.control.steps:
             self.control.write(step, t, nets, [("line", lines)], control_data)
+        if self.bodies is not None and step not in self.bodies.steps:
+            points, polygons, ids = self.body_sample(q)
+            cells = [("polygon", np.asarray(c, dtype=np.int64)[None]) for c in polygons]
+            body = [np.array([i], dtype=np.int64) for i in ids]
+            self.bodies.write(step, t, points, cells, cell_data={"body": body})
         for writer, data in zip(self._xdmf, (point_data, control_data)):
             writer.write(t, data)
         self._written.add(step)

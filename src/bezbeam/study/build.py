@@ -13,10 +13,12 @@ from ..errors import FormulaDomainError, GeometryError, InputError
 from ..io.scenario import Scenario, SupportSpec
 from ..isogeo import as_chain, mesh_chains
 from ..solver import loads as solver_loads
+from ..solver.bodies import BodyTorque
 from ..solver.drives import Motion, rigid_velocity
 from ..solver.mass import PointMass
 from ..solver.problem import Problem, Support
 from ..solver.section import Material, Section
+from .mechanism import build_mechanism
 
 
 def build_problem(scenario: Scenario) -> Problem:
@@ -50,9 +52,14 @@ def build_problem(scenario: Scenario) -> Problem:
         for s in scenario.supports
     ]
     loads: list[Any] = []
+    torques: list[BodyTorque] = []
+    bodies = [b.name for b in scenario.bodies]
     for ld in scenario.loads:
         time = time_function(ld.time, scenario.t_end if scenario.analysis == "dynamic" else 1.0)
-        if ld.type == "gravity":
+        if ld.type == "torque":
+            assert ld.body is not None
+            torques.append(BodyTorque(bodies.index(ld.body), ld.torque, time))
+        elif ld.type == "gravity":
             loads.append(solver_loads.Gravity(ld.g, time))
         elif ld.type == "distributed":
             beam = None if ld.curve is None else scenario.curve_names.index(ld.curve)
@@ -60,6 +67,15 @@ def build_problem(scenario: Scenario) -> Problem:
         else:
             loads.append(solver_loads.PointLoad(reference.nearest_node(ld.at), ld.force, ld.moment, time))
     joints = find_joints(scenario, reference)
+    mechanism = build_mechanism(scenario, reference)
+    extra: dict[str, Any] = {}
+    if mechanism or torques:  # (a problem of beams alone is built as before)
+        extra = {
+            "bodies": mechanism.bodies,
+            "body_joints": mechanism.joints,
+            "springs": mechanism.springs,
+            "torques": torques,
+        }
     try:
         problem = Problem(
             reference,
@@ -71,6 +87,7 @@ def build_problem(scenario: Scenario) -> Problem:
             loads,
             joints=joints,
             masses=[PointMass(reference.nearest_node(m.at), m.mass, m.inertia) for m in scenario.masses],
+            **extra,
         )
     except (GeometryError, ValueError) as exc:  # e.g. contradicting supports, a too thick curved section
         raise InputError(file, "model", str(exc)) from None

@@ -201,3 +201,12 @@ class AngleTracker:
 def body_columns(names: list[str]) -> tuple[str, ...]:
     """The ``sensors.csv`` columns of the bodies ``names``."""
     return tuple(f"{n}_{c}" for n in names for c in ("x", "y", "angle"))
+
+
+def body_shapes(problem: Any) -> BodyShapes | None:
+    """The :class:`BodyShapes` of a problem's rigid bodies (``None``: it has none); the
+    bodies' coordinates follow the beams' (``problem.mesh.ndof``)."""
+    bodies = list(getattr(problem, "bodies", None) or ())
+    if not bodies:
+        return None
+    return BodyShapes(bodies, problem.mesh.ndof, structure_size(problem.reference))

@@ -23,6 +23,7 @@ from ..io.results import SensorLog, write_buckling, write_json, write_modes
 from ..io.scenario import Scenario
 from ..solver.problem import Problem
 from .interrupts import critical, interrupts, mark_finished
+from .mechanism import AngleTracker, body_columns, body_shapes
 from .simulate import ENERGY_NAMES, Setup, Solution, prepare, solve
 
 
@@ -43,13 +44,17 @@ class Result:
 
 
 class _SensorRows:
-    """The ``sensors.csv`` sink."""
+    """The ``sensors.csv`` sink (with the bodies' positions and unwrapped angles, and the
+    energies when asked)."""
 
-    def __init__(self, log: SensorLog, reference: np.ndarray) -> None:
-        self.log, self.reference = log, reference
+    def __init__(self, log: SensorLog, reference: np.ndarray, tracker: AngleTracker | None = None) -> None:
+        self.log, self.reference, self.tracker = log, reference, tracker
 
     def record(self, step, t, q, v, positions, energies) -> None:
-        self.log.write(t, positions, self.reference, energies if self.log.extra else None)
+        extra = dict(energies or {}) if self.log.extra else None
+        if self.tracker is not None:
+            extra = {**(extra or {}), **self.tracker.columns(q)}
+        self.log.write(t, positions, self.reference, extra)
 
 
 class VtkSeries:
@@ -79,8 +84,15 @@ class VtkSeries:
             nets, lines = control_polygon(problem, q)
             return (body.points, body.quads, body.point_data), (nets, lines)
 
+        shapes = body_shapes(problem)
         self.output = SeriesOutput(
-            out, sample, problem.mesh.nets(problem.q0).reshape(-1, 2), every, xdmf, compression
+            out,
+            sample,
+            problem.mesh.nets(problem.q0).reshape(-1, 2),
+            every,
+            xdmf,
+            compression,
+            bodies=shapes.polygons if shapes is not None else None,
         )
         self.output.start(problem.q0)
         self.by_step = by_step
@@ -130,12 +142,14 @@ OUTPUT_FILES = (
     "animation.mp4",
     "animation.gif",
     *(f"{name}.{ext}" for name in ("beam", "control", "buckling") for ext in ("pvd", "xdmf", "h5")),
+    "bodies.pvd",
 )
 """The files a run writes into its folder (besides the series folders and frames/)."""
 OUTPUT_FOLDERS = {
     "beam": "beam_*.vtu",
     "control": "control_*.vtu",
     "buckling": "buckling_*.vtu",
+    "bodies": "bodies_*.vtu",
     "frames": "frame_*.png",
 }
 """The folders of a run and the files it writes into them."""
@@ -268,11 +282,15 @@ def _solve_into(setup: Setup, out: Path, quiet: bool, samples: int, xdmf: bool) 
         return solution
     reference = problem.positions(problem.q0, problem.sensors)
     extra = ENERGY_NAMES if sc.energies and sc.analysis == "dynamic" else ()
+    shapes = body_shapes(problem)
+    tracker = AngleTracker(shapes) if shapes is not None else None
+    if shapes is not None:
+        extra = (*body_columns(shapes.names), *extra)
     closing: list = []
     try:
         log = SensorLog(out / "sensors.csv", [s.name for s in problem.sensors], extra)
         closing.append(log)
-        sinks: list = [_SensorRows(log, reference)]
+        sinks: list = [_SensorRows(log, reference, tracker)]
         if sc.vtk:
             by_step = sc.analysis == "static" and sc.path_following == "arc-length"
             with writing(out):

@@ -237,6 +237,7 @@ def render_series(
     fps: float = 25.0,
     label: str | None = None,
     anti_aliasing: bool = True,
+    bodies: str | os.PathLike[str] | None | bool = True,
 ) -> Rendering:
     """Render every step of a ``.pvd`` series off-screen.
 
@@ -265,6 +266,10 @@ def render_series(
         static run).
     anti_aliasing
         8x multi-sampling; off renders about 4x faster with software OpenGL.
+    bodies
+        The rigid bodies' collection (``OUT/bodies.pvd``), drawn as filled polygons
+        beside the beams; ``True``: ``bodies.pvd`` beside ``pvd_path`` if it is there;
+        ``None`` or ``False``: none.
 
     Raises
     ------
@@ -285,6 +290,16 @@ def render_series(
             raise InputError(
                 str(control_path), "", f"{len(control_entries)} datasets, but {pvd} has {len(entries)}"
             )
+    if bodies is True:
+        beside = pvd.with_name("bodies.pvd")
+        bodies = beside if beside.is_file() else None
+    bodies_path = Path(bodies) if bodies else None
+    if bodies_path is not None:
+        bodies_entries = _series(bodies_path, "bodies collection")
+        if len(bodies_entries) != len(entries):
+            raise InputError(
+                str(bodies_path), "", f"{len(bodies_entries)} datasets, but {pvd} has {len(entries)}"
+            )
     label = label or _default_label(pvd)
     _gl_environment()
     import pyvista as pv
@@ -294,6 +309,7 @@ def render_series(
     if field not in names:
         raise InputError(str(pvd), "field", f"unknown field {field!r}; fields: {', '.join(names) or 'none'}")
     polygons = _read_all(control_path)[1] if control_path is not None else []
+    shapes = _read_all(bodies_path)[1] if bodies_path is not None else []
     require_gl()
 
     import time as clock
@@ -305,7 +321,7 @@ def render_series(
     high = float(max(s.max() for s in scalars))
     if not high > low:
         low, high = low - 0.5, high + 0.5
-    clouds = [m.points[:, :2] for m in meshes] + [p.points[:, :2] for p in polygons]
+    clouds = [m.points[:, :2] for m in meshes] + [p.points[:, :2] for p in (*polygons, *shapes)]
     everything = np.concatenate(clouds)
     bounds = np.array([everything.min(axis=0), everything.max(axis=0)])
 
@@ -347,6 +363,12 @@ def render_series(
         plotter.scalar_bar.SetTextPositionToPrecedeScalarBar()  # labels below the bar, title above
         # a beam is thin: its outline, a few pixels wide and in the same colours, keeps it visible
         plotter.add_mesh(body, style="wireframe", line_width=3, show_scalar_bar=False, **common)
+        plates = None
+        if shapes:  # the rigid bodies: filled, under the beams' outline
+            plates = shapes[0].copy()
+            plates.points = plates.points + [0.0, 0.0, -1e-6 * float(np.ptp(bounds))]
+            plotter.add_mesh(plates, color="lightsteelblue", opacity=0.9, show_scalar_bar=False)
+            plotter.add_mesh(plates, color="midnightblue", style="wireframe", line_width=2)
         polygon = None
         if polygons:
             polygon = polygons[0].copy()
@@ -389,6 +411,8 @@ def render_series(
             body.point_data["_colour"] = scalars[i]
             if polygon is not None:
                 polygon.points = polygons[i].points
+            if plates is not None:
+                plates.points = shapes[i].points + [0.0, 0.0, -1e-6 * float(np.ptp(bounds))]
             text.SetInput(label.format(t))
             plotter.render()
             path = frames_dir / f"frame_{i:04d}.png"

@@ -132,6 +132,10 @@ matplotlib's import and drawing, most of a short run's time (benchmarks/time_to_
 NEWTON_TOL = 1e-10
 """Newton tolerance relative to the structure's size, measured on the control nets."""
 NEWTON_MAX_ITER = 12
+CONSTRAINT_TOL = 1e-12
+"""A quadratic constraint of rigid bodies (a unit rotation vector, a section aligned with
+a body) counts as held when ``|g|`` is below this (a slide between bodies: this times the
+structure's size); Newton iterates on until it is."""
 MAX_HALVINGS = 8
 FORMULA_MAX_LENGTH = 2000
 """The longest formula (characters)."""

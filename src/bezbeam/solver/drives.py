@@ -132,12 +132,12 @@ class Drive:
 
     def __init__(self, mesh: BeamMesh, elimination: Elimination, driven: list[DrivenSupport]) -> None:
         self.q_p = elimination.q_p
-        self.ndof = mesh.ndof
+        self.ndof = elimination.Z.shape[0]  # all coordinates (beams, then rigid bodies)
         self.supports = driven
         rows = np.concatenate([d.rows for d in driven]) if driven else np.zeros(0, dtype=int)
         self.rows = rows
-        P = elimination.P if elimination.P is not None else sp.csr_matrix((mesh.ndof, 0))
-        self.P = P[:, rows].tocsr() if rows.size else sp.csr_matrix((mesh.ndof, 0))
+        P = elimination.P if elimination.P is not None else sp.csr_matrix((self.ndof, 0))
+        self.P = P[:, rows].tocsr() if rows.size else sp.csr_matrix((self.ndof, 0))
         """``(ndof, k)``: the driven rows' right-hand sides to ``h``."""
         self.b0 = np.concatenate([d.rhs(0.0, 0.0)[0] for d in driven]) if driven else np.zeros(0)
         self.dofs = np.unique(self.P.nonzero()[0])

@@ -239,20 +239,46 @@ class LoadSet:
         Callable ``g -> generalised gravity force`` (from the mass module).
     """
 
-    def __init__(self, mesh: BeamMesh, loads: list, gravity_unit: Callable[[np.ndarray], np.ndarray]) -> None:
-        self.ndof = mesh.ndof
+    def __init__(
+        self,
+        mesh: BeamMesh,
+        loads: list,
+        gravity_unit: Callable[[np.ndarray], np.ndarray],
+        ndof: int | None = None,
+        torques: Sequence[tuple[tuple[int, int], float, TimeFunction]] = (),
+    ) -> None:
+        self.ndof = mesh.ndof if ndof is None else ndof
+        pad = self.ndof > mesh.ndof
+
+        def vec(v: np.ndarray) -> np.ndarray:
+            return np.concatenate([v, np.zeros(self.ndof - len(v))]) if pad and len(v) < self.ndof else v
+
+        def op(A: sp.csr_matrix) -> sp.csr_matrix:
+            if not pad:
+                return A
+            A = sp.csr_matrix(A)
+            return sp.csr_matrix((A.data, A.indices, A.indptr), shape=(A.shape[0], self.ndof))
+
         self.gravity = [
-            (gravity_unit(np.asarray(ld.g, float)), ld.time) for ld in loads if isinstance(ld, Gravity)
+            (vec(gravity_unit(np.asarray(ld.g, float))), ld.time) for ld in loads if isinstance(ld, Gravity)
         ]
         self.forces: list[tuple[np.ndarray, TimeFunction]] = []
         self.moments: list[tuple[sp.csr_matrix, float, TimeFunction]] = []
         self.pressures: list[tuple[sp.csr_matrix, float, TimeFunction]] = []
+        self.torques = list(torques)
+        """Torques on rigid bodies: ``((c, s) coordinates, torque, time)``."""
         for ld in loads:
             if isinstance(ld, DistributedLoad):
                 ux, uy, P = distributed_operators(mesh, ld.beam)
                 if any(ld.q):
-                    self.forces.append((ld.q[0] * ux + ld.q[1] * uy, ld.time))
+                    self.forces.append((vec(ld.q[0] * ux + ld.q[1] * uy), ld.time))
                 if ld.pressure:
+                    P = op(P)
+                    if pad:
+                        P = sp.csr_matrix(
+                            (P.data, P.indices, np.concatenate([P.indptr, np.full(self.ndof - mesh.ndof, P.indptr[-1])])),
+                            shape=(self.ndof, self.ndof),
+                        )
                     self.pressures.append((P, float(ld.pressure), ld.time))
                 continue
             if not isinstance(ld, PointLoad):
@@ -260,9 +286,9 @@ class LoadSet:
             element, xi = mesh.node_location(ld.node)
             if any(ld.force):
                 P = mesh.point_operator(element, xi, "S")
-                self.forces.append((P.T @ np.asarray(ld.force, float), ld.time))
+                self.forces.append((vec(P.T @ np.asarray(ld.force, float)), ld.time))
             if ld.moment:
-                self.moments.append((mesh.point_operator(element, xi, "Sy"), float(ld.moment), ld.time))
+                self.moments.append((op(mesh.point_operator(element, xi, "Sy")), float(ld.moment), ld.time))
 
     @property
     def applied(self) -> list[tuple[np.ndarray, TimeFunction]]:
@@ -272,8 +298,9 @@ class LoadSet:
 
     @property
     def follower(self) -> bool:
-        """Whether the load depends on the configuration (moments and pressures do)."""
-        return bool(self.moments) or bool(self.pressures)
+        """Whether the load depends on the configuration (moments, pressures and torques
+        on bodies do)."""
+        return bool(self.moments) or bool(self.pressures) or bool(self.torques)
 
     def force(
         self, q: np.ndarray, t: float = 0.0, scale: float = 1.0, tangent: bool = True
@@ -294,4 +321,19 @@ class LoadSet:
             f += p * (P @ q)
             if tangent:
                 K = p * P if K is None else K + p * P
+        for (ic, is_), torque, time in self.torques:
+            # tau times the gradient of the body's angle atan2(s, c): (-s, c)/|e|^2, and
+            # its symmetric Hessian (a conservative torque, potential -tau theta)
+            m = scale * time(t) * torque
+            c, s = float(q[ic]), float(q[is_])
+            r2 = c * c + s * s
+            f[ic] -= m * s / r2
+            f[is_] += m * c / r2
+            if tangent:
+                hcc, hcs = 2 * c * s / (r2 * r2), (s * s - c * c) / (r2 * r2)
+                part = sp.csr_matrix(
+                    (m * np.array([hcc, hcs, hcs, -hcc]), ([ic, ic, is_, is_], [ic, is_, ic, is_])),
+                    shape=(self.ndof, self.ndof),
+                )
+                K = part if K is None else K + part
         return f, K

@@ -107,8 +107,9 @@ class BeamMesh:
         return shapes(self.element, xi, y, self.lengths)
 
     def element_dofs(self, q: np.ndarray) -> np.ndarray:
-        """Element DOFs ``(n, 6, 2)`` of a global vector."""
-        return self.assembler.gather(q)
+        """Element DOFs ``(n, 6, 2)`` of a global vector (a longer one, with rigid bodies'
+        coordinates after the beam DOFs, is read up to :attr:`ndof`)."""
+        return self.assembler.gather(q[: self.ndof])
 
     @cached_property
     def nets_map(self) -> sp.csr_matrix:
@@ -122,8 +123,9 @@ class BeamMesh:
         return sp.block_diag(blocks, format="csr")
 
     def nets(self, q: np.ndarray) -> np.ndarray:
-        """Bézier control nets ``(n, 6, 2)`` of a global vector (either element kind)."""
-        return (self.nets_map @ q).reshape(-1, 6, 2)
+        """Bézier control nets ``(n, 6, 2)`` of a global vector (either element kind; a
+        longer one is read up to :attr:`ndof`)."""
+        return (self.nets_map @ q[: self.ndof]).reshape(-1, 6, 2)
 
     def point_basis(
         self, element: int, xi: float, y: float = 0.0

@@ -10,13 +10,16 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..isogeo import ReferenceMesh, closest_point
+from .bodies import Attachment, BodyJoint, BodyTorque, RigidBody, Spring
 from .constraints import SUPPORTS, Elimination, LinearConstraint, eliminate, support_constraints
 from .drives import Drive, Motion, driven_support, slider_constraint
 from .elastic import elastic_model
 from .joints import joint_constraints
 from .loads import LoadSet
 from .mass import PointMass, gravity_force, mass_matrix, point_mass_gravity, point_mass_matrix
+from .mechanism import Mechanism, driven_body_support, joint_rows, unit_rows
 from .mesh import BeamMesh, build_mesh
+from .quadratic import QuadraticConstraints, independent
 from .section import Section
 
 
@@ -57,6 +60,16 @@ def support_rows_of(mesh: BeamMesh, support: Support) -> list[LinearConstraint]:
     return support_constraints(mesh, support.node, support.kind)
 
 
+def pad_square(K: sp.spmatrix, n: int) -> sp.csr_matrix:
+    """A square sparse matrix of the beam DOFs as one of all ``n`` coordinates (zero rows
+    and columns appended)."""
+    K = sp.csr_matrix(K)
+    if K.shape[0] == n:
+        return K
+    indptr = np.concatenate([K.indptr, np.full(n - K.shape[0], K.indptr[-1], dtype=K.indptr.dtype)])
+    return sp.csr_matrix((K.data, K.indices, indptr), shape=(n, n))
+
+
 class Problem:
     """Everything a solver needs, with the sparse structures built once.
 
@@ -81,6 +94,12 @@ class Problem:
         Attached masses (:class:`~bezbeam.solver.mass.PointMass`): part of ``M`` and of
         the gravity force. Material damping is the model's ``retardation``
         (``model_options``).
+    bodies, body_joints, springs, torques
+        Rigid bodies (:mod:`bezbeam.solver.bodies`; their ``x, y, c, s`` follow the beam
+        DOFs in ``q``, so :attr:`ndof` exceeds ``mesh.ndof``), the joints between bodies,
+        beam nodes and ground, spring-dampers and torques on bodies. Joints linear in
+        ``q`` are eliminated with the supports; the quadratic rest is
+        :attr:`quadratic` (Lagrange multipliers, :mod:`bezbeam.solver.quadratic`).
     """
 
     def __init__(
@@ -95,9 +114,22 @@ class Problem:
         constraints: list[LinearConstraint] | None = None,
         joints: list[tuple[int, int, str]] | None = None,
         masses: list[PointMass] | None = None,
+        bodies: list[RigidBody] | None = None,
+        body_joints: list[BodyJoint] | None = None,
+        springs: list[Spring] | None = None,
+        torques: list[BodyTorque] | None = None,
     ) -> None:
         self.reference = reference
         self.mesh: BeamMesh = build_mesh(reference, element)
+        self.bodies: list[RigidBody] = list(bodies or [])
+        self.body_joints: list[BodyJoint] = list(body_joints or [])
+        self.springs: list[Spring] = list(springs or [])
+        self.torques: list[BodyTorque] = list(torques or [])
+        self.mechanism = Mechanism(self.mesh, self.bodies)
+        self._ndof = self.mechanism.ndof
+        self._q0 = (
+            np.concatenate([self.mesh.q0, self.mechanism.reference()]) if self.bodies else self.mesh.q0
+        )
         self.section, self.model_name = section, model
         self.model = elastic_model(model, self.mesh, section, **(model_options or {}))
         self.measure = "jacobian" if model == "continuum" else "arc"
@@ -105,6 +137,8 @@ class Problem:
         self.M = mass_matrix(self.mesh, section, measure=self.measure)
         if self.masses:
             self.M = (self.M + point_mass_matrix(self.mesh, self.masses)).tocsr()
+        if self.bodies:
+            self.M = sp.block_diag((self.M, sp.diags(self.mechanism.mass_diagonal())), format="csr")
         self.supports: list[Support] = list(supports or [])
         self.joints: list[tuple[int, int, str]] = list(joints or [])
         rows: list[LinearConstraint] = list(constraints or [])
@@ -115,38 +149,106 @@ class Problem:
             support_rows.append((s, list(range(first, len(rows)))))
         for node_a, node_b, kind in joints or []:
             rows += joint_constraints(self.mesh, node_a, node_b, kind)
+        size = float(self.mesh.lengths.sum())
+        mech_rows = joint_rows(self.mechanism, self.body_joints, size)
+        rows += mech_rows.linear
+        driven = [
+            driven_support(self.mesh, s.node, s.motion, k, rows) for s, k in support_rows if s.motion is not None
+        ]
+        for node, motion in mech_rows.driven_nodes:  # a driven revolute on a beam node: a turned clamp
+            first = len(rows)
+            rows += support_rows_of(self.mesh, Support(node, "clamp", motion))
+            driven.append(driven_support(self.mesh, node, motion, list(range(first, len(rows))), rows))
+        for body_rows, motion, coeffs in mech_rows.driven_bodies:
+            first = len(rows)
+            rows += body_rows
+            driven.append(driven_body_support(list(range(first, len(rows))), motion, coeffs))
         self.constraints = rows
         self.support_rows: list[list[int]] = [k for _, k in support_rows]
         """The constraint rows of each support, in :attr:`supports`' order."""
-        self.elimination: Elimination = eliminate(self.mesh.ndof, rows)
-        self.drive = Drive(
-            self.mesh,
-            self.elimination,
-            [
-                driven_support(self.mesh, s.node, s.motion, k, rows)
-                for s, k in support_rows
-                if s.motion is not None
-            ],
+        self.elimination: Elimination = eliminate(self._ndof, rows)
+        self.drive = Drive(self.mesh, self.elimination, driven)
+        self.quadratic = QuadraticConstraints(
+            independent(unit_rows(self.mechanism) + mech_rows.quadratic, self.elimination.Z, self._q0),
+            self.elimination.Z,
         )
+        """The quadratic constraints held by multipliers (none without bodies)."""
+        mech = self.mechanism
         self.loads = LoadSet(
             self.mesh,
             loads or [],
-            lambda g: (
+            lambda g: self._pad_vector(
                 gravity_force(self.mesh, section, g, measure=self.measure)
-                + point_mass_gravity(self.mesh, self.masses, g)
+                + point_mass_gravity(self.mesh, self.masses, g),
+                mech.gravity(g),
             ),
+            ndof=self._ndof,
+            torques=[(tuple(int(i) for i in mech.dofs(k.body)[2:]), float(k.torque), k.time) for k in self.torques],
         )
         self.sensors: list[Sensor] = []
         self._operators: dict[tuple[int, float], sp.csr_matrix] = {}
-        self.gravity_force = sum((vec for vec, _ in self.loads.gravity), np.zeros(self.mesh.ndof))
+        self.gravity_force = sum((vec for vec, _ in self.loads.gravity), np.zeros(self._ndof))
+
+    def _pad_vector(self, beam: np.ndarray, bodies: np.ndarray) -> np.ndarray:
+        return np.concatenate([beam, bodies]) if self.bodies else beam
 
     @property
     def ndof(self) -> int:
-        return self.mesh.ndof
+        """All coordinates: the beam DOFs, then ``x, y, c, s`` per body."""
+        return self._ndof
 
     @property
     def q0(self) -> np.ndarray:
-        return self.mesh.q0
+        """The reference coordinates (the bodies' ``position`` and ``(cos, sin)(angle)``)."""
+        return self._q0
+
+    @property
+    def v0(self) -> np.ndarray:
+        """The initial velocities of the bodies (``velocity``, ``angular_velocity``; the
+        beams at rest)."""
+        if not self.bodies:
+            return np.zeros(self._ndof)
+        return np.concatenate([np.zeros(self.mesh.ndof), self.mechanism.velocity()])
+
+    def attachment_point(self, att: Attachment) -> tuple[sp.csr_matrix, np.ndarray]:
+        """``D`` ``(2, ndof)`` sparse and ``d`` ``(2,)``: the attachment's position is
+        ``r = D q + d`` (a beam node: its point operator; a body point: ``(x + c p_x -
+        s p_y, y + s p_x + c p_y)`` with ``p = R(angle0)^T (point - position)``; ground:
+        ``D = 0``, ``d = point``)."""
+        return self.mechanism.point(att)
+
+    def attachment_rotation(self, att: Attachment) -> tuple[sp.csr_matrix, np.ndarray]:
+        """``E`` ``(2, ndof)`` sparse and ``e`` ``(2,)``: the attachment's rotation vector
+        ``E q + e`` (a body: its ``(c, s)``; a beam node: its section director ``r_y``, the
+        vector of a point mass's rotary inertia; ground: ``(1, 0)``)."""
+        return self.mechanism.rotation(att)
+
+    @cached_property
+    def newton_map(self) -> sp.csr_matrix:
+        """What a Newton correction is measured on (a length): the Bézier control nets,
+        and every body's ``x, y`` and ``c, s`` times the structure's size."""
+        nets = self.mesh.nets_map
+        if not self.bodies:
+            return nets
+        size = float(self.mesh.lengths.sum())
+        scale = np.tile([1.0, 1.0, size, size], len(self.bodies))
+        m = self.mechanism
+        body = sp.csr_matrix(
+            (scale, (np.arange(len(scale)), m.offset + np.arange(len(scale)))), shape=(len(scale), self._ndof)
+        )
+        return sp.vstack([m.pad(nets), body]).tocsr()
+
+    @property
+    def spring_dampers(self) -> bool:
+        """Whether there are spring-dampers (translational, or at revolute joints)."""
+        return bool(self.springs) or any(j.stiffness or j.damping for j in self.body_joints)
+
+    @property
+    def damped(self) -> bool:
+        """Whether forces depend on velocities (material or spring damping)."""
+        return self.retardation > 0.0 or any(s.damping for s in self.springs) or any(
+            j.damping for j in self.body_joints
+        )
 
     @cached_property
     def rest_residual(self) -> float:
@@ -190,7 +292,19 @@ class Problem:
         out = self.model.element_forces(self.mesh.element_dofs(q), tangent, velocity, rate_scale)
         asm = self.mesh.assembler
         K = asm.matrix(out.tangent) if out.tangent is not None else None
-        return out.energy, asm.vector(out.force), K
+        if not self.bodies and not self.spring_dampers:
+            return out.energy, asm.vector(out.force), K
+        energy, force = out.energy, self._pad_vector(asm.vector(out.force), np.zeros(self._ndof - self.mesh.ndof))
+        if K is not None:
+            K = pad_square(K, self._ndof)
+        if self.spring_dampers:
+            from .springs import spring_forces
+
+            e, f, Ks = spring_forces(self, q, v, tangent, rate_scale)
+            energy, force = energy + e, force + f
+            if K is not None and Ks is not None:
+                K = (K + Ks).tocsr()
+        return energy, force, K
 
     def static_residual(
         self, u: np.ndarray, scale: float, t: float = 0.0, tangent: bool = True
@@ -215,6 +329,16 @@ class Problem:
         if self.drive.active:
             bd[self.drive.rows] = self.drive.rhs(t)[1]
         return self.constraint_matrix @ v - bd
+
+    def constraint_error(self, q: np.ndarray, t: float = 0.0) -> float:
+        """How far ``q`` is off the constraints at ``t``: the largest ``|A q - b(t)|`` of
+        the linear rows (supports, joints, drives) and ``|g_i|/scale_i`` of the quadratic
+        ones (:attr:`quadratic`)."""
+        b = np.array([c.rhs for c in self.constraints], float)
+        if self.drive.active:
+            b[self.drive.rows] += self.drive.rhs(t)[0]
+        linear = float(np.abs(self.constraint_matrix @ q - b).max()) if len(b) else 0.0
+        return max(linear, self.quadratic.error(q))
 
     def sensor(self, name: str, point: np.ndarray | tuple[float, float] | str) -> Sensor:
         """A sensor at ``"start"``, ``"end"`` or the axis point nearest ``[x, y]``."""

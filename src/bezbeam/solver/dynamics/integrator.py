@@ -20,7 +20,7 @@ from ...vocabulary import ENGINE, MAX_HALVINGS, NEWTON_MAX_ITER, NEWTON_TOL, RHO
 from ..problem import Problem
 from .alpha import AlphaParameters, Newton, StepState
 from .engines import Engine, make_engine
-from .system import DynamicState, initial_acceleration
+from .system import DynamicState, consistent_start, initial_acceleration
 
 
 def generalized_alpha(
@@ -48,8 +48,13 @@ def generalized_alpha(
     (:func:`.engines.make_engine` builds it) or an :class:`.engines.Engine` made for
     ``problem`` and ``rho_inf``; both engines take the same Newton path.
     ``q0``, ``v0`` are the initial full coordinates and velocities (default: the
-    reference, at rest); their free parts are taken, the supports' coordinates and
-    rates being those of the drives at ``t = 0`` (:mod:`bezbeam.solver.drives`).
+    reference, at rest but for the rigid bodies' initial velocities,
+    :attr:`~bezbeam.solver.problem.Problem.v0`); their free parts are taken, the
+    supports' coordinates and rates being those of the drives at ``t = 0``
+    (:mod:`bezbeam.solver.drives`). With rigid bodies the quadratic constraints are held
+    by multipliers (:class:`.numpy_step.ConstrainedEngine`): the velocities are projected
+    onto them at the start, and every state carries ``constraint_error`` (the drift:
+    its maximum over the run is what a run reports) and ``multipliers``.
     """
     if not dt > 0 or not t_end > 0:
         raise ValueError("dt and t_end must be positive")
@@ -68,11 +73,28 @@ def generalized_alpha(
         stepper.invalidate()  # a run starts without factors, whoever ran before
     newton = Newton(tol * float(problem.mesh.lengths.sum()), max_iter, modified)
     u = elim.reduce(problem.q0 if q0 is None else q0)
-    v = np.zeros_like(u) if v0 is None else elim.reduce(v0)
-    qdd = initial_acceleration(problem, u, 0.0, v)
+    v = elim.reduce(problem.v0 if v0 is None else v0)
+    quad = problem.quadratic
+    lam: np.ndarray | None = None
+    if quad.count:
+        v, qdd, lam = consistent_start(problem, u, v, 0.0)
+        stepper.multipliers = lam  # type: ignore[attr-defined]
+    else:
+        qdd = initial_acceleration(problem, u, 0.0, v)
     t, step = 0.0, 0
     state = StepState(u, v, qdd.copy(), qdd, t)
-    yield DynamicState(t, *stepper.full(u, v, qdd, t), 0, 0, dt)
+
+    def record(u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float, its: int, step: int, h: float) -> DynamicState:
+        q, qd, qdd_full = stepper.full(u, v, qdd, t)
+        if not problem.bodies:
+            return DynamicState(t, q, qd, qdd_full, its, step, h)
+        multipliers = getattr(stepper, "multipliers", None)
+        return DynamicState(
+            t, q, qd, qdd_full, its, step, h, problem.constraint_error(q, t),
+            None if multipliers is None else multipliers.copy(),
+        )
+
+    yield record(u, v, qdd, t, 0, 0, dt)
     n_steps = int(round(t_end / dt))
     if abs(n_steps * dt - t_end) > 1e-9 * t_end:
         n_steps = int(np.ceil(t_end / dt - 1e-9))
@@ -113,7 +135,7 @@ def generalized_alpha(
         state = trial
         u, v, _, qdd, t = state
         step += 1
-        yield DynamicState(t, *stepper.full(u, v, qdd, t), total_its, step, h_nominal)
+        yield record(u, v, qdd, t, total_its, step, h_nominal)
 
 
 ARC_SERIES_RANGE = 0.8

@@ -2,7 +2,10 @@
 integrators see them: the reduced force and tangent, the consistent initial
 acceleration, and the state they yield.
 
-Supports are eliminated (:mod:`bezbeam.solver.constraints`), so no multipliers appear.
+Supports and linear joints are eliminated (:mod:`bezbeam.solver.constraints`); the
+quadratic constraints of rigid bodies (:mod:`bezbeam.solver.quadratic`) add multipliers,
+``M qdd + G^T lambda = f``, ``g = 0``: :func:`consistent_start` gives the initial
+acceleration, multipliers and the velocities projected onto ``G v = 0``.
 """
 
 from __future__ import annotations
@@ -27,6 +30,11 @@ class DynamicState:
     iterations: int
     step: int
     h: float
+    constraint_error: float = 0.0
+    """How far ``q`` is off the constraints: ``max |A q - b(t)|`` of the linear rows and
+    ``max |g_i|/scale_i`` of the quadratic ones (0 without rigid bodies, not measured)."""
+    multipliers: np.ndarray | None = None
+    """The Lagrange multipliers of :attr:`bezbeam.solver.problem.Problem.quadratic`'s rows."""
 
 
 class ReducedForces:
@@ -88,3 +96,24 @@ def initial_acceleration(
     """Consistent ``qdd0`` from ``M qdd = f - Q(q, q') - Z^T M h''`` at the initial state."""
     g, _ = ReducedForces(problem)(u, t, tangent=False, v=v)
     return spla.splu(problem.M_free).solve(g)
+
+
+def consistent_start(
+    problem: Problem, u: np.ndarray, v: np.ndarray, t: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``v, qdd, lambda`` at the start with quadratic constraints: the velocities ``v``
+    projected (in the mass metric) onto ``G v = -G_q h'``, then
+    ``[[M, G^T], [G, 0]] [qdd, lambda] = [f, -qd^T H qd - G_q h'']`` (the constraints'
+    second time derivative vanishes)."""
+    quad, Z, M = problem.quadratic, problem.elimination.Z, problem.M_free
+    h, hd, hdd = problem.drive.rates(t)
+    q = Z @ u + h
+    Gq = quad.full_gradient(q)
+    G = sp.csr_matrix(Gq) @ Z
+    S = spla.splu(sp.bmat([[M, G.T], [G, None]], format="csc"))
+    n = M.shape[0]
+    v = S.solve(np.concatenate([M @ v, -(Gq @ hd)]))[:n]
+    g, _ = ReducedForces(problem)(u, t, tangent=False, v=v)
+    qd = Z @ v + hd
+    x = S.solve(np.concatenate([g, -quad.curvature(qd) - Gq @ hdd]))
+    return v, x[:n], x[n:]

@@ -49,6 +49,8 @@ def model_unsupported(model: object) -> str | None:
 
 def plan(problem: Problem) -> Plan | str:
     """The compiled engine's :class:`Plan` of ``problem``, or why it cannot run it."""
+    if problem.bodies or problem.spring_dampers:
+        return "rigid bodies run on the NumPy engine" if problem.bodies else "springs run on the NumPy engine"
     reason = model_unsupported(problem.model)
     if reason:
         return reason

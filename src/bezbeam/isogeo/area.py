@@ -75,3 +75,32 @@ def outline_points(points: np.ndarray, per_segment: int) -> np.ndarray:
     chain = as_chain(np.asarray(points, dtype=float))
     t = np.arange(per_segment) / per_segment
     return np.einsum("tj,kjc->ktc", bernstein(t), chain).reshape(-1, 2)
+
+
+def join_loop(pieces: list[np.ndarray], tol: float = 1e-9) -> np.ndarray | None:
+    """The chains ``pieces`` (control points each) joined end to start into one closed
+    chain, turning pieces round as needed (the order of a drawing's curves, which its
+    import split at corners and junctions, is not kept); ``None`` if they do not make
+    one closed loop (within ``tol`` of their size)."""
+    parts = [np.asarray(p, dtype=float) for p in pieces]
+    if not parts:
+        return None
+    size = float(np.ptp(np.concatenate(parts), axis=0).max()) or 1.0
+    gap = tol * size
+    loop = [parts.pop(0)]
+    while parts:
+        end = loop[-1][-1]
+        for k, p in enumerate(parts):
+            if np.linalg.norm(p[0] - end) <= gap:
+                loop.append(parts.pop(k))
+                break
+            if np.linalg.norm(p[-1] - end) <= gap:
+                loop.append(parts.pop(k)[::-1])
+                break
+        else:
+            return None
+    chain = np.concatenate([loop[0], *(p[1:] for p in loop[1:])])
+    if np.linalg.norm(chain[-1] - chain[0]) > gap:
+        return None
+    chain[-1] = chain[0]
+    return chain

@@ -24,6 +24,7 @@ from ..solver.problem import Problem
 from ..viz.progress import Progress
 from .build import build_problem, check_initial_motion, check_static, initial_velocity
 from .interrupts import critical
+from .mechanism import AngleTracker, body_shapes
 
 ENERGY_NAMES = ("kinetic", "gravitational", "strain", "total")
 
@@ -174,6 +175,12 @@ class Solution:
     """Buckling runs: ``(count, ndof)`` mode shapes (largest control-point displacement 1)."""
     states: list[tuple[float, np.ndarray, np.ndarray | None]] | None = None
     """With ``keep_states``: ``(t, q, v)`` of every recorded state."""
+    bodies: dict[str, np.ndarray] = field(default_factory=dict)
+    """Rigid bodies: ``(len(t), 3)`` centre of mass ``x, y`` and the angle (unwrapped) of
+    each body by name."""
+    constraint_drift: float | None = None
+    """Dynamic runs with rigid bodies: the largest constraint error of any state (the
+    integrator's ``constraint_error``; at round-off for the index-3 form)."""
 
     @property
     def ok(self) -> bool:
@@ -223,6 +230,13 @@ class Solution:
             out["energies"] = self.final_energies
         if sc.analysis == "dynamic" and len(self.energy_t):
             out["energies_initial"] = {k: float(v[0]) for k, v in self.energies.items()}
+        if self.constraint_drift is not None:
+            out["constraint_drift"] = self.constraint_drift
+        if self.bodies and len(self.t):
+            out["bodies"] = {
+                name: {"x": float(b[-1, 0]), "y": float(b[-1, 1]), "angle": float(b[-1, 2])}
+                for name, b in self.bodies.items()
+            }
         out["wall_time_s"] = self.wall_time_s
         out["status"], out["message"] = self.status, self.message
         return out
@@ -233,6 +247,9 @@ class _Recorder:
 
     def __init__(self, solution: Solution, names: list[str], keep_states: bool) -> None:
         self.solution, self.names = solution, names
+        shapes = body_shapes(solution.problem)
+        self.tracker = AngleTracker(shapes) if shapes is not None else None
+        self.bodies: list[dict[str, float]] = []
         self.t: list[float] = []
         self.positions: list[np.ndarray] = []
         self.energy_t: list[float] = []
@@ -242,6 +259,8 @@ class _Recorder:
     def record(self, step, t, q, v, positions, energies) -> None:
         self.t.append(t)
         self.positions.append(positions)
+        if self.tracker is not None:
+            self.bodies.append(self.tracker.columns(q))
         # The solve loop hands the same dict on until it computes new energies.
         if energies is not None and (not self.energies or self.energies[-1] is not energies):
             self.energy_t.append(t)
@@ -259,6 +278,13 @@ class _Recorder:
             {k: np.array([e[k] for e in self.energies]) for k in ENERGY_NAMES} if self.energies else {}
         )
         s.states = self.states
+        if self.tracker is not None:
+            s.bodies = {
+                name: np.array(
+                    [[row[f"{name}_{c}"] for c in ("x", "y", "angle")] for row in self.bodies]
+                ).reshape(-1, 3)
+                for name in self.tracker.shapes.names
+            }
 
 
 def solve(
@@ -393,6 +419,9 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
                 if sc.energies or state.step % sc.every == 0:
                     energies = problem.energies(state.q, state.v, strain)
                 feed(state.step, state.t, state.q, state.v, energies)
+                drift = getattr(state, "constraint_error", None)
+                if drift is not None:
+                    solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
                 solution.steps = state.step
                 solution.newton_iterations += state.iterations
                 last = state

@@ -365,9 +365,10 @@ def render_series(
         plotter.add_mesh(body, style="wireframe", line_width=3, show_scalar_bar=False, **common)
         plates = None
         if shapes:  # the rigid bodies: filled, under the beams' outline
+            behind = np.array([0.0, 0.0, -0.05 * float(np.ptp(bounds))])  # below the beams (parallel view)
             plates = shapes[0].copy()
-            plates.points = plates.points + [0.0, 0.0, -1e-6 * float(np.ptp(bounds))]
-            plotter.add_mesh(plates, color="lightsteelblue", opacity=0.9, show_scalar_bar=False)
+            plates.points = plates.points + behind
+            plotter.add_mesh(plates, color="lightsteelblue", lighting=False, show_scalar_bar=False)
             plotter.add_mesh(plates, color="midnightblue", style="wireframe", line_width=2)
         polygon = None
         if polygons:
@@ -412,7 +413,7 @@ def render_series(
             if polygon is not None:
                 polygon.points = polygons[i].points
             if plates is not None:
-                plates.points = shapes[i].points + [0.0, 0.0, -1e-6 * float(np.ptp(bounds))]
+                plates.points = shapes[i].points + behind
             text.SetInput(label.format(t))
             plotter.render()
             path = frames_dir / f"frame_{i:04d}.png"

@@ -19,7 +19,7 @@ import numpy as np
 from ... import vocabulary as V
 from ...errors import GeometryError, InputError
 from ...formula import Formula
-from ...isogeo.area import area_properties, is_closed, outline_points
+from ...isogeo.area import area_properties, is_closed, join_loop, outline_points
 from .motion import time_value
 from .schema import Table, as_vector, did_you_mean, type_name
 
@@ -169,24 +169,30 @@ def _from_curve(
     velocity: Point,
     omega: float,
 ) -> BodySpec:
-    """A body made of the closed curve ``t["from"]``: its plate of ``width`` and ``rho``."""
+    """A body made of the closed curve ``t["from"]``: its plate of ``width`` and ``rho``.
+
+    The curve is every curve of that name or of a name ``<name>.<k>`` (the pieces into
+    which an import splits a drawing's curve at its corners and where other curves
+    touch it), joined into one loop."""
     curve = t.string("from")
     for key in FROM_EXCLUDES:
         if t.has(key):
             t.raw(key)
             raise t.error(key, f"a body made of a curve (from = {curve!r}) takes its {key} from the contour")
-    if curve not in names:
+    pieces = [i for i, n in enumerate(names) if n == curve or n.startswith(curve + ".")]
+    if not pieces:
         raise t.error("from", f"no curve named {curve!r}{did_you_mean(curve, names)}")
-    if curve in taken:
-        raise t.error("from", f"curve {curve!r} is already body {taken[curve]!r}")
+    for i in pieces:
+        if names[i] in taken:
+            raise t.error("from", f"curve {names[i]!r} is already body {taken[names[i]]!r}")
     if width is None or rho is None:
         raise t.error(
             "from",
             "a body made of a curve weighs its area times [section] width times [material] rho:"
             " give the section as height and width, and the material's rho",
         )
-    points = np.asarray(curves[names.index(curve)], dtype=float)
-    if not is_closed(points):
+    points = join_loop([curves[i] for i in pieces])
+    if points is None or not is_closed(points):
         raise t.error("from", f"curve {curve!r} is not closed (its end is not its start): it bounds no body")
     try:
         props = area_properties(points)
@@ -194,7 +200,7 @@ def _from_curve(
         raise t.error("from", f"curve {curve!r}: {exc}") from None
     joints = t.choice("joints", V.CONTOUR_JOINTS) if t.has("joints") else None
     t.finish()
-    taken[curve] = name
+    taken.update((names[i], name) for i in pieces)
     density = rho * width
     outline = tuple((float(x), float(y)) for x, y in outline_points(points, V.OUTLINE_SAMPLES))
     return BodySpec(

@@ -464,3 +464,11 @@ def test_cli_reports_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "load[0].body" in err and str(bad) in err and "Traceback" not in err
     assert not (tmp_path / "out").exists()
+
+
+def test_overrides_keep_the_bodies_made_of_curves():
+    """with_overrides parses the document again from the drawing's curves (not from the
+    beams that stayed after from = took its curve)."""
+    sc = scenario(_drawing('[[body]]\nname = "p"\nfrom = "plate"\n'))
+    again = sc.with_overrides(t_end=0.005, elements=20)
+    assert again.bodies == sc.bodies and again.curve_names == ("arm", "wheel") and again.elements == 20

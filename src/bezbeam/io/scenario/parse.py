@@ -189,6 +189,8 @@ class Scenario:
     body_joints: tuple[BodyJointSpec, ...] = ()
     """The ``[[joint]]`` tables with ``connects`` (``joints``: those between curves)."""
     springs: tuple[SpringSpec, ...] = ()
+    drawn: tuple = field(default=(), repr=False, compare=False)
+    """The geometry's curves and names before ``from`` bodies took theirs (for overrides)."""
     document: dict = field(default_factory=dict, repr=False, compare=False)
 
     def with_overrides(self, **changes: Any) -> Scenario:
@@ -500,7 +502,7 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
     title = top.string("title", "")
     if reuse is not None and data.get("geometry") == reuse.document.get("geometry"):
         top.raw("geometry")
-        curves, names = reuse.curves, reuse.curve_names
+        curves, names = reuse.drawn or (reuse.curves, reuse.curve_names)
     else:
         mesh_raw = data.get("mesh")
         kinks = isinstance(mesh_raw, dict) and mesh_raw.get("continuity") == "C0"
@@ -562,6 +564,7 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
             "material.retardation (Kelvin-Voigt damping) is implemented for the structural model only",
         )
     model.finish()
+    drawn = (curves, names)
     bodies, curves, names = parse_bodies(top, curves, names, section["width"], rho)
     seen: set[str] = set()
     body_joints = tuple(parse_body_joint(j, i, body_names(bodies), seen) for i, j in connecting)
@@ -653,6 +656,7 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
         bodies=bodies,
         body_joints=body_joints,
         springs=springs,
+        drawn=drawn,
         document=copy.deepcopy(data),
     )
     check_limits(scenario)

@@ -6,8 +6,8 @@ Pictures: the pendulum frame and sensor plot (results/pendulum), the Figure 2
 comparison (results/figure2), the sensor plots of the arch, the SVG frame and the DXF
 hook (results/arch, results/frame, results/hook), the dt convergence sweep
 (results/pendulum_dt), the load path of the snapping arch (results/arch_snap), and drawings of the arch control net and of the imported CAD
-samples, and the flying spaghetti's flight (results/spaghetti, run here if missing),
-made here.
+samples, the flying spaghetti's flight (results/spaghetti, run here if missing) and the
+two linkages with rigid bodies (four_bar.toml, linkage.toml, run here), made here.
 """
 
 from __future__ import annotations
@@ -277,6 +277,54 @@ def draw_slider_crank(target: Path) -> None:
     plt.close(fig)
 
 
+def draw_mechanism(sample: str, target: Path, every: float = 0.1) -> None:
+    """A mechanism with rigid bodies (four_bar.toml, linkage.toml): the beam's axis and
+    the bodies' outlines every ``every`` s of the run, and the bodies' angles."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import bezbeam
+    from bezbeam.solver.problem import Sensor
+    from bezbeam.study.mechanism import body_shapes
+    from bezbeam.study.simulate import prepare, solve
+
+    setup = prepare(bezbeam.load(ROOT / "samples" / sample))
+    solution = solve(setup, keep_states=True)
+    problem, n = setup.problem, setup.problem.mesh.n_elements
+    shapes = body_shapes(problem)
+    assert shapes is not None
+    along = [Sensor("axis", e, x) for e in range(n) for x in (0.0, 0.25, 0.5, 0.75)] + [
+        Sensor("axis", n - 1, 1.0)
+    ]
+    t_end = float(solution.t[-1])
+    cmap = plt.get_cmap("viridis")
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8), gridspec_kw={"width_ratios": [1.2, 1]})
+    for t, q, _ in solution.states or []:
+        if abs(t / every - round(t / every)) > 1e-6:
+            continue
+        colour = cmap(t / t_end)
+        xy = problem.positions(q, along)
+        a.plot(xy[:, 0], xy[:, 1], "-", color=colour, lw=1.5)
+        points, cells, _ = shapes.polygons(q)
+        for cell in cells:
+            a.fill(*points[cell].T, facecolor=colour, alpha=0.12, edgecolor=colour, lw=0.8)
+    a.set_aspect("equal")
+    a.set_xlabel("x (m)")
+    a.set_ylabel("y (m)")
+    a.set_title(f"{sample}: the coupler and the bodies every {every:g} s", fontsize=9)
+    for name, pose in solution.bodies.items():
+        b.plot(solution.t, np.degrees(pose[:, 2]), "-", label=f"{name} angle")
+    b.set_xlabel("t (s)")
+    b.set_ylabel("angle (degrees, unwrapped)")
+    b.legend(fontsize=8)
+    b.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(target, dpi=100)
+    plt.close(fig)
+
+
 def main() -> None:
     IMAGES.mkdir(parents=True, exist_ok=True)
     for source, name in COPIES.items():
@@ -291,6 +339,8 @@ def main() -> None:
     draw_buckling(IMAGES / "column_buckling.png")
     draw_spinup(IMAGES / "spinup.png")
     draw_slider_crank(IMAGES / "slider_crank.png")
+    draw_mechanism("four_bar.toml", IMAGES / "four_bar.png")
+    draw_mechanism("linkage.toml", IMAGES / "linkage.png")
 
 
 if __name__ == "__main__":

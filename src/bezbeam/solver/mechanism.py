@@ -279,15 +279,11 @@ def _joint(mech: Mechanism, j: BodyJoint, out: JointRows, size: float) -> None:
         d0 = E @ _q0(mech)
         k = mech._body(body)
         th0 = mech.bodies[k].angle
-        w = np.array(
-            [math.cos(th0) * d0[0] + math.sin(th0) * d0[1], -math.sin(th0) * d0[0] + math.cos(th0) * d0[1]]
-        )
+        w = np.array([math.cos(th0) * d0[0] + math.sin(th0) * d0[1], -math.sin(th0) * d0[0] + math.cos(th0) * d0[1]])
         w = w / np.linalg.norm(w)
         # cross(R(e) w, r_y) = (R(e) w) . (J^T r_y)
         out.quadratic.append(
-            bilinear(
-                f"{j.name}.alignment", mech.turn(k, w), np.zeros(2), QUARTER.T @ E, np.zeros(2), 0.0, 1.0
-            )
+            bilinear(f"{j.name}.alignment", mech.turn(k, w), np.zeros(2), QUARTER.T @ E, np.zeros(2), 0.0, 1.0)
         )
         return
     # prismatic

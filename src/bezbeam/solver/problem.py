@@ -127,7 +127,9 @@ class Problem:
         self.torques: list[BodyTorque] = list(torques or [])
         self.mechanism = Mechanism(self.mesh, self.bodies)
         self._ndof = self.mechanism.ndof
-        self._q0 = np.concatenate([self.mesh.q0, self.mechanism.reference()]) if self.bodies else self.mesh.q0
+        self._q0 = (
+            np.concatenate([self.mesh.q0, self.mechanism.reference()]) if self.bodies else self.mesh.q0
+        )
         self.section, self.model_name = section, model
         self.model = elastic_model(model, self.mesh, section, **(model_options or {}))
         self.measure = "jacobian" if model == "continuum" else "arc"
@@ -151,9 +153,7 @@ class Problem:
         mech_rows = joint_rows(self.mechanism, self.body_joints, size)
         rows += mech_rows.linear
         driven = [
-            driven_support(self.mesh, s.node, s.motion, k, rows)
-            for s, k in support_rows
-            if s.motion is not None
+            driven_support(self.mesh, s.node, s.motion, k, rows) for s, k in support_rows if s.motion is not None
         ]
         for node, motion in mech_rows.driven_nodes:  # a driven revolute on a beam node: a turned clamp
             first = len(rows)
@@ -183,9 +183,7 @@ class Problem:
                 mech.gravity(g),
             ),
             ndof=self._ndof,
-            torques=[
-                (tuple(int(i) for i in mech.dofs(k.body)[2:]), float(k.torque), k.time) for k in self.torques
-            ],
+            torques=[(tuple(int(i) for i in mech.dofs(k.body)[2:]), float(k.torque), k.time) for k in self.torques],
         )
         self.sensors: list[Sensor] = []
         self._operators: dict[tuple[int, float], sp.csr_matrix] = {}
@@ -248,10 +246,8 @@ class Problem:
     @property
     def damped(self) -> bool:
         """Whether forces depend on velocities (material or spring damping)."""
-        return (
-            self.retardation > 0.0
-            or any(s.damping for s in self.springs)
-            or any(j.damping for j in self.body_joints)
+        return self.retardation > 0.0 or any(s.damping for s in self.springs) or any(
+            j.damping for j in self.body_joints
         )
 
     @cached_property
@@ -298,10 +294,7 @@ class Problem:
         K = asm.matrix(out.tangent) if out.tangent is not None else None
         if not self.bodies and not self.spring_dampers:
             return out.energy, asm.vector(out.force), K
-        energy, force = (
-            out.energy,
-            self._pad_vector(asm.vector(out.force), np.zeros(self._ndof - self.mesh.ndof)),
-        )
+        energy, force = out.energy, self._pad_vector(asm.vector(out.force), np.zeros(self._ndof - self.mesh.ndof))
         if K is not None:
             K = pad_square(K, self._ndof)
         if self.spring_dampers:

@@ -84,22 +84,13 @@ def generalized_alpha(
     t, step = 0.0, 0
     state = StepState(u, v, qdd.copy(), qdd, t)
 
-    def record(
-        u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float, its: int, step: int, h: float
-    ) -> DynamicState:
+    def record(u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float, its: int, step: int, h: float) -> DynamicState:
         q, qd, qdd_full = stepper.full(u, v, qdd, t)
         if not problem.bodies:
             return DynamicState(t, q, qd, qdd_full, its, step, h)
         multipliers = getattr(stepper, "multipliers", None)
         return DynamicState(
-            t,
-            q,
-            qd,
-            qdd_full,
-            its,
-            step,
-            h,
-            problem.constraint_error(q, t),
+            t, q, qd, qdd_full, its, step, h, problem.constraint_error(q, t),
             None if multipliers is None else multipliers.copy(),
         )
 

@@ -87,9 +87,13 @@ class _Path:
     """The equilibrium equations of a problem, the control-net metric and the steps."""
 
     def __init__(self, problem: Problem, tol: float, max_iter: int) -> None:
+        if problem.quadratic.count:
+            raise ValueError(
+                "path following does not hold the rigid bodies' constraints yet: use a static analysis (load steps)"
+            )
         elim = problem.elimination
         self.problem, self.elim, self.tol, self.max_iter = problem, elim, tol, max_iter
-        self.to_nets = (problem.mesh.nets_map @ elim.Z).tocsr()
+        self.to_nets = (problem.newton_map @ elim.Z).tocsr()
         self.points = self.to_nets.shape[0] // 2
         self.W = sp.csc_matrix(self.to_nets.T @ self.to_nets) / self.points
         self.size = float(problem.mesh.lengths.sum())

@@ -276,7 +276,11 @@ class LoadSet:
                     P = op(P)
                     if pad:
                         P = sp.csr_matrix(
-                            (P.data, P.indices, np.concatenate([P.indptr, np.full(self.ndof - mesh.ndof, P.indptr[-1])])),
+                            (
+                                P.data,
+                                P.indices,
+                                np.concatenate([P.indptr, np.full(self.ndof - mesh.ndof, P.indptr[-1])]),
+                            ),
                             shape=(self.ndof, self.ndof),
                         )
                     self.pressures.append((P, float(ld.pressure), ld.time))

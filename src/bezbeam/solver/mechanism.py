@@ -101,7 +101,7 @@ class Mechanism:
         self.mesh, self.bodies = mesh, bodies
         self.offset = mesh.ndof
         self.ndof = mesh.ndof + BODY_DOFS * len(bodies)
-        for k, b in enumerate(bodies):
+        for b in bodies:
             if not (b.mass > 0 and math.isfinite(b.mass)) or not (b.inertia > 0 and math.isfinite(b.inertia)):
                 raise ValueError(f"body {b.name!r} needs a positive mass and inertia")
 
@@ -279,11 +279,15 @@ def _joint(mech: Mechanism, j: BodyJoint, out: JointRows, size: float) -> None:
         d0 = E @ _q0(mech)
         k = mech._body(body)
         th0 = mech.bodies[k].angle
-        w = np.array([math.cos(th0) * d0[0] + math.sin(th0) * d0[1], -math.sin(th0) * d0[0] + math.cos(th0) * d0[1]])
+        w = np.array(
+            [math.cos(th0) * d0[0] + math.sin(th0) * d0[1], -math.sin(th0) * d0[0] + math.cos(th0) * d0[1]]
+        )
         w = w / np.linalg.norm(w)
         # cross(R(e) w, r_y) = (R(e) w) . (J^T r_y)
         out.quadratic.append(
-            bilinear(f"{j.name}.alignment", mech.turn(k, w), np.zeros(2), QUARTER.T @ E, np.zeros(2), 0.0, 1.0)
+            bilinear(
+                f"{j.name}.alignment", mech.turn(k, w), np.zeros(2), QUARTER.T @ E, np.zeros(2), 0.0, 1.0
+            )
         )
         return
     # prismatic
@@ -295,7 +299,7 @@ def _joint(mech: Mechanism, j: BodyJoint, out: JointRows, size: float) -> None:
         raise ValueError(f"{where}: a prismatic joint needs a direction of nonzero length")
     n = QUARTER @ (d / length)
     if "ground" in kinds:
-        out.linear.extend(rows_of(sp.csr_matrix(n[None, :]) @ (Db - Da), [float(n @ (da - db))]))
+        out.linear.extend(rows_of(sp.csr_matrix(n[None, :]) @ (Db - Da), np.array([n @ (da - db)])))
         other = b if a.kind == "ground" else a
         E, _ = mech.rotation(other)
         out.linear.extend(rows_of(E, E @ _q0(mech)))  # the rotation held at the reference

@@ -127,9 +127,7 @@ class Problem:
         self.torques: list[BodyTorque] = list(torques or [])
         self.mechanism = Mechanism(self.mesh, self.bodies)
         self._ndof = self.mechanism.ndof
-        self._q0 = (
-            np.concatenate([self.mesh.q0, self.mechanism.reference()]) if self.bodies else self.mesh.q0
-        )
+        self._q0 = np.concatenate([self.mesh.q0, self.mechanism.reference()]) if self.bodies else self.mesh.q0
         self.section, self.model_name = section, model
         self.model = elastic_model(model, self.mesh, section, **(model_options or {}))
         self.measure = "jacobian" if model == "continuum" else "arc"
@@ -153,7 +151,9 @@ class Problem:
         mech_rows = joint_rows(self.mechanism, self.body_joints, size)
         rows += mech_rows.linear
         driven = [
-            driven_support(self.mesh, s.node, s.motion, k, rows) for s, k in support_rows if s.motion is not None
+            driven_support(self.mesh, s.node, s.motion, k, rows)
+            for s, k in support_rows
+            if s.motion is not None
         ]
         for node, motion in mech_rows.driven_nodes:  # a driven revolute on a beam node: a turned clamp
             first = len(rows)
@@ -183,7 +183,10 @@ class Problem:
                 mech.gravity(g),
             ),
             ndof=self._ndof,
-            torques=[(tuple(int(i) for i in mech.dofs(k.body)[2:]), float(k.torque), k.time) for k in self.torques],
+            torques=[
+                ((int(mech.dofs(k.body)[2]), int(mech.dofs(k.body)[3])), float(k.torque), k.time)
+                for k in self.torques
+            ],
         )
         self.sensors: list[Sensor] = []
         self._operators: dict[tuple[int, float], sp.csr_matrix] = {}
@@ -224,13 +227,25 @@ class Problem:
         return self.mechanism.rotation(att)
 
     @cached_property
+    def size(self) -> float:
+        """The structure's size (m): the beams' length, with rigid bodies plus the
+        diagonal of the box around the bodies' centres and joints' points."""
+        size = float(self.mesh.lengths.sum())
+        if not self.bodies:
+            return size
+        pts = np.array(
+            [b.position for b in self.bodies] + [a.point for j in self.body_joints for a in (j.a, j.b)], float
+        )
+        return size + float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+
+    @cached_property
     def newton_map(self) -> sp.csr_matrix:
         """What a Newton correction is measured on (a length): the Bézier control nets,
         and every body's ``x, y`` and ``c, s`` times the structure's size."""
         nets = self.mesh.nets_map
         if not self.bodies:
             return nets
-        size = float(self.mesh.lengths.sum())
+        size = self.size
         scale = np.tile([1.0, 1.0, size, size], len(self.bodies))
         m = self.mechanism
         body = sp.csr_matrix(
@@ -246,8 +261,10 @@ class Problem:
     @property
     def damped(self) -> bool:
         """Whether forces depend on velocities (material or spring damping)."""
-        return self.retardation > 0.0 or any(s.damping for s in self.springs) or any(
-            j.damping for j in self.body_joints
+        return (
+            self.retardation > 0.0
+            or any(s.damping for s in self.springs)
+            or any(j.damping for j in self.body_joints)
         )
 
     @cached_property
@@ -294,7 +311,10 @@ class Problem:
         K = asm.matrix(out.tangent) if out.tangent is not None else None
         if not self.bodies and not self.spring_dampers:
             return out.energy, asm.vector(out.force), K
-        energy, force = out.energy, self._pad_vector(asm.vector(out.force), np.zeros(self._ndof - self.mesh.ndof))
+        energy, force = (
+            out.energy,
+            self._pad_vector(asm.vector(out.force), np.zeros(self._ndof - self.mesh.ndof)),
+        )
         if K is not None:
             K = pad_square(K, self._ndof)
         if self.spring_dampers:
@@ -352,7 +372,8 @@ class Problem:
         """Axis positions ``(len(sensors), 2)`` of the sensors at ``q``."""
         if not sensors:
             return np.zeros((0, 2))
-        return np.array([self._position_operator(s.element, s.xi) @ q for s in sensors])
+        qb = q[: self.mesh.ndof]
+        return np.array([self._position_operator(s.element, s.xi) @ qb for s in sensors])
 
     def _position_operator(self, element: int, xi: float) -> sp.csr_matrix:
         """The point operator of an axis point, built once (sensors are read every step)."""

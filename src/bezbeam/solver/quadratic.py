@@ -37,9 +37,7 @@ class QuadraticConstraints:
         self.b = np.array([r.b for r in rows], float)
         self.a = np.array([r.a for r in rows], float).reshape(len(rows), Z.shape[0])
         # all rows' H stacked: (count * ndof, ndof), one product gives every H_i q
-        self.H_all = (
-            sp.vstack([r.H for r in rows]).tocsr() if rows else sp.csr_matrix((0, Z.shape[0]))
-        )
+        self.H_all = sp.vstack([r.H for r in rows]).tocsr() if rows else sp.csr_matrix((0, Z.shape[0]))
         self.Hu = [(self.Zt @ r.H @ self.Z).tocsr() for r in rows]
 
     @property

@@ -109,7 +109,7 @@ def path_derivative(problem: Problem, u: np.ndarray, factor: float, tangent: np.
     the load stiffness (Brendel & Ramm's linear prebuckling). The critical factors do
     not change in their tenth digit between steps of 1e-5 and 1e-2 of the element.
     """
-    to_nets = problem.mesh.nets_map @ problem.elimination.Z
+    to_nets = problem.newton_map @ problem.elimination.Z
     largest = float(np.abs(to_nets @ tangent).max(initial=0.0))
     if largest == 0.0:
         h = 1.0
@@ -133,6 +133,8 @@ def solve_buckling(
     reference (the default) this is the classical linearised buckling analysis: for a
     column, Euler's load (Haringx's with shear). Load factors scale all loads.
     """
+    if problem.quadratic.count:
+        raise ValueError("buckling does not hold the rigid bodies' constraints yet")
     if count < 1:
         raise ValueError(f"count must be at least 1, got {count}")
     elim = problem.elimination
@@ -161,7 +163,7 @@ def solve_buckling(
     order = np.argsort(-mu)[:count]
     load = factor + 1.0 / mu[order]
     shapes = elim.Z @ phi[:, order]
-    to_nets = problem.mesh.nets_map
+    to_nets = problem.newton_map
     for j in range(shapes.shape[1]):
         nets = to_nets @ shapes[:, j]
         k = int(np.argmax(np.abs(nets)))

@@ -6,6 +6,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import SolverError
@@ -45,6 +46,8 @@ def newton(
     residual that can exceed ``rtol`` times a small load. Corrections longer than a tenth of the beam are
     scaled down (a damped step). Raises ``SolverError`` when it does not converge.
     """
+    if problem.quadratic.count:
+        return newton_constrained(problem, u, factor, rtol, max_iter, t)
     size = float(problem.mesh.lengths.sum())
     u_start = u.copy()
     r, K, f_norm = problem.static_residual(u, factor, t)
@@ -67,6 +70,62 @@ def newton(
         floor = max(float(first), 10.0 * problem.rest_residual)
         if norm <= rtol * scale or (small_step and norm < floor):
             return u, it, float(norm / scale)
+    raise SolverError(f"Newton did not converge at load factor {factor:g} (residual {norm / scale:.3g})")
+
+
+def multipliers(G: sp.csr_matrix, r: np.ndarray) -> np.ndarray:
+    """The multipliers that balance the residual ``r`` best: ``min |r + G^T lambda|``."""
+    if not G.shape[0]:
+        return np.zeros(0)
+    return np.linalg.lstsq(G.T.toarray(), -r, rcond=None)[0]
+
+
+def newton_constrained(
+    problem: Problem, u: np.ndarray, factor: float, rtol: float, max_iter: int, t: float
+) -> tuple[np.ndarray, int, float]:
+    """:func:`newton` with the quadratic constraints of rigid bodies: Newton on
+    ``(u, lambda)`` of ``r + G^T lambda = 0``, ``g(u) = 0`` with the matrix
+    ``[[K + sum lambda_i H_i, G^T], [G, 0]]``, the multipliers started at those that
+    balance the residual best (so a body hanging from a pivot has its stiffness
+    ``lambda H`` from the first iteration). The same tests as :func:`newton`, and every
+    constraint held to :data:`bezbeam.vocabulary.CONSTRAINT_TOL`."""
+    from ..vocabulary import CONSTRAINT_TOL
+
+    quad = problem.quadratic
+    size = problem.size
+    u_start = u.copy()
+
+    def evaluate(u: np.ndarray) -> tuple[np.ndarray, sp.csc_matrix, float, sp.csr_matrix, np.ndarray]:
+        r, K, f_norm = problem.static_residual(u, factor, t)
+        q = problem.expand(u, t, factor)
+        assert K is not None
+        return r, K, f_norm, quad.gradient(q), q
+
+    r, K, f_norm, G, q = evaluate(u)
+    lam = multipliers(G, r)
+    norm = first = float(np.linalg.norm(r + G.T @ lam))
+    scale = max(f_norm, 1e-30)
+    n = len(u)
+    for it in range(1, max_iter + 1):
+        if not np.isfinite(norm):
+            break
+        S = sp.bmat([[K + quad.hessian(lam), G.T], [G, None]], format="csc")
+        x = spla.spsolve(S, -np.concatenate([r + G.T @ lam, quad.value(q)]))
+        if not np.all(np.isfinite(x)):
+            raise SolverError(f"singular tangent at load factor {factor:g} (a mechanism: add supports?)")
+        du, dlam = x[:n], x[n:]
+        length = np.abs(du).max()
+        if length > 0.1 * size:
+            du, dlam = du * (0.1 * size / length), dlam * (0.1 * size / length)
+        u, lam = u + du, lam + dlam
+        r, K, f_norm, G, q = evaluate(u)
+        norm = float(np.linalg.norm(r + G.T @ lam))
+        scale = max(scale, f_norm)
+        held = quad.error(q) <= CONSTRAINT_TOL
+        small_step = np.linalg.norm(du) <= max(1e-10 * np.linalg.norm(u - u_start), 1e-13 * np.linalg.norm(u))
+        floor = max(first, 10.0 * problem.rest_residual)
+        if held and (norm <= rtol * scale or (small_step and norm < floor)):
+            return u, it, norm / scale
     raise SolverError(f"Newton did not converge at load factor {factor:g} (residual {norm / scale:.3g})")
 
 

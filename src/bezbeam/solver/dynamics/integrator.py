@@ -71,7 +71,7 @@ def generalized_alpha(
                 f"the engine was made for other generalized-alpha parameters than rho_inf = {rho_inf}"
             )
         stepper.invalidate()  # a run starts without factors, whoever ran before
-    newton = Newton(tol * float(problem.mesh.lengths.sum()), max_iter, modified)
+    newton = Newton(tol * problem.size, max_iter, modified)
     u = elim.reduce(problem.q0 if q0 is None else q0)
     v = elim.reduce(problem.v0 if v0 is None else v0)
     quad = problem.quadratic
@@ -84,13 +84,22 @@ def generalized_alpha(
     t, step = 0.0, 0
     state = StepState(u, v, qdd.copy(), qdd, t)
 
-    def record(u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float, its: int, step: int, h: float) -> DynamicState:
+    def record(
+        u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float, its: int, step: int, h: float
+    ) -> DynamicState:
         q, qd, qdd_full = stepper.full(u, v, qdd, t)
         if not problem.bodies:
             return DynamicState(t, q, qd, qdd_full, its, step, h)
         multipliers = getattr(stepper, "multipliers", None)
         return DynamicState(
-            t, q, qd, qdd_full, its, step, h, problem.constraint_error(q, t),
+            t,
+            q,
+            qd,
+            qdd_full,
+            its,
+            step,
+            h,
+            problem.constraint_error(q, t),
             None if multipliers is None else multipliers.copy(),
         )
 

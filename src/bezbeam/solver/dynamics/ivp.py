@@ -31,6 +31,10 @@ def solve_ivp_states(
     """
     from scipy.integrate import solve_ivp
 
+    if problem.quadratic.count:
+        raise ValueError(
+            "solve_ivp cannot hold the rigid bodies' constraints (a DAE): use the generalized-alpha integrator"
+        )
     elim = problem.elimination
     forces = ReducedForces(problem)
     lu = spla.splu(problem.M_free)

@@ -79,7 +79,9 @@ def test_four_bar_runs_end_to_end(tmp_path):
     assert main(["run", str(FOUR_BAR), "--t-end", "0.05", "-q", "-o", str(out)]) == 0
     scenario = read_scenario(FOUR_BAR)
     rows, summary = check_run(out, scenario, {"crank": (0.0, 0.0), "rocker": (0.4, 0.0)})
-    assert summary["t"] == pytest.approx(0.05) and summary["engine"] == "numpy"  # auto: compiled declines bodies
+    assert (
+        summary["t"] == pytest.approx(0.05) and summary["engine"] == "numpy"
+    )  # auto: compiled declines bodies
     assert len(rows["t"]) == 51
     # the coupler's ends stay on the crank's B and on the rocker's C: the midpoint moves
     # by less than the chord's motion allows
@@ -121,3 +123,101 @@ def test_bodies_series_from_plain_arrays(tmp_path):
         np.testing.assert_allclose(mesh.points[4:, :2], triangle - 0.25 * step)
         assert [row.tolist() for block in mesh.cells for row in block.data] == [[0, 1, 2, 3], [4, 5, 6]]
         assert [int(i) for a in mesh.cell_data["body"] for i in a] == [0, 1]
+
+
+CANTILEVER = """
+[geometry]
+line = { start = [0.0, 0.0], end = [1.0, 0.0] }
+[section]
+height = 0.02
+width = 0.02
+[material]
+E = 2.1e11
+nu = 0.3
+rho = 7850.0
+[mesh]
+elements = 8
+[[support]]
+at = "start"
+type = "%(support)s"
+[[load]]
+type = "gravity"
+%(tip)s
+[analysis]
+%(analysis)s
+[output]
+sensors = ["end"]
+"""
+BODY_TIP = """
+[[body]]
+name = "tip"
+mass = 2.0
+inertia = 0.05
+center = [1.0, 0.0]
+radius = 0.03
+[[joint]]
+type = "fixed"
+connects = ["beam", "tip"]
+at = [1.0, 0.0]
+"""
+MASS_TIP = """
+[[mass]]
+at = "end"
+mass = 2.0
+inertia = 0.05
+"""
+
+
+def _solve(tmp_path, name, tip, analysis, support="clamp", **overrides):
+    import bezbeam
+
+    path = tmp_path / f"{name}.toml"
+    path.write_text(CANTILEVER % {"tip": tip, "analysis": analysis, "support": support})
+    return bezbeam.simulate(bezbeam.load(path).with_overrides(**overrides))
+
+
+def test_a_body_fixed_to_the_tip_is_its_attached_mass(tmp_path):
+    """Statics, modes and the initial kinetic energy of a body fixed at a beam's end equal
+    those of the same mass and rotary inertia attached to the node ([[mass]])."""
+    static = 'type = "static"\nsteps = 2'
+    a = _solve(tmp_path, "body", BODY_TIP, static)
+    b = _solve(tmp_path, "mass", MASS_TIP, static)
+    assert a.ok and b.ok
+    np.testing.assert_allclose(a.sensors["end"][-1], b.sensors["end"][-1], rtol=0, atol=1e-12)
+    assert a.sensors["end"][-1][1] < -1e-3  # it does sag
+    np.testing.assert_allclose(a.bodies["tip"][-1, :2], a.sensors["end"][-1], atol=1e-12)
+    modes = 'type = "modes"\ncount = 3'
+    fa = _solve(tmp_path, "body_m", BODY_TIP, modes).frequencies_hz
+    fb = _solve(tmp_path, "mass_m", MASS_TIP, modes).frequencies_hz
+    np.testing.assert_allclose(fa, fb, rtol=1e-7)  # (measured 2e-8 on the first)
+    spin = 'type = "dynamic"\nt_end = 0.002\ndt = 0.001'
+    turning = "\n[initial]\nangular_velocity = 1.5\n"
+    ka = _solve(tmp_path, "body_v", BODY_TIP + turning, spin, support="pin").energies["kinetic"][0]
+    kb = _solve(tmp_path, "mass_v", MASS_TIP + turning, spin, support="pin").energies["kinetic"][0]
+    # m L^2 + J about the pin, plus the beam's own rho A L^3/3 (+ its rotary inertia)
+    assert ka == pytest.approx(kb, rel=1e-12) and ka > 0.5 * 1.5**2 * (2.0 + 0.05)
+
+
+def test_static_run_refuses_a_body_nothing_holds(tmp_path):
+    from bezbeam.errors import InputError
+
+    loose = BODY_TIP.replace('connects = ["beam", "tip"]', 'connects = ["beam", "tip"]') + (
+        '[[body]]\nname = "loose"\nmass = 1.0\ninertia = 0.1\ncenter = [2.0, 0.0]\n'
+    )
+    with pytest.raises(InputError, match=r"support: 1 of 2 connected parts have no support.*bodies 'loose'"):
+        _solve(tmp_path, "loose", loose, 'type = "static"')
+
+
+@pytest.mark.parametrize(
+    "analysis, key",
+    [
+        ('type = "buckling"', "analysis.type"),
+        ('type = "static"\npath = "arc-length"', "analysis.path"),
+        ('type = "dynamic"\nintegrator = "radau"\nt_end = 0.01', "analysis.integrator"),
+    ],
+)
+def test_what_does_not_hold_the_joints_is_refused(tmp_path, analysis, key):
+    from bezbeam.errors import InputError
+
+    with pytest.raises(InputError, match=rf"{key}: .* does not hold the rigid bodies' joints yet"):
+        _solve(tmp_path, "refused", BODY_TIP, analysis)

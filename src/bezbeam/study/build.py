@@ -140,7 +140,20 @@ def initial_velocity(scenario: Scenario, problem: Problem) -> np.ndarray | None:
     if not init.moving:
         return None
     q = problem.expand(problem.elimination.reduce(problem.q0), 0.0)
-    v = rigid_velocity(problem.mesh, q, init.velocity, init.angular_velocity, init.center)
+    n = problem.mesh.ndof
+    v = rigid_velocity(problem.mesh, q[:n], init.velocity, init.angular_velocity, init.center)
+    if problem.ndof > n:  # rigid bodies: the field at their centres and turning their (c, s),
+        poses = q[n:].reshape(-1, 4)  # plus their own velocity and angular velocity
+        w, (cx, cy) = init.angular_velocity, init.center
+        field = np.column_stack(
+            [
+                init.velocity[0] - w * (poses[:, 1] - cy),
+                init.velocity[1] + w * (poses[:, 0] - cx),
+                -w * poses[:, 3],
+                w * poses[:, 2],
+            ]
+        )
+        v = np.concatenate([v, field.reshape(-1)]) + problem.v0
     mismatch = np.abs(problem.velocity_mismatch(v, 0.0))
     scale = max(float(np.abs(v).max()), 1e-30)
     bad = np.nonzero(mismatch > 1e-9 * scale)[0]
@@ -186,23 +199,45 @@ def check_static(scenario: Scenario, problem: Problem) -> None:
     def beam_of(node: int) -> int:
         return int(np.searchsorted(first, node, side="right") - 1)
 
-    pairs = np.array([(beam_of(a), beam_of(b)) for a, b, _ in problem.joints], dtype=int).reshape(-1, 2)
-    graph = sp.csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    bodies = list(getattr(problem, "bodies", ()))
+    ground = n + len(bodies)  # the parts' graph: beams, then bodies, then ground
+
+    def part_of(side: Any) -> int:
+        if side.kind == "node":
+            return beam_of(int(side.node))
+        return n + int(side.body) if side.kind == "body" else ground
+
+    links = [(beam_of(a), beam_of(b)) for a, b, _ in problem.joints]
+    links += [(part_of(j.a), part_of(j.b)) for j in getattr(problem, "body_joints", ())]
+    links += [(part_of(j.a), part_of(j.b)) for j in getattr(problem, "springs", ())]
+    links += [(beam_of(s.node), ground) for s in problem.supports]
+    pairs = np.array(links, dtype=int).reshape(-1, 2)
+    graph = sp.csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(ground + 1, ground + 1))
     parts, label = connected_components(graph, directed=False)
-    held = {int(label[beam_of(s.node)]) for s in problem.supports}
-    free = [b for b in range(n) if int(label[b]) not in held]
+    held = {int(label[ground])}
+    free = [b for b in range(ground) if int(label[b]) not in held]
     if free:
-        names = [scenario.curve_names[b] if b < len(scenario.curve_names) else f"curve{b}" for b in free]
+        names = [
+            scenario.curve_names[b]
+            if b < min(n, len(scenario.curve_names))
+            else (bodies[b - n].name if b >= n else f"curve{b}")
+            for b in free
+        ]
         shown = ", ".join(repr(x) for x in names[:6]) + (
             f" and {len(names) - 6} more" if len(names) > 6 else ""
         )
         k = len({int(label[b]) for b in free})
+        what = "curves and bodies" if bodies else "curves"
+        if not any(int(label[b]) == int(label[ground]) for b in range(ground)):
+            parts -= 1  # ground alone is no part
         raise InputError(
             file,
             "support",
             f"{k} of {parts} connected parts have no support, a static load cannot be carried:"
-            f" curves {shown}; add a [[support]] on each (or import with --loops outer or --loops clamp)",
+            f" {what} {shown}; add a [[support]] on each (or import with --loops outer or --loops clamp)",
         )
+    if bodies:  # mechanisms with multipliers: the static solver says whether they are held
+        return
     # With rigid joints a part is held by a clamp (or fixed), or by pins at two places; a
     # single pin lets it turn. Pin joints may leave mechanisms inside: then the tangent
     # at rest says (its pivots; tiny elements make this test coarse, so only then).

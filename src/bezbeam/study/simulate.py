@@ -74,6 +74,7 @@ def prepare(scenario: Scenario) -> Setup:
             f"support[{driven[0]}].motion",
             f"{refused[kind]} takes supports without motion (the motion would not scale with the load)",
         )
+    _check_bodies(scenario, problem)
     if scenario.analysis != "dynamic":
         return Setup(scenario, problem)
     check_initial_motion(scenario, problem)
@@ -85,6 +86,26 @@ def prepare(scenario: Scenario) -> Setup:
     except ValueError as exc:
         raise InputError(str(scenario.path), "analysis.engine", str(exc)) from None
     return Setup(scenario, problem, stepper.name, stepper.note, stepper, v0)
+
+
+def _check_bodies(scenario: Scenario, problem: Problem) -> None:
+    """What does not hold rigid bodies' constraints (multipliers) yet is refused up front."""
+    if not problem.quadratic.count:
+        return
+    refused = {
+        "analysis.type": scenario.analysis == "buckling",
+        "analysis.path": scenario.analysis == "static" and scenario.path_following == "arc-length",
+        "analysis.integrator": scenario.analysis == "dynamic" and scenario.integrator != "generalized-alpha",
+    }
+    for key, bad in refused.items():
+        if bad:
+            value = {"analysis.type": "buckling", "analysis.path": "arc-length"}.get(key, scenario.integrator)
+            raise InputError(
+                str(scenario.path),
+                key,
+                f"{value} does not hold the rigid bodies' joints yet (their Lagrange multipliers):"
+                " use a dynamic run with generalized-alpha, load steps or modes",
+            )
 
 
 def _check_count(scenario: Scenario, problem: Problem) -> None:
@@ -164,7 +185,7 @@ class Solution:
     """Modal runs: ``(count, ndof)`` full-coordinate shapes."""
     stability: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     """Static runs: the number of negative eigenvalues of the reduced tangent at each
-    recorded state (0: stable)."""
+    recorded state (0: stable); empty with rigid bodies (not computed)."""
     limit_points: CriticalPoints = field(default_factory=CriticalPoints)
     """Static runs: where the load factor turned (arc-length path)."""
     bifurcation_points: CriticalPoints = field(default_factory=CriticalPoints)
@@ -342,6 +363,8 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
     sc, problem = setup.scenario, setup.problem
     if sc.path_following == "arc-length":
         states = arc_length(problem, steps=sc.steps)
+    elif problem.quadratic.count:  # rigid bodies: load steps without the stability count
+        states = _unchecked(solve_static(problem, steps=sc.steps))
     else:
         states = load_stability(problem, solve_static(problem, steps=sc.steps))
     q, factor, row = problem.q0, 0.0, 0
@@ -376,9 +399,17 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
     finally:
         solution.q = q
         solution.final_energies = problem.energies(q)
-        solution.stability = np.array(negative, dtype=int)
+        solution.stability = np.array(negative if not problem.quadratic.count else [], dtype=int)
         solution.limit_points = _critical_points(problem, points["limit"], feed.recorder)
         solution.bifurcation_points = _critical_points(problem, points["bifurcation"], feed.recorder)
+
+
+def _unchecked(states: Any) -> Any:
+    """Load steps as path states whose stability is not computed (``negative`` 0)."""
+    from ..solver.continuation import PathState
+
+    for state in states:
+        yield PathState(state.factor, state.q, state.iterations, state.residual, 0.0, 0, "regular")
 
 
 def _critical_points(

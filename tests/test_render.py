@@ -204,3 +204,22 @@ def test_no_pyvista_at_import():
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False
     )
     assert child.stdout.strip() == "False", child.stderr
+
+
+def test_bodies_are_drawn_filled_beside_the_beam(gl, tmp_path):
+    """A run with rigid bodies: its frames show the bodies' fill colour (lightsteelblue,
+    unlit) where the moved outlines are, and none without the bodies series."""
+    linkage = PENDULUM.parent / "linkage.toml"
+    out = tmp_path / "out"
+    assert main(["run", str(linkage), "--t-end", "0.04", "-q", "-o", str(out), "--render"]) == 0
+    frames = sorted((out / "frames").glob("frame_*.png"))
+    assert len(frames) == 3  # t = 0, 0.02, 0.04 (every = 20)
+    fill = np.array([176, 196, 222])  # lightsteelblue
+
+    def filled(path):
+        image = imageio.imread(path)[..., :3].astype(int)
+        return float((np.abs(image - fill).max(axis=2) <= 2).mean())
+
+    assert all(filled(f) > 0.02 for f in frames)  # the plate and the crank: a few percent
+    bare = render.render_series(out / "beam.pvd", tmp_path / "bare", mp4=False, progress=False, bodies=None)
+    assert filled(bare.frames[0]) == 0.0

@@ -107,7 +107,7 @@ def _contour_joints(file: str, body: Any, index: int, reference: Any, size: floa
     counts = np.asarray(reference.beam_elements)
     first = np.r_[0, np.cumsum(counts + 1)[:-1]]
     ends = sorted({int(n) for n in np.stack([first, first + counts], axis=1).reshape(-1)})
-    joints = []
+    joints: list[BodyJoint] = []
     for node in ends:
         p = reference.node_positions[node]
         if closest_point(chain, p)[2] <= V.JOINT_TOLERANCE * size:

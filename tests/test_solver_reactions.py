@@ -10,6 +10,7 @@ from bezbeam.solver.reactions import JointReactions
 from body_stub import Bodies, body, ground
 
 G = 9.81
+PAIRS = np.array([True, False])  # one body: its centre is a point, (c, s) a vector
 
 
 def pendulum_state(m, J, d, phi, omega):
@@ -33,7 +34,7 @@ def test_pendulum_pivot_force(phi, omega):
     pr = Bodies([((0.0, -d), 0.0)])
     joint = BodyJoint("pivot", "revolute", ground((0.0, 0.0)), body(0, (0.0, 0.0)))
     D, _ = pr.attachment_point(joint.b)
-    reactions = JointReactions(pr, [joint], D, [[0, 1]], [[]])
+    reactions = JointReactions(pr, [joint], D, [[0, 1]], [[]], PAIRS)
     q, v, qdd, expect = pendulum_state(m, J, d, phi, omega)
     M = np.diag([m, m, J, J])
     f = np.array([0.0, -m * G, 0.0, 0.0])
@@ -46,7 +47,7 @@ def test_pendulum_pivot_force(phi, omega):
         assert got[1] == pytest.approx(m * (G + d * omega**2), rel=1e-14)
     # side b ground: the ground receives the opposite force
     flipped = BodyJoint("pivot", "revolute", body(0, (0.0, 0.0)), ground((0.0, 0.0)))
-    back = JointReactions(pr, [flipped], D, [[0, 1]], [[]])(q, C, unit)["pivot"]
+    back = JointReactions(pr, [flipped], D, [[0, 1]], [[]], PAIRS)(q, C, unit)["pivot"]
     assert np.abs(back + expect).max() < 1e-12 * m * G * 10
 
 
@@ -66,7 +67,7 @@ def test_static_cantilever_bar_fixed_to_ground():
     joint = BodyJoint("wall", "fixed", ground((0.0, 0.0)), body(0, (0.0, 0.0)))
     A = fixed_rows(pr, joint.b, joint.b)
     C = -np.array([0.0, -m * G, 0.0, 0.0])  # at rest: the constraints carry the weight
-    got = JointReactions(pr, [joint], A, [[0, 1, 2, 3]], [[]])(pr.q0, C)["wall"]
+    got = JointReactions(pr, [joint], A, [[0, 1, 2, 3]], [[]], PAIRS)(pr.q0, C)["wall"]
     assert np.abs(got - [0.0, m * G, m * G * L / 2]).max() < 1e-12
 
 
@@ -79,12 +80,12 @@ def test_static_body_on_a_prismatic_joint_moment_carried_to_b():
     joint = BodyJoint("slide", "prismatic", body(0, (0.3, 0.0)), ground((1.0, 0.0)), direction=(1.0, 0.0))
     A = fixed_rows(pr, joint.a, joint.a, normal=(0.0, 1.0))
     C = -np.array([0.0, -m * G, 0.0, 0.0])
-    rx = JointReactions(pr, [joint], A, [[0, 1, 2]], [[]])
+    rx = JointReactions(pr, [joint], A, [[0, 1, 2]], [[]], PAIRS)
     got = rx(pr.q0, C)["slide"]
     assert np.abs(got - [0.0, -m * G, m * G * 0.5]).max() < 1e-12
     # seen from the body (sides swapped): (0, m g) and the moment about its point
     swapped = BodyJoint("slide", "prismatic", ground((1.0, 0.0)), body(0, (0.3, 0.0)), direction=(1.0, 0.0))
-    got = JointReactions(pr, [swapped], A, [[0, 1, 2]], [[]])(pr.q0, C)["slide"]
+    got = JointReactions(pr, [swapped], A, [[0, 1, 2]], [[]], PAIRS)(pr.q0, C)["slide"]
     assert np.abs(got - [0.0, m * G, m * G * 0.2]).max() < 1e-12
 
 
@@ -100,6 +101,6 @@ def test_two_joints_share_a_body():
     A = sp.csr_matrix(np.vstack([Dl, Dr[1:]]))  # the right one a roller: y only
     unit = sp.csr_matrix(np.array([[0.0, 0.0, 2.0, 0.0]]))
     C = -np.array([0.0, -m * G, 0.0, 0.0])
-    got = JointReactions(pr, [left, right], A, [[0, 1], [2]], [[], []])(pr.q0, C, unit)
+    got = JointReactions(pr, [left, right], A, [[0, 1], [2]], [[], []], PAIRS)(pr.q0, C, unit)
     assert np.abs(got["left"] - [0.0, m * G / 2]).max() < 1e-12
     assert np.abs(got["right"] - [0.0, m * G / 2]).max() < 1e-12

@@ -11,14 +11,17 @@ gradients of the quadratic rows, held by multipliers). ``nu`` is recovered by le
 squares on the columns the rows touch (``A`` is constant: its pseudo-inverse is built
 once); the quadratic multipliers are the solver's ``lam`` or, without them, fitted with
 ``nu``. A joint's part ``C_j`` (its own rows times their multipliers), on the coordinates
-of side ``b``, is a force ``F`` at ``b``'s point and a moment ``M`` on ``b``'s rotation:
+of side ``b``, is what ``b`` receives: its virtual work under a unit rigid translation of
+``b`` is the force ``F``, under a unit rigid rotation of ``b`` about its point the moment
 
-    C_j|b = D_b^T F + E_b^T (J e / |e|^2) M + E_b^T e s
+    M = sum over b's coordinate pairs of  (p_i - r_b) x C_i   (points p_i)
+                                        +  d_i x C_i         (vectors d_i)
 
-(``r = D q + d`` the point, ``e = E q + e0`` the rotation vector, ``J`` the quarter turn;
-``s`` a force along ``e`` that does no work on a rigid rotation, the part that keeps
-``|e|`` where it is), solved by least squares. Where side ``b`` is ground, side ``a``'s
-reaction is taken with the opposite sign (and the moment carried to ``b``'s point).
+(a point moves with a rigid motion, a vector only turns: a body's centre and ``(c, s)``,
+a Bézier control point, an ANCF gradient). For a body this is the force at the joint's
+point and the moment about it; for a beam node, the moment on its cross-section (the
+point moment's work ``M dtheta``). Where side ``b`` is ground, side ``a``'s reaction is
+taken with the opposite sign and the moment carried to ``b``'s point.
 
 A rotational spring-damper at a joint is not a reaction (it is in ``Q``); a drive's
 moment is. Where the rows of the joints and supports are redundant (a statically
@@ -37,23 +40,18 @@ import scipy.sparse as sp
 
 from .bodies import BodyJoint
 
-_J = np.array([[0.0, -1.0], [1.0, 0.0]])
-
 WITH_MOMENT = ("fixed", "prismatic")
 """Joint kinds whose reaction includes a moment (a revolute joint's only when driven)."""
 
 
 @dataclass(frozen=True)
 class _Side:
-    """The reported side of a joint: its point and rotation operators on its columns."""
+    """The reported side of a joint: its coordinate pairs and its point."""
 
-    cols: np.ndarray  # its coordinates (those of the other side left out)
-    basis_D: np.ndarray  # (len(cols), 2): D^T on cols
-    E_cols: np.ndarray  # (len(cols), 2): E^T on cols
-    D: sp.csr_matrix  # the point r = D q + d
+    pairs: np.ndarray  # coordinate pairs of the side (those it shares with the other left out)
+    points: np.ndarray  # (len(pairs),) bool: a point (moves with a translation) or a vector
+    D: sp.csr_matrix  # the side's point r = D q + d
     d: np.ndarray
-    E: sp.csr_matrix  # the rotation vector e = E q + e0
-    e: np.ndarray
     sign: float  # +1: side b; -1: side a (b is ground)
     b_point: np.ndarray  # b's point when b is ground (the moment is carried there)
 
@@ -72,6 +70,10 @@ class JointReactions:
         ``(rows, ndof)`` linear constraint matrix (supports, joints, drives: all rows).
     linear_rows, quadratic_rows
         Per joint, its rows of ``A`` and of the quadratic constraints.
+    point_pairs
+        ``(ndof / 2,)``: whether each coordinate pair is a point (a translation moves
+        it: a position, a Bézier control point, a body's centre) or a vector (a
+        rotation turns it: an ANCF gradient, a body's ``(c, s)``).
     moments
         Per joint, whether its reaction has a moment (default: :data:`WITH_MOMENT`
         and driven revolute joints).
@@ -84,6 +86,7 @@ class JointReactions:
         A: sp.csr_matrix,
         linear_rows: Sequence[Sequence[int]],
         quadratic_rows: Sequence[Sequence[int]],
+        point_pairs: np.ndarray,
         moments: Sequence[bool] | None = None,
     ) -> None:
         self.ndof = int(source.ndof)
@@ -91,6 +94,7 @@ class JointReactions:
         self.names = [j.name for j in self.joints]
         self.linear_rows = [np.asarray(r, dtype=int) for r in linear_rows]
         self.quadratic_rows = [np.asarray(r, dtype=int) for r in quadratic_rows]
+        self.point_pairs = np.asarray(point_pairs, bool)
         self.moments = (
             list(moments)
             if moments is not None
@@ -103,7 +107,6 @@ class JointReactions:
         self.n_linear = A.shape[0]
         self.cols = np.unique(A.indices) if A.nnz else np.zeros(0, dtype=int)
         AT = A[:, self.cols].toarray().T if A.shape[0] else np.zeros((0, 0))
-        self.AT = AT
         self.pinv = np.linalg.pinv(AT) if AT.size else np.zeros((AT.shape[1], AT.shape[0]))
         self.sides = [self._side(source, j) for j in self.joints]
 
@@ -113,23 +116,20 @@ class JointReactions:
         report, other, sign = (
             (joint.b, joint.a, 1.0) if joint.b.kind != "ground" else (joint.a, joint.b, -1.0)
         )
+
+        def pairs_of(att: Any) -> np.ndarray:
+            D, _ = source.attachment_point(att)
+            E, _ = source.attachment_rotation(att)
+            cols = np.union1d(sp.csr_matrix(D).indices, sp.csr_matrix(E).indices)
+            return np.unique(cols // 2)
+
+        pairs = np.setdiff1d(pairs_of(report), pairs_of(other))
         D, d = source.attachment_point(report)
-        E, e = source.attachment_rotation(report)
-        Dr, Er = sp.csr_matrix(D), sp.csr_matrix(E)
-        dr, er = np.asarray(d, float), np.asarray(e, float)
-        Do, _ = source.attachment_point(other)
-        Eo, _ = source.attachment_rotation(other)
-        own = np.union1d(Dr.indices, Er.indices)
-        theirs = np.union1d(sp.csr_matrix(Do).indices, sp.csr_matrix(Eo).indices)
-        cols = np.setdiff1d(own, theirs)
         return _Side(
-            cols,
-            Dr[:, cols].toarray().T,
-            Er[:, cols].toarray().T,
-            Dr,
-            dr,
-            Er,
-            er,
+            pairs,
+            self.point_pairs[pairs],
+            sp.csr_matrix(D),
+            np.asarray(d, float),
             sign,
             np.asarray(other.point, float),
         )
@@ -161,6 +161,7 @@ class JointReactions:
         ``b`` receives from side ``a`` (the moment about ``b``'s point)."""
         nu, quad = self.multipliers(C, G, lam)
         out: dict[str, np.ndarray] = {}
+        pairs_q = q.reshape(-1, 2)
         for j, name in enumerate(self.names):
             side = self.sides[j]
             rows = self.linear_rows[j]
@@ -169,13 +170,15 @@ class JointReactions:
                 Cj += self.A[rows].T @ nu[rows]
             if quad is not None and len(self.quadratic_rows[j]):
                 Cj += np.asarray(quad[self.quadratic_rows[j]].sum(axis=0)).ravel()
-            e = side.E @ q + side.e
-            ee = float(e @ e)
-            basis = np.column_stack([side.basis_D, side.E_cols @ (_J @ e) / ee, side.E_cols @ e])
-            F0, F1, M, _ = np.linalg.lstsq(basis, Cj[side.cols], rcond=None)[0]
-            F = np.array([F0, F1])
+            # virtual work of the side's part under a unit translation and a unit rotation
+            # about its point: the force and the moment it receives
+            C2 = Cj.reshape(-1, 2)[side.pairs]
+            r = side.D @ q + side.d
+            rel = pairs_q[side.pairs] - np.where(side.points[:, None], r, 0.0)
+            F = C2[side.points].sum(axis=0)
+            M = float(np.sum(rel[:, 0] * C2[:, 1] - rel[:, 1] * C2[:, 0]))
             if side.sign < 0:  # b is ground: it receives the opposite of what a receives
-                lever = side.D @ q + side.d - side.b_point
+                lever = r - side.b_point
                 M = -(M + lever[0] * F[1] - lever[1] * F[0])
                 F = -F
             out[name] = np.array([F[0], F[1], M]) if self.moments[j] else F

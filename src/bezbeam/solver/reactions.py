@@ -109,6 +109,9 @@ class JointReactions:
         AT = A[:, self.cols].toarray().T if A.shape[0] else np.zeros((0, 0))
         self.pinv = np.linalg.pinv(AT) if AT.size else np.zeros((AT.shape[1], AT.shape[0]))
         self.sides = [self._side(source, j) for j in self.joints]
+        self.side_cols = [np.column_stack([2 * s.pairs, 2 * s.pairs + 1]).ravel() for s in self.sides]
+        self.side_rows = [A[r][:, c].toarray() for r, c in zip(self.linear_rows, self.side_cols)]
+        """Per joint: its rows of ``A`` on the reported side's coordinates (dense)."""
 
     def _side(self, source: Any, joint: BodyJoint) -> _Side:
         if joint.a.kind == "ground" and joint.b.kind == "ground":
@@ -137,42 +140,43 @@ class JointReactions:
     def multipliers(
         self, C: np.ndarray, G: Any = None, lam: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None]:
-        """``nu`` of the linear rows and the forces ``G^T diag(lam)`` of the quadratic
-        rows (``(n_quadratic, ndof)`` rows; ``None`` without quadratic rows) such that
-        ``C = A^T nu + sum of those rows``, least squares."""
+        """``nu`` of the linear rows and ``lam`` of the quadratic ones (``None`` without)
+        with ``C = A^T nu + G^T lam``: ``lam`` as given (or fitted with ``nu``), ``nu``
+        by least squares."""
         C = np.asarray(C, float)
-        if G is None or sp.csr_matrix(G).shape[0] == 0:
+        if G is None or G.shape[0] == 0:
             return self.pinv @ C[self.cols], None
-        G = sp.csr_matrix(G)
+        Gd = G.toarray() if sp.issparse(G) else np.asarray(G, float)
         if lam is not None:
-            rows = sp.diags(np.asarray(lam, float)) @ G
-            rest = C - G.T @ lam
-            return self.pinv @ rest[self.cols], sp.csr_matrix(rows)
-        cols = np.union1d(self.cols, np.unique(G.indices))
-        stacked = sp.vstack([self.A, G], format="csr")[:, cols].toarray().T
+            lam = np.asarray(lam, float)
+            rest = C - Gd.T @ lam
+            return self.pinv @ rest[self.cols], lam
+        cols = np.union1d(self.cols, np.flatnonzero(np.abs(Gd).sum(axis=0)))
+        stacked = np.vstack([self.A[:, cols].toarray(), Gd[:, cols]]).T
         sol = np.linalg.lstsq(stacked, C[cols], rcond=None)[0]
-        nu, lam_fit = sol[: self.n_linear], sol[self.n_linear :]
-        return nu, sp.csr_matrix(sp.diags(lam_fit) @ G)
+        return sol[: self.n_linear], sol[self.n_linear :]
 
     def __call__(
         self, q: np.ndarray, C: np.ndarray, G: Any = None, lam: np.ndarray | None = None
     ) -> dict[str, np.ndarray]:
         """Per joint name: ``(Fx, Fy)``, or ``(Fx, Fy, M)`` with a moment, that side
-        ``b`` receives from side ``a`` (the moment about ``b``'s point)."""
-        nu, quad = self.multipliers(C, G, lam)
+        ``b`` receives from side ``a`` (the moment about ``b``'s point); ``G`` the
+        quadratic rows' gradients ``(count, ndof)`` at ``q`` and ``lam`` their
+        multipliers, with ``C = A^T nu + G^T lam``."""
+        nu, lam_ = self.multipliers(C, G, lam)
+        Gd = None if lam_ is None else (G.toarray() if sp.issparse(G) else np.asarray(G, float))
         out: dict[str, np.ndarray] = {}
         pairs_q = q.reshape(-1, 2)
         for j, name in enumerate(self.names):
             side = self.sides[j]
             rows = self.linear_rows[j]
-            Cj = np.zeros(self.ndof)
-            if len(rows):
-                Cj += self.A[rows].T @ nu[rows]
-            if quad is not None and len(self.quadratic_rows[j]):
-                Cj += np.asarray(quad[self.quadratic_rows[j]].sum(axis=0)).ravel()
-            # virtual work of the side's part under a unit translation and a unit rotation
-            # about its point: the force and the moment it receives
-            C2 = Cj.reshape(-1, 2)[side.pairs]
+            # the joint's part on the side's coordinates
+            C2 = (self.side_rows[j].T @ nu[rows]).reshape(-1, 2)
+            qrows = self.quadratic_rows[j]
+            if Gd is not None and lam_ is not None and len(qrows):
+                C2 = C2 + (Gd[np.ix_(qrows, self.side_cols[j])].T @ lam_[qrows]).reshape(-1, 2)
+            # its virtual work under a unit translation and a unit rotation of the side
+            # about its point: the force and the moment the side receives
             r = side.D @ q + side.d
             rel = pairs_q[side.pairs] - np.where(side.points[:, None], r, 0.0)
             F = C2[side.points].sum(axis=0)
@@ -183,3 +187,73 @@ class JointReactions:
                 F = -F
             out[name] = np.array([F[0], F[1], M]) if self.moments[j] else F
         return out
+
+
+def joint_row_indices(problem: Any) -> tuple[list[list[int]], list[list[int]]]:
+    """Per body joint of ``problem``, its rows of :attr:`Problem.constraints` and of
+    :attr:`Problem.quadratic` (a quadratic row is the joint's when named
+    ``"<joint>.<what>"``; one the problem dropped as dependent is nobody's).
+
+    The linear rows are those the joint makes on its own
+    (:func:`~bezbeam.solver.mechanism.joint_rows`, a driven beam node's clamp, a driven
+    body's ``(c, s)``), found among the problem's rows; where rows are equal (a support
+    and a joint holding the same coordinates) the joint takes the later one.
+    """
+    from .mechanism import joint_rows
+    from .problem import Support, support_rows_of
+
+    size = float(problem.mesh.lengths.sum())
+    where: dict[Any, list[int]] = {}
+    for i, row in enumerate(problem.constraints):
+        where.setdefault(row, []).append(i)
+    linear: list[list[int]] = []
+    for j in problem.body_joints:
+        own = joint_rows(problem.mechanism, [j], size)
+        rows = list(own.linear)
+        for node, motion in own.driven_nodes:
+            rows += support_rows_of(problem.mesh, Support(node, "clamp", motion))
+        for body_rows, _, _ in own.driven_bodies:
+            rows += body_rows
+        found = []
+        for row in rows:
+            left = where.get(row)
+            if not left:
+                raise ValueError(f"joint {j.name!r}: a row of it is not among the problem's constraints")
+            found.append(left.pop())
+        linear.append(sorted(found))
+    names = list(problem.quadratic.names)
+    quadratic = [[i for i, n in enumerate(names) if n.startswith(f"{j.name}.")] for j in problem.body_joints]
+    return linear, quadratic
+
+
+def reactions_of(problem: Any) -> JointReactions:
+    """The problem's :class:`JointReactions`, built on first use and kept on it."""
+    rx = getattr(problem, "_joint_reactions", None)
+    if rx is None:
+        linear, quadratic = joint_row_indices(problem)
+        pairs = np.concatenate([problem.mesh.point_pairs, np.tile([True, False], len(problem.bodies))])
+        rx = JointReactions(problem, problem.body_joints, problem.constraint_matrix, linear, quadratic, pairs)
+        problem._joint_reactions = rx
+    return rx
+
+
+def joint_reactions(
+    problem: Any,
+    q: np.ndarray,
+    v: np.ndarray | None,
+    qdd: np.ndarray | None,
+    lam: np.ndarray | None = None,
+    t: float = 0.0,
+) -> dict[str, np.ndarray]:
+    """Per body joint of ``problem`` (by name): the force ``(Fx, Fy)`` (and for fixed,
+    prismatic and driven revolute joints the moment, ``(Fx, Fy, M)``, about ``b``'s
+    point) that side ``b`` receives from side ``a``, at the full state ``q, v, q''`` and
+    time ``t``. ``lam`` are the solver's multipliers of :attr:`Problem.quadratic`
+    (``M q'' + Q - f + G^T lam`` in the span of the linear rows; ``None``: fitted with
+    them). ``qdd = None``, ``v = None``: a static state."""
+    rx = reactions_of(problem)
+    _, Q, _ = problem.internal(q, tangent=False, v=v)
+    f, _ = problem.loads.force(q, t, 1.0, tangent=False)
+    C = Q - f if qdd is None else problem.M @ qdd + Q - f
+    G = problem.quadratic.full_gradient(q) if problem.quadratic.count else None
+    return rx(q, C, G, None if lam is None or G is None else -np.asarray(lam, float))

@@ -149,6 +149,24 @@ def test_torsional_pendulum_oscillates_at_sqrt_k_over_j():
     assert np.ptp(e) < 1e-3 * e[0]
 
 
+def test_rotational_damper_decays_at_c_over_2j():
+    """A rotational spring-damper at the hinge: ``theta = w0/wd e^(-c t/2J) sin(wd t)``."""
+    kr, cr, J, w0 = 3.0, 0.02, 0.02, 2.0
+    zw = cr / (2 * J)
+    wd = np.sqrt(kr / J - zw**2)
+    body = RigidBody("disc", 1.0, J, (0.5, 0.5), angular_velocity=w0)
+    joint = BodyJoint(
+        "hinge", "revolute", ground((0.5, 0.5)), at_body(0, (0.5, 0.5)), stiffness=kr, damping=cr
+    )
+    pr = bodies_problem([body], [joint])
+    states = run(pr, 1.0, 1e-3)
+    t = np.array([s.t for s in states])
+    th = np.array([angle(s.q, pr) for s in states])
+    err = np.abs(th - w0 / wd * np.exp(-zw * t) * np.sin(wd * t)).max() / (w0 / wd)
+    print(f"rotational damper: relative error {err:.2e} at dt = 1e-3 (decay c/2J = {zw})")
+    assert err < 2e-3
+
+
 # -- reactions ----------------------------------------------------------------------
 
 
@@ -324,3 +342,100 @@ def test_body_fixed_to_a_beam_tip_obeys_newton_euler(body_side):
         worst = max(worst, float(np.abs(res).max()) / (m * G))
     print(f"body on a beam tip ({body_side}): Newton-Euler residual {worst:.2e} m g")
     assert worst < 1e-5  # the residual Newton leaves (1.3e-6 m g at tol 1e-12, 5e-9 at 1e-13)
+
+
+# -- springs on beams: statics and the tangent through Problem ---------------------------
+
+
+def cantilever(supports, joints=(), springs=(), load=-1.0):
+    from bezbeam.solver.loads import PointLoad
+
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=8)
+    return Problem(
+        ref,
+        "bezier",
+        STIFF,
+        "structural",
+        {},
+        supports,
+        [PointLoad(8, (0.0, load))],
+        body_joints=list(joints),
+        springs=list(springs),
+    )
+
+
+def tip_deflection(pr):
+    from bezbeam.solver.static import solve_static
+
+    *_, last = solve_static(pr, steps=1)
+    return -last.q[pr.mesh.node_dofs(8, ("position",))[1]]
+
+
+def test_static_tip_spring_adds_its_stiffness():
+    """A cantilever with a vertical spring from its tip to ground: ``P/delta`` grows by
+    ``k`` exactly (linear range; the beam's own discretisation cancels)."""
+    k = 2.0e4
+    tip = Attachment("node", (1.0, 0.0), node=8)
+    free = tip_deflection(cantilever([Support(0, "clamp")]))
+    held = tip_deflection(
+        cantilever([Support(0, "clamp")], springs=[Spring("s", ground((1.0, -0.5)), tip, k)])
+    )
+    got = 1.0 / held - 1.0 / free
+    print(f"tip spring: stiffness added {got:.6f} (k = {k})")
+    assert got == pytest.approx(k, rel=1e-6)
+
+
+def test_static_rotational_spring_at_the_base():
+    """A cantilever on a pin with a rotational spring ``k_r`` instead of a clamp: the
+    tip sinks by ``P L^2 / k_r`` more (the section at the base turns by ``P L / k_r``)."""
+    kr = 5.0e3
+    base = BodyJoint(
+        "base", "revolute", ground((0.0, 0.0)), Attachment("node", (0.0, 0.0), node=0), stiffness=kr
+    )
+    clamped = tip_deflection(cantilever([Support(0, "clamp")]))
+    sprung = tip_deflection(cantilever([], joints=[base]))
+    print(f"base spring: extra tip deflection {sprung - clamped:.6e} (P L^2/k_r = {1.0 / kr:.6e})")
+    assert sprung - clamped == pytest.approx(1.0 / kr, rel=1e-6)
+
+
+def test_spring_tangent_through_problem(rng):
+    """Translational and rotational spring-dampers on beam nodes (directors not unit)
+    and a body, through the Problem's attachments: finite differences of the force."""
+    from bezbeam.solver.springs import spring_forces
+
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=3)
+    body = RigidBody("box", 1.0, 0.01, (1.2, 0.1), angle=0.3)
+    n0, n3 = Attachment("node", (0.0, 0.0), node=0), Attachment("node", (1.0, 0.0), node=3)
+    springs = [
+        Spring("s1", ground((0.2, -0.4)), Attachment("node", (1.0 / 3, 0.0), node=1), 300.0, 2.0),
+        Spring("s2", n3, at_body(0, (1.3, 0.2)), 50.0, 0.5, length=0.1),
+    ]
+    joints = [
+        BodyJoint("j1", "revolute", ground((0.0, 0.0)), n0, stiffness=20.0, damping=0.5),
+        BodyJoint("j2", "revolute", n3, at_body(0, (1.0, 0.0)), stiffness=7.0, damping=0.3),
+    ]
+    pr = Problem(
+        ref, "ancf", STIFF, "structural", {}, [], [], bodies=[body], body_joints=joints, springs=springs
+    )
+    q = pr.q0 + 0.05 * rng.standard_normal(pr.ndof)
+    v = rng.standard_normal(pr.ndof)
+    rate = 13.0
+    _, force, K = spring_forces(pr, q, v, True, rate)
+    h = 1e-6
+    fd = np.array(
+        [
+            (spring_forces(pr, q + h * e, v, False)[1] - spring_forces(pr, q - h * e, v, False)[1]) / (2 * h)
+            + rate
+            * (spring_forces(pr, q, v + h * e, False)[1] - spring_forces(pr, q, v - h * e, False)[1])
+            / (2 * h)
+            for e in np.eye(pr.ndof)
+        ]
+    ).T
+    assert np.abs(K.toarray() - fd).max() < 1e-6 * np.abs(fd).max()
+    # and Problem.internal adds them to the beam's
+    e_all, f_all, _ = pr.internal(q, False, v)
+    e_s, f_s, _ = spring_forces(pr, q, v, False)
+    plain = Problem(ref, "ancf", STIFF, "structural", {}, [], [], bodies=[body])
+    e_b, f_b, _ = plain.internal(q, False, v)
+    assert e_all == pytest.approx(e_b + e_s, rel=1e-14)
+    assert np.abs(f_all - f_b - f_s).max() < 1e-9 * np.abs(f_all).max()

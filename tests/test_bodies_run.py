@@ -221,3 +221,134 @@ def test_what_does_not_hold_the_joints_is_refused(tmp_path, analysis, key):
 
     with pytest.raises(InputError, match=rf"{key}: .* does not hold the rigid bodies' joints yet"):
         _solve(tmp_path, "refused", BODY_TIP, analysis)
+
+
+OSCILLATORS = """
+[geometry]
+line = { start = [0.0, -1.0], end = [0.5, -1.0] }   # a beam that only stands by
+[section]
+height = 0.01
+width = 0.01
+[material]
+E = 2.1e11
+rho = 7850.0
+[mesh]
+elements = 2
+[[support]]
+at = "start"
+type = "clamp"
+
+[[body]]
+name = "slider"
+mass = 2.0
+inertia = 0.01
+center = [1.0, 0.0]
+velocity = [0.3, 0.0]
+[[joint]]
+type = "prismatic"
+connects = ["ground", "slider"]
+at = [1.0, 0.0]
+direction = [1.0, 0.0]
+[[spring]]
+connects = ["ground", "slider"]
+at = [[0.0, 0.0], [1.0, 0.0]]
+stiffness = 200.0
+
+[[body]]
+name = "wheel"
+mass = 1.0
+inertia = 0.02
+center = [2.0, 0.0]
+angular_velocity = 0.5
+[[joint]]
+type = "revolute"
+connects = ["ground", "wheel"]
+at = [2.0, 0.0]
+stiffness = 8.0
+
+[analysis]
+t_end = 0.6
+dt = 5e-4
+rho_inf = 1.0
+[output]
+every = 100
+"""
+
+
+def test_springs_and_rotational_springs_oscillate_at_their_frequency(tmp_path):
+    """A body on a translational spring (along a prismatic joint) and one on a
+    rotational spring at a revolute joint, started moving: x = v0/w sin(w t) with
+    w = sqrt(k/m), and theta = w0/w sin(w t) with w = sqrt(k/J)."""
+    import bezbeam
+
+    path = tmp_path / "oscillators.toml"
+    path.write_text(OSCILLATORS)
+    solution = bezbeam.simulate(bezbeam.load(path))
+    assert solution.ok and solution.constraint_drift < 1e-10
+    t = solution.t
+    w = math.sqrt(200.0 / 2.0)
+    x = solution.bodies["slider"][:, 0] - 1.0
+    np.testing.assert_allclose(x, 0.3 / w * np.sin(w * t), rtol=0, atol=2e-5 * 0.3 / w)
+    np.testing.assert_allclose(solution.bodies["slider"][:, 1], 0.0, atol=1e-12)
+    w = math.sqrt(8.0 / 0.02)
+    angle = solution.bodies["wheel"][:, 2]
+    np.testing.assert_allclose(angle, 0.5 / w * np.sin(w * t), rtol=0, atol=2e-4 * 0.5 / w)
+
+
+PENDULUM_BODY = """
+[geometry]
+line = { start = [0.0, -2.0], end = [0.5, -2.0] }   # a beam that only stands by
+[section]
+height = 0.01
+width = 0.01
+[material]
+E = 2.1e11
+rho = 7850.0
+[mesh]
+elements = 2
+[[support]]
+at = "start"
+type = "clamp"
+[[body]]
+name = "bob"
+mass = 1.0
+inertia = 0.01
+center = [0.5, 0.0]
+[[joint]]
+name = "pivot"
+type = "revolute"
+connects = ["ground", "bob"]
+at = [0.0, 0.0]
+[[load]]
+type = "gravity"
+[analysis]
+t_end = 0.2
+dt = 1e-3
+rho_inf = 1.0
+[output]
+every = 1
+"""
+
+
+def test_joint_reactions_of_a_body_pendulum(tmp_path):
+    """reactions.csv: released from rest horizontally, the pivot holds the body with
+    F_y = m g (1 - m d^2 / J_O), F_x = 0 (Newton-Euler at t = 0); later, the force is
+    Newton's m a - m g with a the centre's acceleration (second differences of x, y)."""
+    path = tmp_path / "pendulum.toml"
+    path.write_text(PENDULUM_BODY)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "-q", "--no-vtk", "-o", str(out)]) == 0
+    rx = read_sensors(out / "reactions.csv")
+    assert set(rx) == {"t", "pivot_Fx", "pivot_Fy"}
+    m, d, g = 1.0, 0.5, 9.81
+    j_o = 0.01 + m * d * d
+    assert rx["pivot_Fx"][0] == pytest.approx(0.0, abs=1e-10)
+    assert rx["pivot_Fy"][0] == pytest.approx(m * g * (1 - m * d * d / j_o), rel=1e-12)
+    rows = read_sensors(out / "sensors.csv")
+    dt = 1e-3
+    ax = np.diff(rows["bob_x"], 2) / dt**2
+    ay = np.diff(rows["bob_y"], 2) / dt**2
+    np.testing.assert_allclose(rx["pivot_Fx"][1:-1], m * ax, rtol=0, atol=1e-4 * m * g)  # (measured 5e-4 N)
+    np.testing.assert_allclose(
+        rx["pivot_Fy"][1:-1], m * ay + m * g, rtol=0, atol=1e-4 * m * g
+    )  # (measured 5e-4 N)

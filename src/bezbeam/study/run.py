@@ -1,6 +1,7 @@
 """Run a scenario into an output folder: :func:`simulate` plus the writers (``bezbeam run``).
 
-Files of a run: ``sensors.csv`` (or ``modes.csv``, ``buckling.csv``), ``summary.json``,
+Files of a run: ``sensors.csv`` (or ``modes.csv``, ``buckling.csv``; with body joints
+``reactions.csv``), ``summary.json``,
 ``sensors.png`` (static runs also ``load_path.png``), the VTK series ``beam.pvd`` /
 ``control.pvd`` (and XDMF; buckling runs ``buckling.pvd``), and with rendering the
 frames and ``animation.mp4``. The writers are sinks of the shared solve loop
@@ -55,6 +56,40 @@ class _SensorRows:
         if self.tracker is not None:
             extra = {**(extra or {}), **self.tracker.columns(q)}
         self.log.write(t, positions, self.reference, extra)
+
+
+class _ReactionRows:
+    """``reactions.csv`` of a dynamic run with body joints: ``t`` and, per joint,
+    ``<name>_Fx``, ``<name>_Fy`` (the force side B receives from side A, N) and, for the
+    joints that carry one, ``<name>_M`` (the moment about B's point, N m), from the
+    state's accelerations and multipliers
+    (:func:`bezbeam.solver.reactions.joint_reactions`)."""
+
+    def __init__(self, problem: Problem, path: Path) -> None:
+        self.problem, self.path = problem, path
+        self.file: Any = None
+        self.columns: list[tuple[str, int]] = []
+
+    def record(self, step, t, q, v, positions, energies) -> None:
+        pass  # a row needs the state's accelerations: record_state
+
+    def record_state(self, state: Any) -> None:
+        from ..io.files import AppendFile
+        from ..solver.reactions import joint_reactions
+
+        forces = joint_reactions(self.problem, state.q, state.v, state.qdd, state.multipliers, state.t)
+        if self.file is None:
+            self.columns = [(name, len(f)) for name, f in forces.items()]
+            names = [f"{n}_{c}" for n, k in self.columns for c in ("Fx", "Fy", "M")[:k]]
+            self.file = AppendFile(self.path)
+            self.file.write(",".join(["t", *names]) + "\r\n")
+        values = [repr(float(state.t))]
+        values += [repr(float(x)) for name, k in self.columns for x in forces[name][:k]]
+        self.file.write(",".join(values) + "\r\n")
+
+    def close(self) -> None:
+        if self.file is not None:
+            self.file.close()
 
 
 class VtkSeries:
@@ -143,6 +178,7 @@ OUTPUT_FILES = (
     "animation.gif",
     *(f"{name}.{ext}" for name in ("beam", "control", "buckling") for ext in ("pvd", "xdmf", "h5")),
     "bodies.pvd",
+    "reactions.csv",
 )
 """The files a run writes into its folder (besides the series folders and frames/)."""
 OUTPUT_FOLDERS = {
@@ -291,6 +327,10 @@ def _solve_into(setup: Setup, out: Path, quiet: bool, samples: int, xdmf: bool) 
         log = SensorLog(out / "sensors.csv", [s.name for s in problem.sensors], extra)
         closing.append(log)
         sinks: list = [_SensorRows(log, reference, tracker)]
+        if sc.analysis == "dynamic" and problem.body_joints:
+            reactions = _ReactionRows(problem, out / "reactions.csv")
+            closing.append(reactions)
+            sinks.append(reactions)
         if sc.vtk:
             by_step = sc.analysis == "static" and sc.path_following == "arc-length"
             with writing(out):

@@ -350,10 +350,12 @@ class _Feed:
         # summary) at the last state the files hold
         self.problem, self.recorder, self.sinks = problem, recorder, [*sinks, recorder]
 
-    def __call__(self, step, t, q, v, energies) -> None:
+    def __call__(self, step, t, q, v, energies, state: Any = None) -> None:
         positions = self.problem.positions(q, self.problem.sensors)
         for sink in self.sinks:
             sink.record(step, t, q, v, positions, energies)
+            if state is not None and hasattr(sink, "record_state"):  # e.g. the joints' reactions
+                sink.record_state(state)
 
 
 def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> None:
@@ -449,7 +451,7 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
             with critical():  # a state is recorded whole: arrays, files and counts agree
                 if sc.energies or state.step % sc.every == 0:
                     energies = problem.energies(state.q, state.v, strain)
-                feed(state.step, state.t, state.q, state.v, energies)
+                feed(state.step, state.t, state.q, state.v, energies, state)
                 drift = getattr(state, "constraint_error", None)
                 if drift is not None:
                     solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))

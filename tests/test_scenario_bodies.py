@@ -289,6 +289,10 @@ ERRORS = [
         + '[[joint]]\nname = "drive"\ntype = "fixed"\nconnects = ["crank", "wheel"]\nat = [0.0, 0.0]\n',
         r"joint\[4\]\.name: a second joint named 'drive'",
     ),
+    (
+        MECHANISM.replace('name = "wheel"', 'name = "a,b"'),
+        r"body\[1\]\.name: 'a,b': a name is one line without commas",
+    ),
     (MECHANISM.replace("mass = 1.0\n", ""), r"body\[1\]: missing key 'mass'"),
     (MECHANISM.replace("mass = 1.0\n", "mass = 0.0\n"), r"body\[1\]\.mass: must be positive"),
     (MECHANISM.replace("inertia = 0.01\n", ""), r"body\[1\]: missing key 'inertia'"),

@@ -102,6 +102,8 @@ def _name(t: Table, default: str, seen: set[str], what: str) -> str:
     name = t.string("name", default) if default else t.string("name")
     if not name.strip():
         raise t.error("name", "must not be empty")
+    if any(c in name for c in ',"\r\n'):
+        raise t.error("name", f"{name!r}: a name is one line without commas or quotes (it names CSV columns)")
     if name in SIDES:
         raise t.error("name", f"{name!r} names a joint side ({', '.join(SIDES)}); call the {what} otherwise")
     if name in seen:

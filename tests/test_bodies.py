@@ -386,3 +386,46 @@ def test_bodies_energy_terms():
     assert e["kinetic"] == pytest.approx(0.5 * 2.0 * 5.0 + 0.5 * 0.05 * 25.0, rel=1e-14)
     assert e["gravitational"] == pytest.approx(2.0 * G * 0.5, rel=1e-14)
     assert sp.issparse(p.M) and p.M.shape == (p.ndof, p.ndof)
+
+
+def test_spring_dampers_through_the_problem():
+    """Spring-dampers (bezbeam.solver.springs) as Problem.internal calls them: a body on a
+    vertical spring oscillates at sqrt(k/m); a bar on a pivot with a rotational spring at
+    sqrt(k/J_O)."""
+    pytest.importorskip("bezbeam.solver.springs")
+    from bezbeam.solver.bodies import Spring
+
+    k, m = 200.0, 2.0
+    body = RigidBody("b", m, 0.05, (0.0, -0.5))
+    spring = Spring("s", Attachment("ground", (0.0, 0.0)), Attachment("body", (0.0, -0.5), body=0), k)
+    p = Problem(
+        held_beam(), "bezier", STEEL, "structural", {}, list(HELD), [], bodies=[body], springs=[spring]
+    )
+    assert solve_modes(p, 3).omega[-1] == pytest.approx(math.sqrt(k / m), rel=1e-12)
+    q0 = p.q0.copy()
+    q0[-3] -= 0.1
+    states = list(generalized_alpha(p, 1.0, 1e-3, rho_inf=1.0, q0=q0))
+    t = np.array([s.t for s in states])
+    y = np.array([s.q[-3] for s in states])
+    assert np.abs(y - (-0.5 - 0.1 * np.cos(math.sqrt(k / m) * t))).max() < 1e-5
+    kr = 3.0
+    JO = 0.5**2 / 12 + 0.25**2
+    bar = RigidBody("bar", 1.0, 0.5**2 / 12, (0.25, 0.0), angular_velocity=1.0)
+    p = bodies_only([bar], [pivot(stiffness=kr)])
+    assert solve_modes(p, 1).omega[0] == pytest.approx(math.sqrt(kr / JO), rel=1e-12)
+    states = run(p, 1.0, 1e-3, rho_inf=1.0)
+    w = math.sqrt(kr / JO)
+    t = np.array([s.t for s in states])
+    assert np.abs(np.array([angle(s.q) for s in states]) - np.sin(w * t) / w).max() < 5e-6
+    energy = [p.energies(s.q, s.v)["total"] for s in states]
+    assert np.ptp(energy) < 1e-5 * energy[0]
+
+
+def test_a_rigid_velocity_field_moves_the_bodies_too():
+    from bezbeam.solver.drives import rigid_velocity
+
+    body = RigidBody("b", 1.0, 0.1, (0.3, -0.2), angle=0.7)
+    p = bodies_only([body])
+    v = rigid_velocity(p.mesh, p.q0, (0.5, -1.0), 2.0, (0.1, 0.1))
+    assert np.allclose(v[-4:-2], np.array([0.5, -1.0]) + 2.0 * np.array([0.3, 0.2]))  # v + w J (x - c)
+    assert np.allclose(v[-2:], 2.0 * np.array([-math.sin(0.7), math.cos(0.7)]))  # e' = w J e

@@ -213,9 +213,14 @@ def rigid_velocity(
     center: tuple[float, float] = (0.0, 0.0),
 ) -> np.ndarray:
     """The coordinates' velocity of the rigid velocity field ``r' = v + w J (r - c)`` at
-    the configuration ``q``: a point moves with the field, a vector turns (``d' = w J d``)."""
+    the configuration ``q``: a point moves with the field, a vector turns (``d' = w J d``).
+    Rigid bodies' coordinates after the beam DOFs (``x, y, c, s`` each) move alike: the
+    centre a point, ``(c, s)`` a vector."""
     pairs = q.reshape(-1, 2)
-    points = mesh.point_pairs[:, None]
+    points = mesh.point_pairs
+    if len(q) > mesh.ndof:
+        points = np.concatenate([points, np.tile([True, False], (len(q) - mesh.ndof) // 4)])
+    points = points[:, None]
     rel = pairs - np.where(points, np.asarray(center, float), 0.0)
     out = angular_velocity * rel @ QUARTER.T + np.where(points, np.asarray(velocity, float), 0.0)
     return out.reshape(-1)

@@ -318,8 +318,10 @@ class Problem:
         if K is not None:
             K = pad_square(K, self._ndof)
         if self.spring_dampers:
-            from .springs import spring_forces
-
+            try:
+                from .springs import spring_forces
+            except ImportError:  # pragma: no cover - until the spring-dampers land
+                raise ValueError("spring-dampers need bezbeam.solver.springs") from None
             e, f, Ks = spring_forces(self, q, v, tangent, rate_scale)
             energy, force = energy + e, force + f
             if K is not None and Ks is not None:

@@ -429,3 +429,98 @@ def test_a_rigid_velocity_field_moves_the_bodies_too():
     v = rigid_velocity(p.mesh, p.q0, (0.5, -1.0), 2.0, (0.1, 0.1))
     assert np.allclose(v[-4:-2], np.array([0.5, -1.0]) + 2.0 * np.array([0.3, 0.2]))  # v + w J (x - c)
     assert np.allclose(v[-2:], 2.0 * np.array([-math.sin(0.7), math.cos(0.7)]))  # e' = w J e
+
+
+def test_two_bodies_fixed_together_swing_as_one():
+    """A bar and a disc welded (fixed joint) on a pivot: one pendulum of the summed mass
+    and inertia about the pivot; the second |e| = 1 is dropped (it follows the first)."""
+    bar = RigidBody("bar", 1.0, 0.5**2 / 12, (0.0, -0.25), angle=-math.pi / 2)
+    disc = RigidBody("disc", 2.0, 0.5 * 2.0 * 0.1**2, (0.0, -0.5), angle=0.3)
+    weld = BodyJoint(
+        "weld", "fixed", Attachment("body", (0.0, -0.5), body=0), Attachment("body", (0.0, -0.5), body=1)
+    )
+    p = bodies_only([bar, disc], [pivot(), weld], [Gravity((0.0, -G))])
+    assert p.quadratic.names == ["bar.unit"]
+    JO = 0.5**2 / 12 + 1.0 * 0.25**2 + 0.5 * 2.0 * 0.1**2 + 2.0 * 0.5**2
+    omega = math.sqrt((1.0 * 0.25 + 2.0 * 0.5) * G / JO)
+    assert solve_modes(p, 1, q=p.q0.copy()).omega[0] == pytest.approx(omega, rel=1e-12)
+    states = run(p, 0.2, 1e-3)
+    q = states[-1].q
+    assert angle(q, -1) - angle(q, -2) == pytest.approx(0.3 + math.pi / 2, abs=1e-12)  # still welded
+
+
+def test_driven_revolute_on_a_beam_node_is_the_driven_clamp():
+    from bezbeam.solver.drives import Motion
+
+    phi = parse_formula("0.5*t**2")
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=4)
+    body = RigidBody("tip", 0.1, 1e-3, (1.0, 0.0))
+    tip = BodyJoint(
+        "tip", "revolute", Attachment("node", (1.0, 0.0), node=4), Attachment("body", (1.0, 0.0), body=0)
+    )
+    drive = BodyJoint(
+        "hub", "revolute", Attachment("ground", (0.0, 0.0)), Attachment("node", (0.0, 0.0), node=0), angle=phi
+    )
+    a = Problem(ref, "bezier", STEEL, "structural", {}, [], [], bodies=[body], body_joints=[drive, tip])
+    b = Problem(
+        ref,
+        "bezier",
+        STEEL,
+        "structural",
+        {},
+        [Support(0, "clamp", Motion(angle=phi))],
+        [],
+        bodies=[body],
+        body_joints=[tip],
+    )
+    qa = [s.q for s in run(a, 0.1, 1e-2)]
+    qb = [s.q for s in run(b, 0.1, 1e-2)]
+    assert np.abs(np.array(qa) - np.array(qb)).max() < 1e-12  # the same rows, in another order
+
+
+def test_prismatic_beam_end_on_ground_slides_with_its_section_held():
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=4)
+    guide = BodyJoint(
+        "guide",
+        "prismatic",
+        Attachment("ground", (1.0, 0.0)),
+        Attachment("node", (1.0, 0.0), node=4),
+        direction=(1.0, 0.0),
+    )
+    for element in ("bezier", "ancf"):
+        p = Problem(
+            ref,
+            element,
+            STEEL,
+            "structural",
+            {},
+            [Support(0, "pin")],
+            [Gravity((0.0, -G))],
+            body_joints=[guide],
+        )
+        q = list(solve_static(p, steps=1))[-1].q
+        D, _ = p.attachment_point(guide.b)
+        E, _ = p.attachment_rotation(guide.b)
+        assert abs((D @ q)[1]) < 1e-15 and np.allclose(E @ q, [0.0, 1.0], atol=1e-15)
+        mid = p.positions(q, [p.sensor("mid", (0.5, 0.0))])[0]
+        assert mid[1] < -1e-7  # it sags between the pin and the guide
+
+
+def test_joint_reactions_balance_momentum():
+    """The pivot's force on a pendulum is m (a_c - g); the elbow's force on the flexible
+    link of the double pendulum is its momentum rate minus its weight (from the beam's
+    own mass matrix and a rigid translation: an independent balance)."""
+    p = pendulum()
+    s = run(p, 0.5, 1e-3)[-1]
+    force = p.reactions(s.q, s.v, s.qdd, s.t, s.multipliers)["pivot"]
+    assert np.allclose(force, 1.0 * (s.qdd[-4:-2] - [0.0, -G]), rtol=1e-9, atol=1e-9)
+    p = double_pendulum()
+    s = run(p, 0.3, 1e-3)[-1]
+    force = p.reactions(s.q, s.v, s.qdd, s.t, s.multipliers)["elbow"]
+    n = p.mesh.ndof
+    Mb = p.M[:n, :n]
+    points = np.repeat(p.mesh.point_pairs, 2)
+    for axis in (0, 1):
+        T = np.where(points, np.arange(n) % 2 == axis, 0.0)  # a unit translation of the beam
+        weight = float(T @ p.gravity_force[:n])
+        assert force[axis] == pytest.approx(float(T @ (Mb @ s.qdd[:n])) - weight, rel=1e-7, abs=1e-7)

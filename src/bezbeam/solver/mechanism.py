@@ -22,7 +22,7 @@ Every attachment is a linear map of ``q``: a point ``r = D q + d`` and a rotatio
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -211,13 +211,23 @@ class JointRows:
     driven_nodes: list[tuple[int, Motion]]
     driven_bodies: list[tuple[list[LinearConstraint], Motion, tuple]]
     quadratic: list[QuadraticRow]
+    forces: dict[int, tuple[int, int, np.ndarray]] = field(default_factory=dict)
+    """Per joint (index) the rows of :attr:`linear` that carry its force and the map
+    ``W`` from their multipliers to the force on side ``b`` (``W mu``): positions (the
+    identity), the normal of a slide on ground."""
 
 
 def joint_rows(mech: Mechanism, joints: list[BodyJoint], size: float) -> JointRows:
     """The rows of every joint (``ValueError`` for a joint this solver cannot hold)."""
     out = JointRows([], [], [], [])
-    for j in joints:
+    for k, j in enumerate(joints):
+        first = len(out.linear)
         _joint(mech, j, out, size)
+        if j.kind == "prismatic" and "ground" in (j.a.kind, j.b.kind):
+            n = QUARTER @ (np.asarray(j.direction, float) / float(np.hypot(*j.direction)))  # type: ignore[arg-type]
+            out.forces[k] = (first, first + 1, n[:, None])
+        elif not (j.kind == "prismatic" or (j.angle is not None and "node" in (j.a.kind, j.b.kind))):
+            out.forces[k] = (first, first + 2, np.eye(2))
     return out
 
 

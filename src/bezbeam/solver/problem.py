@@ -149,15 +149,27 @@ class Problem:
             rows += joint_constraints(self.mesh, node_a, node_b, kind)
         size = float(self.mesh.lengths.sum())
         mech_rows = joint_rows(self.mechanism, self.body_joints, size)
+        first_joint_row = len(rows)
         rows += mech_rows.linear
+        self.joint_forces: dict[int, tuple[int, int, np.ndarray]] = {
+            k: (first_joint_row + lo, first_joint_row + hi, W) for k, (lo, hi, W) in mech_rows.forces.items()
+        }
+        """Per body joint the constraint rows of its force and their map to it (:meth:`reactions`)."""
         driven = [
             driven_support(self.mesh, s.node, s.motion, k, rows)
             for s, k in support_rows
             if s.motion is not None
         ]
-        for node, motion in mech_rows.driven_nodes:  # a driven revolute on a beam node: a turned clamp
+        driven_joints = [
+            k
+            for k, j in enumerate(self.body_joints)
+            if j.angle is not None and "node" in (j.a.kind, j.b.kind)
+        ]
+        for k, (node, motion) in zip(driven_joints, mech_rows.driven_nodes):  # a turned clamp
             first = len(rows)
             rows += support_rows_of(self.mesh, Support(node, "clamp", motion))
+            sign = 1.0 if self.body_joints[k].b.kind == "node" else -1.0
+            self.joint_forces[k] = (first, first + 2, sign * np.eye(2))  # the node's x, y
             driven.append(driven_support(self.mesh, node, motion, list(range(first, len(rows))), rows))
         for body_rows, motion, coeffs in mech_rows.driven_bodies:
             first = len(rows)
@@ -361,6 +373,33 @@ class Problem:
             b[self.drive.rows] += self.drive.rhs(t)[0]
         linear = float(np.abs(self.constraint_matrix @ q - b).max()) if len(b) else 0.0
         return max(linear, self.quadratic.error(q))
+
+    def reactions(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        qdd: np.ndarray,
+        t: float = 0.0,
+        multipliers: np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
+        """The force (N, global ``x, y``) that side ``a`` of each body joint exerts on side
+        ``b`` at the state ``q, v, qdd`` (full coordinates; ``multipliers`` of
+        :attr:`quadratic`'s rows, as a dynamic state carries them): the multipliers
+        ``mu`` of the eliminated rows from ``A^T mu = M qdd - (f - Q) + G^T lambda``
+        (least squares; exact where the rows are independent). A prismatic joint
+        between two bodies and a fixed joint's moment are not reported."""
+        import scipy.sparse.linalg as spla
+
+        if not self.joint_forces:
+            return {}
+        _, Q, _ = self.internal(q, tangent=False, v=v)
+        f, _ = self.loads.force(q, t, 1.0, tangent=False)
+        rhs = self.M @ qdd - (f - Q)
+        if self.quadratic.count and multipliers is not None:
+            rhs = rhs + self.quadratic.full_gradient(q).T @ multipliers
+        A = self.constraint_matrix
+        mu = spla.lsqr(A.T, rhs, atol=1e-15, btol=1e-15, iter_lim=10 * A.shape[0] + 100)[0]
+        return {self.body_joints[k].name: W @ mu[lo:hi] for k, (lo, hi, W) in self.joint_forces.items()}
 
     def sensor(self, name: str, point: np.ndarray | tuple[float, float] | str) -> Sensor:
         """A sensor at ``"start"``, ``"end"`` or the axis point nearest ``[x, y]``."""

@@ -224,7 +224,8 @@ def joint_rows(mech: Mechanism, joints: list[BodyJoint], size: float) -> JointRo
         first = len(out.linear)
         _joint(mech, j, out, size)
         if j.kind == "prismatic" and "ground" in (j.a.kind, j.b.kind):
-            n = QUARTER @ (np.asarray(j.direction, float) / float(np.hypot(*j.direction)))  # type: ignore[arg-type]
+            d = np.asarray(j.direction, float)
+            n = QUARTER @ (d / float(np.hypot(d[0], d[1])))
             out.forces[k] = (first, first + 1, n[:, None])
         elif not (j.kind == "prismatic" or (j.angle is not None and "node" in (j.a.kind, j.b.kind))):
             out.forces[k] = (first, first + 2, np.eye(2))

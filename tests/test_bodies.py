@@ -143,7 +143,7 @@ def test_rigid_pendulum_against_solve_ivp_at_second_order():
     assert all(3.6 < a / b < 4.4 for a, b in zip(errors, errors[1:]))
 
 
-def double_pendulum(elements=8):
+def double_pendulum(elements=8, element="bezier"):
     upper = RigidBody("upper", 1.0, 0.5**2 / 12, (0.25, 0.0))
     ref = mesh_chain(chain_from_line([0.5, 0.0], [1.5, 0.0]), elements=elements)
     joints = [
@@ -156,7 +156,7 @@ def double_pendulum(elements=8):
         ),
     ]
     return Problem(
-        ref, "bezier", STEEL, "structural", {}, [], [Gravity((0.0, -G))], bodies=[upper], body_joints=joints
+        ref, element, STEEL, "structural", {}, [], [Gravity((0.0, -G))], bodies=[upper], body_joints=joints
     )
 
 
@@ -524,3 +524,17 @@ def test_joint_reactions_balance_momentum():
         T = np.where(points, np.arange(n) % 2 == axis, 0.0)  # a unit translation of the beam
         weight = float(T @ p.gravity_force[:n])
         assert force[axis] == pytest.approx(float(T @ (Mb @ s.qdd[:n])) - weight, rel=1e-7, abs=1e-7)
+
+
+def test_bezier_and_ancf_mechanisms_agree():
+    """One space, two bases: the double pendulum's states in both elements (the bodies'
+    coordinates and the tip), with the same Newton iterations."""
+    a, b = double_pendulum(4, "bezier"), double_pendulum(4, "ancf")
+    sa, sb = run(a, 0.2, 2e-3), run(b, 0.2, 2e-3)
+    assert [s.iterations for s in sa] == [s.iterations for s in sb]
+    bodies = np.array([s.q[-4:] for s in sa]) - np.array([s.q[-4:] for s in sb])
+    tips = [
+        a.positions(x.q, [a.sensor("e", "end")])[0] - b.positions(y.q, [b.sensor("e", "end")])[0]
+        for x, y in zip(sa, sb)
+    ]
+    assert np.abs(bodies).max() < 1e-12 and np.abs(tips).max() < 1e-12

@@ -300,7 +300,7 @@ def draw_mechanism(sample: str, target: Path, every: float = 0.1) -> None:
     ]
     t_end = float(solution.t[-1])
     cmap = plt.get_cmap("viridis")
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8), gridspec_kw={"width_ratios": [1.2, 1]})
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(14, 3.8), gridspec_kw={"width_ratios": [1.2, 1, 1]})
     for t, q, _ in solution.states or []:
         if abs(t / every - round(t / every)) > 1e-6:
             continue
@@ -320,6 +320,13 @@ def draw_mechanism(sample: str, target: Path, every: float = 0.1) -> None:
     b.set_ylabel("angle (degrees, unwrapped)")
     b.legend(fontsize=8)
     b.grid(alpha=0.3)
+    start, end, mid = (solution.sensors[k] for k in ("start", "end", "p2"))
+    chord = (end - start) / np.linalg.norm(end - start, axis=1, keepdims=True)
+    rel = mid - start
+    c.plot(solution.t, 1e3 * (chord[:, 0] * rel[:, 1] - chord[:, 1] * rel[:, 0]), "-", color="tab:blue")
+    c.set_xlabel("t (s)")
+    c.set_ylabel("coupler midpoint off the chord B-C (mm)")
+    c.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(target, dpi=100)
     plt.close(fig)

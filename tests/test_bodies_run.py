@@ -83,9 +83,19 @@ def test_four_bar_runs_end_to_end(tmp_path):
         summary["t"] == pytest.approx(0.05) and summary["engine"] == "numpy"
     )  # auto: compiled declines bodies
     assert len(rows["t"]) == 51
-    # the coupler's ends stay on the crank's B and on the rocker's C: the midpoint moves
-    # by less than the chord's motion allows
-    assert np.all(np.isfinite(rows["p0_x"]))
+    # the coupler's ends (sensors start, end) stay on the crank's B and the rocker's C
+    crank, rocker = scenario.bodies
+    b0, c0 = (0.0, 0.1), tuple(scenario.curves[0][-1])
+    for k in range(len(rows["t"])):
+        b = moved(crank, rows["crank_x"][k], rows["crank_y"][k], rows["crank_angle"][k], [b0])[0]
+        c = moved(rocker, rows["rocker_x"][k], rows["rocker_y"][k], rows["rocker_angle"][k], [c0])[0]
+        np.testing.assert_allclose((rows["start_x"][k], rows["start_y"][k]), b, rtol=0, atol=1e-12)
+        np.testing.assert_allclose((rows["end_x"][k], rows["end_y"][k]), c, rtol=0, atol=1e-12)
+    # the midpoint (p2) bends off the chord B-C, by far less than the coupler's length
+    chord = np.column_stack([rows["end_x"] - rows["start_x"], rows["end_y"] - rows["start_y"]])
+    rel = np.column_stack([rows["p2_x"] - rows["start_x"], rows["p2_y"] - rows["start_y"]])
+    w = (chord[:, 0] * rel[:, 1] - chord[:, 1] * rel[:, 0]) / np.linalg.norm(chord, axis=1)
+    assert abs(w[0]) < 1e-15 and 0 < np.abs(w).max() < 1e-3
 
 
 def test_linkage_from_a_drawing_runs(tmp_path):

@@ -362,3 +362,51 @@ def test_joint_reactions_of_a_body_pendulum(tmp_path):
     np.testing.assert_allclose(
         rx["pivot_Fy"][1:-1], m * ay + m * g, rtol=0, atol=1e-4 * m * g
     )  # (measured 5e-4 N)
+
+
+TORQUE = (
+    OSCILLATORS.split("[[body]]")[0]
+    + """
+[[body]]
+name = "wheel"
+mass = 1.0
+inertia = 0.02
+center = [2.0, 0.0]
+[[joint]]
+type = "revolute"
+connects = ["ground", "wheel"]
+at = [2.0, 0.0]
+[[load]]
+type = "torque"
+body = "wheel"
+torque = 0.3
+time = "%s"
+[analysis]
+t_end = 0.5
+dt = 1e-3
+rho_inf = 1.0
+[output]
+every = 100
+"""
+)
+
+
+@pytest.mark.parametrize("time, angle", [("1", lambda t: 15.0 * t**2 / 2), ("t", lambda t: 15.0 * t**3 / 6)])
+def test_a_torque_load_turns_a_body(tmp_path, time, angle):
+    """J theta'' = tau f(t) about the centre (tau/J = 15): theta = tau/J t^2/2 for a
+    constant torque, t^3/6 for f = t; the body stays on its pivot, and the angle converges
+    at second order in dt (the rotation is carried on the circle (cos, sin), so even the
+    constant torque is not integrated exactly)."""
+    import bezbeam
+
+    path = tmp_path / "torque.toml"
+    path.write_text(TORQUE % time)
+    errors = []
+    for dt in (2e-3, 1e-3):
+        solution = bezbeam.simulate(bezbeam.load(path).with_overrides(dt=dt))
+        assert solution.ok
+        theta = solution.bodies["wheel"][:, 2]
+        errors.append(float(np.abs(theta - angle(solution.t)).max()))
+        np.testing.assert_allclose(solution.bodies["wheel"][:, :2], [[2.0, 0.0]] * len(theta), atol=1e-12)
+    assert errors[1] < 2e-5 * angle(0.5)
+    assert 3.4 < errors[0] / errors[1] < 4.6, errors  # (measured 3.97 and 3.69)

@@ -476,3 +476,13 @@ def test_overrides_keep_the_bodies_made_of_curves():
     sc = scenario(_drawing('[[body]]\nname = "p"\nfrom = "plate"\n'))
     again = sc.with_overrides(t_end=0.005, elements=20)
     assert again.bodies == sc.bodies and again.curve_names == ("arm", "wheel") and again.elements == 20
+
+
+def test_writer_round_trip_of_bodies_made_of_curves():
+    sc = scenario(
+        _drawing('[[body]]\nname = "p"\nfrom = "plate"\njoints = "fixed"\nangular_velocity = 2.0\n')
+    )
+    text = mechanism_toml(sc.bodies, sc.body_joints, sc.springs)
+    assert 'from = "plate"' in text and "mass" not in text
+    again = scenario(_drawing(text))
+    assert again.bodies == sc.bodies and again.curve_names == sc.curve_names

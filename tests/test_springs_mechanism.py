@@ -439,3 +439,63 @@ def test_spring_tangent_through_problem(rng):
     e_b, f_b, _ = plain.internal(q, False, v)
     assert e_all == pytest.approx(e_b + e_s, rel=1e-14)
     assert np.abs(f_all - f_b - f_s).max() < 1e-9 * np.abs(f_all).max()
+
+
+def test_static_reactions_of_bodies_on_a_bent_beam():
+    """A bracket welded to a cantilever's tip, a weight on a pin below it, solved in
+    statics (multipliers fitted): the pin carries ``m_B g``; the weld gives the bracket
+    ``(m_A + m_B) g`` and the moment of both weights about the weld's point where the
+    bent beam has carried it."""
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=8)
+    alu = Section.rectangle(0.01, 0.02, Material(E=7e10, nu=0.33, rho=2700.0))
+    mA, mB = 0.5, 0.3
+    bracket = RigidBody("bracket", mA, 1e-3, (1.1, 0.05))
+    weight = RigidBody("weight", mB, 1e-4, (1.2, -0.1))
+    P, Q = (1.0, 0.0), (1.2, 0.0)
+    joints = [
+        BodyJoint("weld", "fixed", Attachment("node", P, node=8), at_body(0, P)),
+        BodyJoint("pin", "revolute", at_body(0, Q), at_body(1, Q)),
+    ]
+    pr = Problem(
+        ref,
+        "bezier",
+        alu,
+        "structural",
+        {},
+        [Support(0, "clamp")],
+        [Gravity((0.0, -G))],
+        bodies=[bracket, weight],
+        body_joints=joints,
+    )
+    from bezbeam.solver.static import solve_static
+
+    *_, last = solve_static(pr, steps=2)
+    q = last.q
+    nb = pr.mesh.ndof
+    rP = pr.attachment_point(joints[0].b)[0] @ q
+    xA, xB = q[nb], q[nb + 4]
+    assert rP[1] < -1e-3  # the beam bends
+    got = joint_reactions(pr, q, None, None)
+    expect_weld = [0.0, (mA + mB) * G, mA * G * (xA - rP[0]) + mB * G * (xB - rP[0])]
+    print(f"static weld reaction {got['weld']}, expected {expect_weld}; pin {got['pin']}")
+    assert np.abs(got["pin"] - [0.0, mB * G]).max() < 1e-7  # static Newton residual: 4e-9 N
+    assert np.abs(got["weld"] - expect_weld).max() < 1e-7
+
+
+def test_modes_of_a_body_on_springs():
+    """A body on a horizontal and a vertical spring at its centre: ``sqrt(k_x/m)``,
+    ``sqrt(k_y/m)``; on a hinge with a rotational spring: ``sqrt(k_r/J)``."""
+    from bezbeam.solver.modes import solve_modes
+
+    m, J, kx, ky, kr = 2.0, 0.05, 800.0, 200.0, 3.0
+    body = RigidBody("mass", m, J, (1.0, 1.0))
+    springs = [
+        Spring("x", ground((0.5, 1.0)), at_body(0, (1.0, 1.0)), kx),
+        Spring("y", ground((1.0, 0.2)), at_body(0, (1.0, 1.0)), ky),
+    ]
+    omega = np.sort(solve_modes(bodies_problem([body], springs=springs), 3).omega)
+    assert abs(omega[0]) < 1e-6  # the free rotation
+    assert omega[1:] == pytest.approx([np.sqrt(ky / m), np.sqrt(kx / m)], rel=1e-10)
+    hinge = BodyJoint("hinge", "revolute", ground((1.0, 1.0)), at_body(0, (1.0, 1.0)), stiffness=kr)
+    omega = solve_modes(bodies_problem([body], [hinge]), 1).omega
+    assert omega[0] == pytest.approx(np.sqrt(kr / J), rel=1e-10)

@@ -25,7 +25,6 @@ def mixed():
         BodyJoint("j2", "revolute", body(0, (1.0, -0.2)), body(1, (1.0, -0.2)), stiffness=7.0, damping=0.0),
         BodyJoint("j3", "revolute", node(1), body(2, (0.2, 0.9)), stiffness=3.0, damping=1.5),
         BodyJoint("j4", "revolute", body(1, (0.0, 0.0)), body(2, (0.0, 0.0))),  # no spring
-        BodyJoint("j5", "fixed", body(1, (0.0, 0.0)), body(2, (0.0, 0.0)), stiffness=5.0),  # not revolute
     ]
     return pr, SpringForces(pr, springs, joints)
 
@@ -217,3 +216,27 @@ def test_torsional_pendulum_oscillates_at_sqrt_k_over_j():
         atol=1e-12,
     )
     assert np.abs(sol.y[2] - (0.3 + 2.5 * np.cos(omega * t))).max() < 1e-7
+
+
+@pytest.mark.parametrize(
+    "springs, joints, message",
+    [
+        ([Spring("s", ground((0, 0)), body(0, (1, 0)), -1.0)], [], "spring 's': its stiffness"),
+        ([Spring("s", ground((0, 0)), body(0, (1, 0)), 1.0, float("nan"))], [], "spring 's': its damping"),
+        ([Spring("s", ground((0, 0)), body(0, (1, 0)), 1.0, length=-0.1)], [], "spring 's': its free length"),
+        (
+            [],
+            [BodyJoint("w", "fixed", ground((0, 0)), body(0, (1, 0)), stiffness=5.0)],
+            "needs a revolute joint",
+        ),
+        (
+            [],
+            [BodyJoint("r", "revolute", ground((0, 0)), body(0, (1, 0)), damping=-2.0)],
+            "joint 'r': its damping",
+        ),
+    ],
+)
+def test_bad_springs_are_value_errors(springs, joints, message):
+    pr = Bodies([((1.0, 0.0), 0.0)])
+    with pytest.raises(ValueError, match=message):
+        SpringForces(pr, springs, joints)

@@ -141,12 +141,11 @@ def test_torsional_pendulum_oscillates_at_sqrt_k_over_j():
     rate = np.log2(errors[0] / errors[1])
     print(f"torsional pendulum: amplitude {amplitude:.3f} rad, relative errors {errors}, rate {rate:.3f}")
     assert amplitude > 1.5 and errors[-1] < 1e-3 and rate > 1.9
-    # energy: kinetic + the spring's, conserved with rho_inf = 1
-    e = [
-        0.5 * J * (s.v[pr.mesh.ndof + 2] ** 2 + s.v[pr.mesh.ndof + 3] ** 2) + 0.5 * kr * th[i] ** 2
-        for i, s in enumerate(states)
-    ]
-    assert np.ptp(e) < 1e-3 * e[0]
+    # the Problem's energies hold the spring's: the total is conserved with rho_inf = 1
+    total = np.array([pr.energies(s.q, s.v)["total"] for s in states])
+    print(f"  energy {total[0]:.6f} J (J w0^2/2 = {0.5 * J * w0**2:.6f}), drift {np.ptp(total):.1e}")
+    assert total[0] == pytest.approx(0.5 * J * w0**2, rel=1e-12)
+    assert np.ptp(total) < 5e-4 * total[0]  # 2.4e-4 at T/400 (the index-3 velocities)
 
 
 def test_rotational_damper_decays_at_c_over_2j():

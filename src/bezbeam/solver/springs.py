@@ -31,6 +31,7 @@ from the per-spring blocks to its entries are built once (:class:`_BlockAssembly
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any, Protocol
 
@@ -116,6 +117,12 @@ def _stack(ops: Sequence[tuple[Any, np.ndarray]], ndof: int) -> tuple[sp.csr_mat
     return W, np.concatenate([np.asarray(d, float).ravel() for _, d in ops])
 
 
+def _check(what: str, stiffness: float, damping: float) -> None:
+    for name, value in (("stiffness", stiffness), ("damping", damping)):
+        if not (math.isfinite(value) and value >= 0.0):
+            raise ValueError(f"{what}: its {name} must be a finite number >= 0, not {value}")
+
+
 def _angle_gradient(e: np.ndarray, what: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """Gradient ``(n, 2)`` and Hessian ``(n, 2, 2)`` of the angle of the vectors ``e``."""
     ee = np.einsum("ni,ni->n", e, e)
@@ -143,6 +150,19 @@ class SpringForces:
         ndof = problem.ndof
         self.ndof = ndof
         self.springs = list(springs)
+        for s in self.springs:
+            _check(f"spring {s.name!r}", s.stiffness, s.damping)
+            if s.length is not None and not (math.isfinite(s.length) and s.length >= 0.0):
+                raise ValueError(
+                    f"spring {s.name!r}: its free length must be a finite number >= 0, not {s.length}"
+                )
+        for j in joints:
+            if j.stiffness or j.damping:
+                _check(f"joint {j.name!r}", j.stiffness, j.damping)
+                if j.kind != "revolute":
+                    raise ValueError(
+                        f"joint {j.name!r}: a rotational spring-damper needs a revolute joint, not {j.kind!r}"
+                    )
         ops = []
         for s in self.springs:
             Da, da = problem.attachment_point(s.a)

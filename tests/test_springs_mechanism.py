@@ -498,3 +498,13 @@ def test_modes_of_a_body_on_springs():
     hinge = BodyJoint("hinge", "revolute", ground((1.0, 1.0)), at_body(0, (1.0, 1.0)), stiffness=kr)
     omega = solve_modes(bodies_problem([body], [hinge]), 1).omega
     assert omega[0] == pytest.approx(np.sqrt(kr / J), rel=1e-10)
+
+
+def test_a_bad_spring_fails_when_the_problem_is_built():
+    body = RigidBody("mass", 1.0, 0.01, (1.0, 0.0))
+    with pytest.raises(ValueError, match="spring 's': its stiffness"):
+        bodies_problem([body], springs=[Spring("s", ground((0.0, 0.0)), at_body(0, (1.0, 0.0)), -3.0)])
+    with pytest.raises(ValueError, match="needs a revolute joint"):
+        bodies_problem(
+            [body], [BodyJoint("w", "fixed", ground((1.0, 0.0)), at_body(0, (1.0, 0.0)), damping=1.0)]
+        )

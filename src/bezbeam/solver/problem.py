@@ -191,6 +191,10 @@ class Problem:
         self.sensors: list[Sensor] = []
         self._operators: dict[tuple[int, float], sp.csr_matrix] = {}
         self.gravity_force = sum((vec for vec, _ in self.loads.gravity), np.zeros(self._ndof))
+        if self.spring_dampers:  # built (and checked: ValueError) with the problem, not at the first step
+            from .springs import SpringForces
+
+            self._spring_forces = SpringForces(self, self.springs, self.body_joints)
 
     def _pad_vector(self, beam: np.ndarray, bodies: np.ndarray) -> np.ndarray:
         return np.concatenate([beam, bodies]) if self.bodies else beam

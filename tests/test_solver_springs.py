@@ -37,7 +37,7 @@ def test_builds_only_the_springs_it_should():
     _, forces = mixed()
     assert [j.name for j in forces.rotary] == ["j1", "j2", "j3"]
     assert forces.active
-    assert forces.rot.map.shape[1] == 3 * 16 and forces.trans.map.shape[1] == 4 * 4
+    assert forces.assembly.map.shape[1] == 4 * 4 + 3 * 16  # the blocks of 4 springs and 3 rotational ones
 
 
 def test_rest_state_has_no_force_and_no_energy():

@@ -26,7 +26,8 @@ a turn from its reference winds back (the spring's moment jumps from ``k pi`` to
 turns; a winding spring needs a state carried from step to step (not done).
 
 The per-call work is vectorised over the springs; the tangent's sparsity and the map
-from the per-spring blocks to its entries are built once (:class:`_BlockAssembly`).
+from the per-spring blocks (both kinds) to its entries are built once
+(:class:`_BlockAssembly`): one sparse product and one matrix a call.
 """
 
 from __future__ import annotations
@@ -63,28 +64,31 @@ class AttachmentSource(Protocol):
 
 
 class _BlockAssembly:
-    """``K = W^T blockdiag(B_1 .. B_n) W`` for dense ``m x m`` blocks ``B_i``, with the
-    sparsity of ``K`` and the linear map from the blocks' entries to ``K.data`` built
-    once: per call one sparse matrix-vector product."""
+    """``K = sum over parts of W^T blockdiag(B_1 .. B_n) W`` for dense ``m x m`` blocks
+    ``B_i`` (each part its own ``W`` and ``m``), with the sparsity of ``K`` and the linear
+    map from the blocks' entries to ``K.data`` built once: per call one sparse
+    matrix-vector product."""
 
-    def __init__(self, W: sp.csr_matrix, m: int) -> None:
-        ndof = W.shape[1]
-        n = W.shape[0] // m
-        W = W.tocsr()
-        W.sum_duplicates()
+    def __init__(self, parts: Sequence[tuple[sp.csr_matrix, int]], ndof: int) -> None:
         rows, cols, weight, entry = [], [], [], []
-        for s in range(n):
-            for a in range(m):
-                ra = W.getrow(s * m + a)
-                for b in range(m):
-                    rb = W.getrow(s * m + b)
-                    if not ra.nnz or not rb.nnz:
-                        continue
-                    i, j = np.meshgrid(ra.indices, rb.indices, indexing="ij")
-                    rows.append(i.ravel())
-                    cols.append(j.ravel())
-                    weight.append(np.outer(ra.data, rb.data).ravel())
-                    entry.append(np.full(i.size, (s * m + a) * m + b))
+        offset = 0
+        for W, m in parts:
+            W = sp.csr_matrix(W)
+            W.sum_duplicates()
+            n = W.shape[0] // m
+            for s in range(n):
+                for a in range(m):
+                    ra = W.getrow(s * m + a)
+                    for b in range(m):
+                        rb = W.getrow(s * m + b)
+                        if not ra.nnz or not rb.nnz:
+                            continue
+                        i, j = np.meshgrid(ra.indices, rb.indices, indexing="ij")
+                        rows.append(i.ravel())
+                        cols.append(j.ravel())
+                        weight.append(np.outer(ra.data, rb.data).ravel())
+                        entry.append(np.full(i.size, offset + (s * m + a) * m + b))
+            offset += n * m * m
         if rows:
             r, c = np.concatenate(rows), np.concatenate(cols)
             w, e = np.concatenate(weight), np.concatenate(entry)
@@ -99,13 +103,13 @@ class _BlockAssembly:
         pr = np.repeat(np.arange(ndof), np.diff(pattern.indptr)).astype(np.int64)
         pattern_key = pr * ndof + pattern.indices
         slot = np.searchsorted(pattern_key, key)
-        self.map = sp.csr_matrix((w, (slot, e)), shape=(pattern.nnz, n * m * m))
+        self.map = sp.csr_matrix((w, (slot, e)), shape=(pattern.nnz, offset))
         self.indices, self.indptr = pattern.indices.copy(), pattern.indptr.copy()
         self.shape = (ndof, ndof)
 
-    def matrix(self, blocks: np.ndarray) -> sp.csr_matrix:
-        """``W^T blockdiag(blocks) W`` for ``blocks`` ``(n, m, m)``."""
-        data = self.map @ blocks.ravel()
+    def matrix(self, blocks: Sequence[np.ndarray]) -> sp.csr_matrix:
+        """The sum for the parts' ``blocks`` (each ``(n, m, m)``, in the parts' order)."""
+        data = self.map @ np.concatenate([b.ravel() for b in blocks])
         return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
 
 
@@ -181,7 +185,7 @@ class SpringForces:
         self.short = SHORT * np.maximum(np.maximum(self.l0, ref_length), 1.0)
         # a spring of zero free length and no damping needs no direction: k r
         self.needs_direction = (self.l0 > 0.0) | (self.c != 0.0)
-        self.trans = _BlockAssembly(self.R, 2)
+        self.RT = self.R.T.tocsr()
 
         self.rotary = [j for j in joints if j.kind == "revolute" and (j.stiffness or j.damping)]
         q0 = np.asarray(problem.q0, float)
@@ -199,7 +203,8 @@ class SpringForces:
         self.W, self.w0 = _stack(rot_ops, ndof)
         self.kr = np.array([j.stiffness for j in self.rotary], float)
         self.cr = np.array([j.damping for j in self.rotary], float)
-        self.rot = _BlockAssembly(self.W, 4)
+        self.WT = self.W.T.tocsr()
+        self.assembly = _BlockAssembly([(self.R, 2), (self.W, 4)], ndof)
 
     @property
     def active(self) -> bool:
@@ -222,22 +227,18 @@ class SpringForces:
         ``d force/dq + rate_scale d force/dv`` (``None`` without ``tangent``)."""
         energy = 0.0
         force = np.zeros(self.ndof)
-        K = sp.csr_matrix((self.ndof, self.ndof)) if tangent else None
+        blocks = [np.zeros((len(self.springs), 2, 2)), np.zeros((len(self.rotary), 4, 4))]
         if self.springs:
-            e, f, Kt = self._translational(q, v, tangent, rate_scale)
-            energy, force = energy + e, force + f
-            if Kt is not None:
-                K = K + Kt
+            e, f, B = self._translational(q, v, tangent, rate_scale)
+            energy, force, blocks[0] = energy + e, force + f, B
         if self.rotary:
-            e, f, Kr = self._rotational(q, v, tangent, rate_scale)
-            energy, force = energy + e, force + f
-            if Kr is not None:
-                K = K + Kr
-        return energy, force, K
+            e, f, B = self._rotational(q, v, tangent, rate_scale)
+            energy, force, blocks[1] = energy + e, force + f, B
+        return energy, force, self.assembly.matrix(blocks) if tangent else None
 
     def _translational(
         self, q: np.ndarray, v: np.ndarray | None, tangent: bool, rate_scale: float
-    ) -> tuple[float, np.ndarray, sp.csr_matrix | None]:
+    ) -> tuple[float, np.ndarray, np.ndarray]:
         r = (self.R @ q + self.r0).reshape(-1, 2)
         length = np.linalg.norm(r, axis=1)
         bad = self.needs_direction & (length <= self.short)
@@ -259,9 +260,9 @@ class SpringForces:
         else:
             ldot = np.zeros(len(k))
             vec = elastic
-        force = self.R.T @ vec.ravel()
+        force = self.RT @ vec.ravel()
         if not tangent:
-            return energy, force, None
+            return energy, force, np.zeros((len(k), 2, 2))
         nn = n[:, :, None] * n[:, None, :]
         eye = np.eye(2)[None]
         # elastic: k nn^T + k (l - l0)/l (I - nn^T) = k [ (l0/l) nn^T + (1 - l0/l) I ]
@@ -278,11 +279,11 @@ class SpringForces:
             )
         if rate_scale and c.any():
             B = B + (rate_scale * c)[:, None, None] * nn
-        return energy, force, self.trans.matrix(B)
+        return energy, force, B
 
     def _rotational(
         self, q: np.ndarray, v: np.ndarray | None, tangent: bool, rate_scale: float
-    ) -> tuple[float, np.ndarray, sp.csr_matrix | None]:
+    ) -> tuple[float, np.ndarray, np.ndarray]:
         x = (self.W @ q + self.w0).reshape(-1, 2, 2)
         a, b = x[:, 0], x[:, 1]
         phi = np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], np.einsum("ni,ni->n", a, b))
@@ -299,9 +300,9 @@ class SpringForces:
         else:
             phidot = np.zeros(len(k))
         moment = k * phi + c * phidot
-        force = self.W.T @ (moment[:, None] * grad).ravel()
+        force = self.WT @ (moment[:, None] * grad).ravel()
         if not tangent:
-            return energy, force, None
+            return energy, force, np.zeros((len(k), 4, 4))
         H = np.zeros((len(k), 4, 4))
         H[:, :2, :2] = -Ha
         H[:, 2:, 2:] = Hb
@@ -311,7 +312,7 @@ class SpringForces:
             B = B + c[:, None, None] * grad[:, :, None] * dphidot[:, None, :]
         if rate_scale and c.any():
             B = B + (rate_scale * c)[:, None, None] * grad[:, :, None] * grad[:, None, :]
-        return energy, force, self.rot.matrix(B)
+        return energy, force, B
 
 
 def spring_forces(

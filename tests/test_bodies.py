@@ -386,3 +386,141 @@ def test_bodies_energy_terms():
     assert e["kinetic"] == pytest.approx(0.5 * 2.0 * 5.0 + 0.5 * 0.05 * 25.0, rel=1e-14)
     assert e["gravitational"] == pytest.approx(2.0 * G * 0.5, rel=1e-14)
     assert sp.issparse(p.M) and p.M.shape == (p.ndof, p.ndof)
+
+
+def test_spring_dampers_through_the_problem():
+    """Spring-dampers (bezbeam.solver.springs) as Problem.internal calls them: a body on a
+    vertical spring oscillates at sqrt(k/m); a bar on a pivot with a rotational spring at
+    sqrt(k/J_O)."""
+    pytest.importorskip("bezbeam.solver.springs")
+    from bezbeam.solver.bodies import Spring
+
+    k, m = 200.0, 2.0
+    body = RigidBody("b", m, 0.05, (0.0, -0.5))
+    spring = Spring("s", Attachment("ground", (0.0, 0.0)), Attachment("body", (0.0, -0.5), body=0), k)
+    p = Problem(
+        held_beam(), "bezier", STEEL, "structural", {}, list(HELD), [], bodies=[body], springs=[spring]
+    )
+    assert solve_modes(p, 3).omega[-1] == pytest.approx(math.sqrt(k / m), rel=1e-12)
+    q0 = p.q0.copy()
+    q0[-3] -= 0.1
+    states = list(generalized_alpha(p, 1.0, 1e-3, rho_inf=1.0, q0=q0))
+    t = np.array([s.t for s in states])
+    y = np.array([s.q[-3] for s in states])
+    assert np.abs(y - (-0.5 - 0.1 * np.cos(math.sqrt(k / m) * t))).max() < 1e-5
+    kr = 3.0
+    JO = 0.5**2 / 12 + 0.25**2
+    bar = RigidBody("bar", 1.0, 0.5**2 / 12, (0.25, 0.0), angular_velocity=1.0)
+    p = bodies_only([bar], [pivot(stiffness=kr)])
+    assert solve_modes(p, 1).omega[0] == pytest.approx(math.sqrt(kr / JO), rel=1e-12)
+    states = run(p, 1.0, 1e-3, rho_inf=1.0)
+    w = math.sqrt(kr / JO)
+    t = np.array([s.t for s in states])
+    assert np.abs(np.array([angle(s.q) for s in states]) - np.sin(w * t) / w).max() < 5e-6
+    energy = [p.energies(s.q, s.v)["total"] for s in states]
+    assert np.ptp(energy) < 1e-5 * energy[0]
+
+
+def test_a_rigid_velocity_field_moves_the_bodies_too():
+    from bezbeam.solver.drives import rigid_velocity
+
+    body = RigidBody("b", 1.0, 0.1, (0.3, -0.2), angle=0.7)
+    p = bodies_only([body])
+    v = rigid_velocity(p.mesh, p.q0, (0.5, -1.0), 2.0, (0.1, 0.1))
+    assert np.allclose(v[-4:-2], np.array([0.5, -1.0]) + 2.0 * np.array([0.3, 0.2]))  # v + w J (x - c)
+    assert np.allclose(v[-2:], 2.0 * np.array([-math.sin(0.7), math.cos(0.7)]))  # e' = w J e
+
+
+def test_two_bodies_fixed_together_swing_as_one():
+    """A bar and a disc welded (fixed joint) on a pivot: one pendulum of the summed mass
+    and inertia about the pivot; the second |e| = 1 is dropped (it follows the first)."""
+    bar = RigidBody("bar", 1.0, 0.5**2 / 12, (0.0, -0.25), angle=-math.pi / 2)
+    disc = RigidBody("disc", 2.0, 0.5 * 2.0 * 0.1**2, (0.0, -0.5), angle=0.3)
+    weld = BodyJoint(
+        "weld", "fixed", Attachment("body", (0.0, -0.5), body=0), Attachment("body", (0.0, -0.5), body=1)
+    )
+    p = bodies_only([bar, disc], [pivot(), weld], [Gravity((0.0, -G))])
+    assert p.quadratic.names == ["bar.unit"]
+    JO = 0.5**2 / 12 + 1.0 * 0.25**2 + 0.5 * 2.0 * 0.1**2 + 2.0 * 0.5**2
+    omega = math.sqrt((1.0 * 0.25 + 2.0 * 0.5) * G / JO)
+    assert solve_modes(p, 1, q=p.q0.copy()).omega[0] == pytest.approx(omega, rel=1e-12)
+    states = run(p, 0.2, 1e-3)
+    q = states[-1].q
+    assert angle(q, -1) - angle(q, -2) == pytest.approx(0.3 + math.pi / 2, abs=1e-12)  # still welded
+
+
+def test_driven_revolute_on_a_beam_node_is_the_driven_clamp():
+    from bezbeam.solver.drives import Motion
+
+    phi = parse_formula("0.5*t**2")
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=4)
+    body = RigidBody("tip", 0.1, 1e-3, (1.0, 0.0))
+    tip = BodyJoint(
+        "tip", "revolute", Attachment("node", (1.0, 0.0), node=4), Attachment("body", (1.0, 0.0), body=0)
+    )
+    drive = BodyJoint(
+        "hub", "revolute", Attachment("ground", (0.0, 0.0)), Attachment("node", (0.0, 0.0), node=0), angle=phi
+    )
+    a = Problem(ref, "bezier", STEEL, "structural", {}, [], [], bodies=[body], body_joints=[drive, tip])
+    b = Problem(
+        ref,
+        "bezier",
+        STEEL,
+        "structural",
+        {},
+        [Support(0, "clamp", Motion(angle=phi))],
+        [],
+        bodies=[body],
+        body_joints=[tip],
+    )
+    qa = [s.q for s in run(a, 0.1, 1e-2)]
+    qb = [s.q for s in run(b, 0.1, 1e-2)]
+    assert np.abs(np.array(qa) - np.array(qb)).max() < 1e-12  # the same rows, in another order
+
+
+def test_prismatic_beam_end_on_ground_slides_with_its_section_held():
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=4)
+    guide = BodyJoint(
+        "guide",
+        "prismatic",
+        Attachment("ground", (1.0, 0.0)),
+        Attachment("node", (1.0, 0.0), node=4),
+        direction=(1.0, 0.0),
+    )
+    for element in ("bezier", "ancf"):
+        p = Problem(
+            ref,
+            element,
+            STEEL,
+            "structural",
+            {},
+            [Support(0, "pin")],
+            [Gravity((0.0, -G))],
+            body_joints=[guide],
+        )
+        q = list(solve_static(p, steps=1))[-1].q
+        D, _ = p.attachment_point(guide.b)
+        E, _ = p.attachment_rotation(guide.b)
+        assert abs((D @ q)[1]) < 1e-15 and np.allclose(E @ q, [0.0, 1.0], atol=1e-15)
+        mid = p.positions(q, [p.sensor("mid", (0.5, 0.0))])[0]
+        assert mid[1] < -1e-7  # it sags between the pin and the guide
+
+
+def test_joint_reactions_balance_momentum():
+    """The pivot's force on a pendulum is m (a_c - g); the elbow's force on the flexible
+    link of the double pendulum is its momentum rate minus its weight (from the beam's
+    own mass matrix and a rigid translation: an independent balance)."""
+    p = pendulum()
+    s = run(p, 0.5, 1e-3)[-1]
+    force = p.reactions(s.q, s.v, s.qdd, s.t, s.multipliers)["pivot"]
+    assert np.allclose(force, 1.0 * (s.qdd[-4:-2] - [0.0, -G]), rtol=1e-9, atol=1e-9)
+    p = double_pendulum()
+    s = run(p, 0.3, 1e-3)[-1]
+    force = p.reactions(s.q, s.v, s.qdd, s.t, s.multipliers)["elbow"]
+    n = p.mesh.ndof
+    Mb = p.M[:n, :n]
+    points = np.repeat(p.mesh.point_pairs, 2)
+    for axis in (0, 1):
+        T = np.where(points, np.arange(n) % 2 == axis, 0.0)  # a unit translation of the beam
+        weight = float(T @ p.gravity_force[:n])
+        assert force[axis] == pytest.approx(float(T @ (Mb @ s.qdd[:n])) - weight, rel=1e-7, abs=1e-7)

@@ -508,3 +508,40 @@ def test_a_bad_spring_fails_when_the_problem_is_built():
         bodies_problem(
             [body], [BodyJoint("w", "fixed", ground((1.0, 0.0)), at_body(0, (1.0, 0.0)), damping=1.0)]
         )
+
+
+@pytest.mark.parametrize("element", ["bezier", "ancf"])
+def test_driven_beam_reaction_balances_momentum_and_angular_momentum(element):
+    """A flexible beam turned at its start node by a driven revolute joint on ground
+    (a clamp turned by the drive): the joint's force is the beam's momentum rate minus
+    its weight, its moment the rate of angular momentum about the pivot minus the
+    weight's moment (the virtual work of a rigid translation and rotation of the beam:
+    the internal forces do none)."""
+    from bezbeam.solver.drives import rigid_velocity
+
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=4)
+    alu = Section.rectangle(0.01, 0.02, Material(E=7e10, nu=0.33, rho=2700.0))
+    drive = BodyJoint(
+        "hub",
+        "revolute",
+        ground((0.0, 0.0)),
+        Attachment("node", (0.0, 0.0), node=0),
+        angle=Poly((0.0, 0.0, 2.0)),
+    )
+    pr = Problem(ref, element, alu, "structural", {}, [], [Gravity((0.0, -G))], body_joints=[drive])
+    n = pr.mesh.ndof
+    worst, weight = 0.0, float(alu.rhoA) * G
+    for s in generalized_alpha(pr, 0.2, 1e-3, 0.8, tol=1e-12):
+        if s.step % 10:
+            continue
+        f, _ = pr.loads.force(s.q, s.t, 1.0, tangent=False)
+        r = pr.M @ s.qdd - f
+        tx = rigid_velocity(pr.mesh, s.q, (1.0, 0.0))
+        ty = rigid_velocity(pr.mesh, s.q, (0.0, 1.0))
+        turn = rigid_velocity(pr.mesh, s.q, (0.0, 0.0), 1.0, (0.0, 0.0))
+        expect = np.array([tx @ r[:n], ty @ r[:n], turn @ r[:n]])
+        got = pr.reactions(s.q, s.v, s.qdd, s.t, s.multipliers)["hub"]
+        assert got.shape == (3,)
+        worst = max(worst, float(np.abs(got - expect).max()) / weight)
+    print(f"driven beam ({element}): reactions against the momentum balances, max {worst:.2e} of the weight")
+    assert worst < 1e-5

@@ -322,8 +322,10 @@ class Problem:
         if K is not None:
             K = pad_square(K, self._ndof)
         if self.spring_dampers:
-            from .springs import spring_forces
-
+            try:
+                from .springs import spring_forces
+            except ImportError:  # pragma: no cover - until the spring-dampers land
+                raise ValueError("spring-dampers need bezbeam.solver.springs") from None
             e, f, Ks = spring_forces(self, q, v, tangent, rate_scale)
             energy, force = energy + e, force + f
             if K is not None and Ks is not None:
@@ -363,6 +365,24 @@ class Problem:
             b[self.drive.rows] += self.drive.rhs(t)[0]
         linear = float(np.abs(self.constraint_matrix @ q - b).max()) if len(b) else 0.0
         return max(linear, self.quadratic.error(q))
+
+    def reactions(
+        self,
+        q: np.ndarray,
+        v: np.ndarray | None,
+        qdd: np.ndarray | None,
+        t: float = 0.0,
+        multipliers: np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
+        """Per body joint (by name) the force ``(Fx, Fy)`` (N, global) that side ``b``
+        receives from side ``a`` at the state ``q, v, qdd`` (full coordinates;
+        ``multipliers`` of :attr:`quadratic`'s rows as a dynamic state carries them, or
+        ``None``: fitted), and for fixed, prismatic and driven revolute joints the moment
+        about ``b``'s point, ``(Fx, Fy, M)``; ``v = qdd = None``: a static state
+        (:func:`bezbeam.solver.reactions.joint_reactions`)."""
+        from .reactions import joint_reactions
+
+        return joint_reactions(self, q, v, qdd, multipliers, t)
 
     def sensor(self, name: str, point: np.ndarray | tuple[float, float] | str) -> Sensor:
         """A sensor at ``"start"``, ``"end"`` or the axis point nearest ``[x, y]``."""

@@ -141,12 +141,11 @@ def test_torsional_pendulum_oscillates_at_sqrt_k_over_j():
     rate = np.log2(errors[0] / errors[1])
     print(f"torsional pendulum: amplitude {amplitude:.3f} rad, relative errors {errors}, rate {rate:.3f}")
     assert amplitude > 1.5 and errors[-1] < 1e-3 and rate > 1.9
-    # energy: kinetic + the spring's, conserved with rho_inf = 1
-    e = [
-        0.5 * J * (s.v[pr.mesh.ndof + 2] ** 2 + s.v[pr.mesh.ndof + 3] ** 2) + 0.5 * kr * th[i] ** 2
-        for i, s in enumerate(states)
-    ]
-    assert np.ptp(e) < 1e-3 * e[0]
+    # the Problem's energies hold the spring's: the total is conserved with rho_inf = 1
+    total = np.array([pr.energies(s.q, s.v)["total"] for s in states])
+    print(f"  energy {total[0]:.6f} J (J w0^2/2 = {0.5 * J * w0**2:.6f}), drift {np.ptp(total):.1e}")
+    assert total[0] == pytest.approx(0.5 * J * w0**2, rel=1e-12)
+    assert np.ptp(total) < 5e-4 * total[0]  # 2.4e-4 at T/400 (the index-3 velocities)
 
 
 def test_rotational_damper_decays_at_c_over_2j():
@@ -439,3 +438,110 @@ def test_spring_tangent_through_problem(rng):
     e_b, f_b, _ = plain.internal(q, False, v)
     assert e_all == pytest.approx(e_b + e_s, rel=1e-14)
     assert np.abs(f_all - f_b - f_s).max() < 1e-9 * np.abs(f_all).max()
+
+
+def test_static_reactions_of_bodies_on_a_bent_beam():
+    """A bracket welded to a cantilever's tip, a weight on a pin below it, solved in
+    statics (multipliers fitted): the pin carries ``m_B g``; the weld gives the bracket
+    ``(m_A + m_B) g`` and the moment of both weights about the weld's point where the
+    bent beam has carried it."""
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=8)
+    alu = Section.rectangle(0.01, 0.02, Material(E=7e10, nu=0.33, rho=2700.0))
+    mA, mB = 0.5, 0.3
+    bracket = RigidBody("bracket", mA, 1e-3, (1.1, 0.05))
+    weight = RigidBody("weight", mB, 1e-4, (1.2, -0.1))
+    P, Q = (1.0, 0.0), (1.2, 0.0)
+    joints = [
+        BodyJoint("weld", "fixed", Attachment("node", P, node=8), at_body(0, P)),
+        BodyJoint("pin", "revolute", at_body(0, Q), at_body(1, Q)),
+    ]
+    pr = Problem(
+        ref,
+        "bezier",
+        alu,
+        "structural",
+        {},
+        [Support(0, "clamp")],
+        [Gravity((0.0, -G))],
+        bodies=[bracket, weight],
+        body_joints=joints,
+    )
+    from bezbeam.solver.static import solve_static
+
+    *_, last = solve_static(pr, steps=2)
+    q = last.q
+    nb = pr.mesh.ndof
+    rP = pr.attachment_point(joints[0].b)[0] @ q
+    xA, xB = q[nb], q[nb + 4]
+    assert rP[1] < -1e-3  # the beam bends
+    got = joint_reactions(pr, q, None, None)
+    expect_weld = [0.0, (mA + mB) * G, mA * G * (xA - rP[0]) + mB * G * (xB - rP[0])]
+    print(f"static weld reaction {got['weld']}, expected {expect_weld}; pin {got['pin']}")
+    assert np.abs(got["pin"] - [0.0, mB * G]).max() < 1e-7  # static Newton residual: 4e-9 N
+    assert np.abs(got["weld"] - expect_weld).max() < 1e-7
+
+
+def test_modes_of_a_body_on_springs():
+    """A body on a horizontal and a vertical spring at its centre: ``sqrt(k_x/m)``,
+    ``sqrt(k_y/m)``; on a hinge with a rotational spring: ``sqrt(k_r/J)``."""
+    from bezbeam.solver.modes import solve_modes
+
+    m, J, kx, ky, kr = 2.0, 0.05, 800.0, 200.0, 3.0
+    body = RigidBody("mass", m, J, (1.0, 1.0))
+    springs = [
+        Spring("x", ground((0.5, 1.0)), at_body(0, (1.0, 1.0)), kx),
+        Spring("y", ground((1.0, 0.2)), at_body(0, (1.0, 1.0)), ky),
+    ]
+    omega = np.sort(solve_modes(bodies_problem([body], springs=springs), 3).omega)
+    assert abs(omega[0]) < 1e-6  # the free rotation
+    assert omega[1:] == pytest.approx([np.sqrt(ky / m), np.sqrt(kx / m)], rel=1e-10)
+    hinge = BodyJoint("hinge", "revolute", ground((1.0, 1.0)), at_body(0, (1.0, 1.0)), stiffness=kr)
+    omega = solve_modes(bodies_problem([body], [hinge]), 1).omega
+    assert omega[0] == pytest.approx(np.sqrt(kr / J), rel=1e-10)
+
+
+def test_a_bad_spring_fails_when_the_problem_is_built():
+    body = RigidBody("mass", 1.0, 0.01, (1.0, 0.0))
+    with pytest.raises(ValueError, match="spring 's': its stiffness"):
+        bodies_problem([body], springs=[Spring("s", ground((0.0, 0.0)), at_body(0, (1.0, 0.0)), -3.0)])
+    with pytest.raises(ValueError, match="needs a revolute joint"):
+        bodies_problem(
+            [body], [BodyJoint("w", "fixed", ground((1.0, 0.0)), at_body(0, (1.0, 0.0)), damping=1.0)]
+        )
+
+
+@pytest.mark.parametrize("element", ["bezier", "ancf"])
+def test_driven_beam_reaction_balances_momentum_and_angular_momentum(element):
+    """A flexible beam turned at its start node by a driven revolute joint on ground
+    (a clamp turned by the drive): the joint's force is the beam's momentum rate minus
+    its weight, its moment the rate of angular momentum about the pivot minus the
+    weight's moment (the virtual work of a rigid translation and rotation of the beam:
+    the internal forces do none)."""
+    from bezbeam.solver.drives import rigid_velocity
+
+    ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=4)
+    alu = Section.rectangle(0.01, 0.02, Material(E=7e10, nu=0.33, rho=2700.0))
+    drive = BodyJoint(
+        "hub",
+        "revolute",
+        ground((0.0, 0.0)),
+        Attachment("node", (0.0, 0.0), node=0),
+        angle=Poly((0.0, 0.0, 2.0)),
+    )
+    pr = Problem(ref, element, alu, "structural", {}, [], [Gravity((0.0, -G))], body_joints=[drive])
+    n = pr.mesh.ndof
+    worst, weight = 0.0, float(alu.rhoA) * G
+    for s in generalized_alpha(pr, 0.2, 1e-3, 0.8, tol=1e-12):
+        if s.step % 10:
+            continue
+        f, _ = pr.loads.force(s.q, s.t, 1.0, tangent=False)
+        r = pr.M @ s.qdd - f
+        tx = rigid_velocity(pr.mesh, s.q, (1.0, 0.0))
+        ty = rigid_velocity(pr.mesh, s.q, (0.0, 1.0))
+        turn = rigid_velocity(pr.mesh, s.q, (0.0, 0.0), 1.0, (0.0, 0.0))
+        expect = np.array([tx @ r[:n], ty @ r[:n], turn @ r[:n]])
+        got = pr.reactions(s.q, s.v, s.qdd, s.t, s.multipliers)["hub"]
+        assert got.shape == (3,)
+        worst = max(worst, float(np.abs(got - expect).max()) / weight)
+    print(f"driven beam ({element}): reactions against the momentum balances, max {worst:.2e} of the weight")
+    assert worst < 1e-5

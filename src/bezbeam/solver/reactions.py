@@ -199,8 +199,8 @@ def joint_row_indices(problem: Any) -> tuple[list[list[int]], list[list[int]]]:
     body's ``(c, s)``), found among the problem's rows; where rows are equal (a support
     and a joint holding the same coordinates) the joint takes the later one.
     """
+    from .constraints import support_constraints
     from .mechanism import joint_rows
-    from .problem import Support, support_rows_of
 
     size = float(problem.mesh.lengths.sum())
     where: dict[Any, list[int]] = {}
@@ -210,8 +210,8 @@ def joint_row_indices(problem: Any) -> tuple[list[list[int]], list[list[int]]]:
     for j in problem.body_joints:
         own = joint_rows(problem.mechanism, [j], size)
         rows = list(own.linear)
-        for node, motion in own.driven_nodes:
-            rows += support_rows_of(problem.mesh, Support(node, "clamp", motion))
+        for node, _ in own.driven_nodes:  # held as a clamp turned by the drive
+            rows += support_constraints(problem.mesh, node, "clamp")
         for body_rows, _, _ in own.driven_bodies:
             rows += body_rows
         found = []

@@ -70,7 +70,15 @@ class _ReactionRows:
         self.file: Any = None
         self.columns: list[tuple[str, int]] = []
 
-    def record(self, step, t, q, v, positions, energies) -> None:
+    def record(
+        self,
+        step: int,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray | None,
+        positions: np.ndarray,
+        energies: dict[str, float] | None,
+    ) -> None:
         pass  # a row needs the state's accelerations: record_state
 
     def record_state(self, state: Any) -> None:

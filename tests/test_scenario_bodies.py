@@ -486,3 +486,15 @@ def test_writer_round_trip_of_bodies_made_of_curves():
     assert 'from = "plate"' in text and "mass" not in text
     again = scenario(_drawing(text))
     assert again.bodies == sc.bodies and again.curve_names == sc.curve_names
+
+
+def test_info_lists_the_bodies_and_joints_of_a_scenario(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text(BEAM + MECHANISM)
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "bodies: 2" in out and "crank: mass 0.2 kg, inertia 0.000166 kg m^2" in out
+    assert "joints: 4" in out and "drive: revolute ground - crank at (0, 0) driven" in out
+    assert "joint1: revolute crank - beam at (0, 0.1), spring 2 N m/rad, damper 0.1 N m s/rad" in out
+    assert "joint3: prismatic wheel - ground at (0.6, 0) along (1, 0)" in out
+    assert "springs: 1" in out and "spring0: wheel - ground, 100 N/m, 0.5 N s/m" in out

@@ -498,3 +498,13 @@ def test_info_lists_the_bodies_and_joints_of_a_scenario(tmp_path, capsys):
     assert "joint1: revolute crank - beam at (0, 0.1), spring 2 N m/rad, damper 0.1 N m s/rad" in out
     assert "joint3: prismatic wheel - ground at (0.6, 0) along (1, 0)" in out
     assert "springs: 1" in out and "spring0: wheel - ground, 100 N/m, 0.5 N s/m" in out
+
+
+def test_bodies_beyond_the_limit_are_refused():
+    from bezbeam import vocabulary as V
+
+    many = "".join(
+        f'[[body]]\nname = "b{i}"\nmass = 1.0\ninertia = 1.0\ncenter = [0.0, 0.0]\n'
+        for i in range(V.MAX_BODIES + 1)
+    )
+    assert "body: 1,001 entries, more than the limit of 1,000" in error(BEAM + many)

@@ -104,3 +104,30 @@ def test_two_joints_share_a_body():
     got = JointReactions(pr, [left, right], A, [[0, 1], [2]], [[], []], PAIRS)(pr.q0, C, unit)
     assert np.abs(got["left"] - [0.0, m * G / 2]).max() < 1e-12
     assert np.abs(got["right"] - [0.0, m * G / 2]).max() < 1e-12
+
+
+def test_only_the_reported_joints_groups_are_solved():
+    """Two pendulums sharing nothing: reporting one solves its group alone, with the
+    same answer as both together (and a fitted |e| = 1 row of the other ignored)."""
+    m, J, d = 1.3, 0.02, 0.4
+    pr = Bodies([((0.0, -d), 0.0), ((2.0, -d), 0.0)])
+    joints = [
+        BodyJoint("p0", "revolute", ground((0.0, 0.0)), body(0, (0.0, 0.0))),
+        BodyJoint("p1", "revolute", ground((2.0, 0.0)), body(1, (2.0, 0.0))),
+    ]
+    A = sp.vstack([pr.attachment_point(j.b)[0] for j in joints], format="csr")
+    q0, _, qdd0, f0 = pendulum_state(m, J, d, 0.7, -2.0)
+    q1, _, qdd1, f1 = pendulum_state(m, J, d, -0.3, 5.0)
+    q = np.concatenate([q0, q1]) + np.array([0, 0, 0, 0, 2.0, 0, 0, 0])
+    qdd = np.concatenate([qdd0, qdd1])
+    C = np.diag([m, m, J, J] * 2) @ qdd - np.array([0.0, -m * G, 0.0, 0.0] * 2)
+    unit = sp.csr_matrix(
+        np.array([[0, 0, 2 * q[2], 2 * q[3], 0, 0, 0, 0], [0, 0, 0, 0, 0, 0, 2 * q[6], 2 * q[7]]])
+    )
+    pairs = np.tile([True, False], 2)
+    both = JointReactions(pr, joints, A, [[0, 1], [2, 3]], [[], []], pairs)
+    one = JointReactions(pr, joints[1:], A, [[2, 3]], [[]], pairs)
+    assert len(one.rows) == 2 and len(both.rows) == 4
+    got_both, got_one = both(q, C, unit), one(q, C, unit)
+    assert np.abs(got_both["p0"] - f0).max() < 1e-12 and np.abs(got_both["p1"] - f1).max() < 1e-12
+    assert np.abs(got_one["p1"] - f1).max() < 1e-12

@@ -103,10 +103,17 @@ class JointReactions:
             ]
         )
         A = sp.csr_matrix(A)
+        A.sum_duplicates()
         self.A = A
         self.n_linear = A.shape[0]
-        self.cols = np.unique(A.indices) if A.nnz else np.zeros(0, dtype=int)
-        AT = A[:, self.cols].toarray().T if A.shape[0] else np.zeros((0, 0))
+        # The rows fall apart into groups sharing no coordinate (a support, a joint, a
+        # loop of joints): A^T nu = C splits into one small least squares per group, and
+        # only the groups of the reported joints' rows are solved.
+        self.row_group, self.col_group = _groups(A)
+        joint_rows = np.concatenate([np.zeros(0, dtype=int), *self.linear_rows])
+        self.groups = np.unique(self.row_group[joint_rows])
+        self.rows, self.cols = self._select(self.groups)
+        AT = A[self.rows][:, self.cols].toarray().T
         self.pinv = np.linalg.pinv(AT) if AT.size else np.zeros((AT.shape[1], AT.shape[0]))
         self.sides = [self._side(source, j) for j in self.joints]
         self.side_cols = [np.column_stack([2 * s.pairs, 2 * s.pairs + 1]).ravel() for s in self.sides]
@@ -144,17 +151,31 @@ class JointReactions:
         with ``C = A^T nu + G^T lam``: ``lam`` as given (or fitted with ``nu``), ``nu``
         by least squares."""
         C = np.asarray(C, float)
+        nu = np.zeros(self.n_linear)
         if G is None or G.shape[0] == 0:
-            return self.pinv @ C[self.cols], None
+            nu[self.rows] = self.pinv @ C[self.cols]
+            return nu, None
         Gd = G.toarray() if sp.issparse(G) else np.asarray(G, float)
         if lam is not None:
             lam = np.asarray(lam, float)
             rest = C - Gd.T @ lam
-            return self.pinv @ rest[self.cols], lam
-        cols = np.union1d(self.cols, np.flatnonzero(np.abs(Gd).sum(axis=0)))
-        stacked = np.vstack([self.A[:, cols].toarray(), Gd[:, cols]]).T
+            nu[self.rows] = self.pinv @ rest[self.cols]
+            return nu, lam
+        # fitted: the quadratic rows couple the groups whose coordinates they touch
+        g_cols = np.flatnonzero(np.abs(Gd).sum(axis=0))
+        touched = self.col_group[g_cols]
+        rows, cols = self._select(np.union1d(self.groups, touched[touched >= 0]))
+        cols = np.union1d(cols, g_cols)
+        stacked = np.vstack([self.A[rows][:, cols].toarray(), Gd[:, cols]]).T
         sol = np.linalg.lstsq(stacked, C[cols], rcond=None)[0]
-        return sol[: self.n_linear], sol[self.n_linear :]
+        nu[rows] = sol[: len(rows)]
+        return nu, sol[len(rows) :]
+
+    def _select(self, groups: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The rows and the columns of ``groups``."""
+        return np.flatnonzero(np.isin(self.row_group, groups)), np.flatnonzero(
+            np.isin(self.col_group, groups)
+        )
 
     def __call__(
         self, q: np.ndarray, C: np.ndarray, G: Any = None, lam: np.ndarray | None = None
@@ -187,6 +208,22 @@ class JointReactions:
                 F = -F
             out[name] = np.array([F[0], F[1], M]) if self.moments[j] else F
         return out
+
+
+def _groups(A: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
+    """Group labels of the rows and columns of ``A`` (connected through shared columns;
+    a column no row touches: -1)."""
+    from scipy.sparse.csgraph import connected_components
+
+    n_rows, n_cols = A.shape
+    if not n_rows:
+        return np.zeros(0, dtype=int), np.full(n_cols, -1)
+    pattern = sp.csr_matrix((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
+    graph = sp.bmat([[None, pattern], [pattern.T, None]], format="csr")
+    _, label = connected_components(graph, directed=False)
+    cols = label[n_rows:].copy()
+    cols[np.diff(pattern.tocsc().indptr) == 0] = -1
+    return label[:n_rows], cols
 
 
 def joint_row_indices(problem: Any) -> tuple[list[list[int]], list[list[int]]]:
@@ -251,6 +288,8 @@ def joint_reactions(
     time ``t``. ``lam`` are the solver's multipliers of :attr:`Problem.quadratic`
     (``M q'' + Q - f + G^T lam`` in the span of the linear rows; ``None``: fitted with
     them). ``qdd = None``, ``v = None``: a static state."""
+    if not problem.body_joints:
+        return {}
     rx = reactions_of(problem)
     _, Q, _ = problem.internal(q, tangent=False, v=v)
     f, _ = problem.loads.force(q, t, 1.0, tangent=False)

@@ -17,7 +17,9 @@ ratios. ``uptime``'s load is printed with every table.
   output: sensors.csv with the energies the sample asks for, summary.json,
   sensors.png), the same with ``--no-plot``, and the Exudyn script (import exudyn,
   build the ObjectBeamGeometricallyExact2D model of benchmarks/exudyn_pendulum.py,
-  SolveDynamic, the tip every 10 steps into a CSV). Also each one's solve time:
+  SolveDynamic, the tip every 10 steps into a CSV), and ``bezbeam run`` handed to a warm
+  server (``bezbeam serve``, started once before the table; its worker's peak memory
+  from the server's log). Also each one's solve time:
   bezbeam's ``wall_time_s`` of summary.json, Exudyn's SolveDynamic.
 - ``cold``: the first run on a fresh installation, N = 8, with ``NUMBA_CACHE_DIR`` an
   empty temporary folder: the run that compiles, the next one, and the installation's
@@ -174,33 +176,57 @@ def pendulum(elements: list[int], repeat: int, work: Path) -> None:
         print("exudyn is not installed: pip install -e '.[bench]'")
         return
     run([sys.executable, "-m", "bezbeam.study.warm"], env)  # the warm cache of an installation
+    served_env = {**env, "BEZBEAM_SERVER_SOCKET": str(work / "server.sock")}
+    served_env.pop("BEZBEAM_SERVER", None)
+    env = {**env, "BEZBEAM_SERVER": "0"}
+    run([sys.executable, "-m", "bezbeam", "serve", "--idle", "30"], served_env)
+    log = work / "server.sock.log"
     print(f"\n## Whole process, flexible pendulum, 1 s, dt 1e-3 (load {load()})\n")
     print(
-        "| N | bezbeam run | --no-plot | Exudyn script | ratio | ratio --no-plot |"
-        " solve bezbeam / Exudyn | peak RSS bezbeam / --no-plot / Exudyn |"
+        "| N | bezbeam run | --no-plot | served (`bezbeam serve`) | Exudyn script | ratio | ratio --no-plot"
+        " | ratio served | solve bezbeam / Exudyn | peak RSS bezbeam / --no-plot / served worker / Exudyn |"
     )
-    print("|---|---|---|---|---|---|---|---|")
-    for n in elements:
-        common = [str(PENDULUM), "--elements", str(n), "--no-vtk"]
-        script = EXUDYN_SCRIPT.format(here=str(HERE), n=n, csv=str(work / f"exudyn_{n}.csv"))
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    try:
+        for n in elements:
+            common = [str(PENDULUM), "--elements", str(n), "--no-vtk"]
+            script = EXUDYN_SCRIPT.format(here=str(HERE), n=n, csv=str(work / f"exudyn_{n}.csv"))
 
-        def exu(script: str = script) -> tuple[float, float, float]:
-            wall, rss, out = run([sys.executable, "-c", script], env)
-            return wall, rss, float(out.split()[-1])
+            def exu(script: str = script) -> tuple[float, float, float]:
+                wall, rss, out = run([sys.executable, "-c", script], env)
+                return wall, rss, float(out.split()[-1])
 
-        cases = {
-            "plot": lambda common=common, n=n: bezbeam(common, work / f"b{n}", env),
-            "noplot": lambda common=common, n=n: bezbeam([*common, "--no-plot"], work / f"n{n}", env),
-            "exudyn": exu,
-        }
-        seen = median_table(cases, repeat)
-        b, q, e = (med(seen[k], 0) for k in ("plot", "noplot", "exudyn"))
-        print(
-            f"| {n} | {b:.2f} s | {q:.2f} s | {e:.2f} s | {b / e:.1f}x | {q / e:.1f}x |"
-            f" {med(seen['noplot'], 2):.2f} / {med(seen['exudyn'], 2):.2f} s |"
-            f" {med(seen['plot'], 1):.0f} / {med(seen['noplot'], 1):.0f} / {med(seen['exudyn'], 1):.0f} MB |",
-            flush=True,
-        )
+            cases = {
+                "plot": lambda common=common, n=n: bezbeam(common, work / f"b{n}", env),
+                "noplot": lambda common=common, n=n: bezbeam([*common, "--no-plot"], work / f"n{n}", env),
+                "served": lambda common=common, n=n: bezbeam(common, work / f"s{n}", served_env),
+                "exudyn": exu,
+            }
+            before = worker_peaks(log)
+            seen = median_table(cases, repeat)
+            time.sleep(1.5)  # the server logs a worker's peak memory when it reaps it
+            peaks = worker_peaks(log)[len(before) :]
+            if len(peaks) != repeat:
+                raise RuntimeError(f"{log}: {len(peaks)} served runs logged, {repeat} expected")
+            b, q, v, e = (med(seen[k], 0) for k in ("plot", "noplot", "served", "exudyn"))
+            print(
+                f"| {n} | {b:.2f} s | {q:.2f} s | {v:.2f} s | {e:.2f} s | {b / e:.1f}x | {q / e:.1f}x |"
+                f" {v / e:.2f}x | {med(seen['noplot'], 2):.2f} / {med(seen['exudyn'], 2):.2f} s |"
+                f" {med(seen['plot'], 1):.0f} / {med(seen['noplot'], 1):.0f} /"
+                f" {statistics.median(peaks):.0f} / {med(seen['exudyn'], 1):.0f} MB |",
+                flush=True,
+            )
+    finally:
+        run([sys.executable, "-m", "bezbeam", "serve", "--stop"], served_env)
+
+
+def worker_peaks(log: Path) -> list[float]:
+    """Peak RSS (MB) of every worker the server's log reports, in order."""
+    out = []
+    for line in log.read_text().splitlines():
+        if " exit 0, peak RSS " in line:
+            out.append(float(line.rsplit("peak RSS ", 1)[1].split()[0]) / 1024.0)
+    return out
 
 
 def cold(work: Path) -> None:

@@ -1,5 +1,11 @@
+import os
+
 import numpy as np
 import pytest
+
+# A warm server the developer started (`bezbeam serve`) must not run the suite's commands:
+# tests/test_server.py starts its own on a private socket.
+os.environ["BEZBEAM_SERVER"] = "0"
 
 from bezbeam.isogeo import as_chain, mesh_chain
 

@@ -162,6 +162,12 @@ STATUS_EXIT = {
 }
 """Exit code of a run by its status."""
 
+# -- the warm server (bezbeam serve) -------------------------------------------------
+SERVER_IDLE_MINUTES = 30.0
+"""``bezbeam serve`` exits after this many minutes without a command."""
+SERVER_START_TIMEOUT = 120.0
+"""Seconds ``bezbeam serve`` waits for the server's warm-up (a cold numba cache compiles)."""
+
 # -- limits: every input whose size sets the work is bounded up front ----------------
 # An input beyond one is refused at once with a one-line InputError naming the file, the
 # key and the limit (docs/scenario.md, "Limits").

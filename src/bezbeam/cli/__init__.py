@@ -17,7 +17,7 @@ from typing import Any
 from .. import vocabulary as V
 from ..errors import USER_ERRORS, OutputError
 
-COMMANDS = ["run", "compare", "import_cmd", "info", "convert", "render", "sweep"]
+COMMANDS = ["run", "compare", "import_cmd", "info", "convert", "render", "sweep", "serve"]
 
 DESCRIPTION = """\
 bezbeam turns CAD curves into flexible-beam dynamics: Bézier / B-spline curves
@@ -134,9 +134,15 @@ def _finished() -> bool:
 def entry() -> None:
     """The ``bezbeam`` console command: :func:`main`, with SIGINT and SIGTERM ignored once
     a run's files are final and while the interpreter shuts down (a late Ctrl-C would
-    otherwise kill the process with a status its summary does not say)."""
+    otherwise kill the process with a status its summary does not say). With a warm
+    server running (``bezbeam serve``), the command runs there (:mod:`.client`)."""
     import signal
 
+    from .client import delegate
+
+    served = delegate(sys.argv[1:])
+    if served is not None:
+        sys.exit(served)
     signal.signal(signal.SIGINT, _interrupt)
     status = main()
     for s in (signal.SIGINT, getattr(signal, "SIGTERM", signal.SIGINT)):

@@ -27,7 +27,9 @@ def _pyplot():
 def _save(fig: Figure, path: str | os.PathLike[str]) -> None:
     path = Path(path)
     temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(temporary, dpi=110)
+    fig.savefig(
+        temporary, dpi=110, pil_kwargs={"compress_level": 1}
+    )  # encodes in 0.7 the time, 1.15 the size
     os.replace(temporary, path)
 
 
@@ -105,6 +107,25 @@ def plot_sensors(
     axes[-1, 0].set_xlabel("load factor" if static else "t [s]")
     _margins(fig, bool(title))
     _save(fig, path)
+
+
+def warm() -> None:
+    """Draw a sensors plot into memory: loads matplotlib, its fonts and the Agg canvas
+    (the warm server, :mod:`bezbeam.cli.serve`, does it once for every later run)."""
+    import io
+
+    t = np.linspace(0.0, 1.0, 11)
+    fig = _figure(7, 6.4)
+    axes = fig.subplots(2, 1, sharex=True, squeeze=False)
+    for ax in axes[:, 0]:
+        ax.plot(t, t, label="warm-up")
+        ax.set_ylabel("warm-up [1]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0, 0].set_title("warm-up")
+    axes[-1, 0].set_xlabel("t [s]")
+    _margins(fig, True)
+    fig.savefig(io.BytesIO(), dpi=110, format="png")
 
 
 def plot_load_path(

@@ -67,6 +67,7 @@ SLOW = {
     "test_spin_up_generalized_alpha_agrees_with_radau": "the Radau cross-check of a drive (a stiff implicit solve)",
     "test_scenario_fuzz": "3,000 mutated scenarios, each set up",
     "test_interrupt_at_random_moments_keeps_files_consistent": "20 runs signalled at random moments",
+    "test_interrupts_aimed_at_the_set_up": "40 runs signalled in their first 1.5 s",
     "test_two_runs_into_one_folder_at_once": "two runs of the pendulum in subprocesses",
     "test_a_full_tmpfs_is_an_output_error_naming_the_file": "a run into a 64 kB tmpfs (subprocess)",
     "test_file_size_limit_is_an_output_error": "a run under ulimit -f (subprocess)",

@@ -493,9 +493,13 @@ def test_an_interrupt_held_during_a_state_is_raised_after_it(tmp_path):
 # -- interruption and two runs at once (subprocesses) --------------------------------
 
 
-READY = "from bezbeam.cli import entry; print('ready', flush=True); entry()"
-"""The ``bezbeam`` command, saying when Python has imported it (a signal before that is
-Python's own: a KeyboardInterrupt traceback from the import machinery)."""
+READY = (
+    "from bezbeam.cli import entry; from bezbeam.study.interrupts import install; install();"
+    " print('ready', flush=True); entry()"
+)
+"""The ``bezbeam`` command, saying when its handler is installed (``entry`` installs it
+again, as its first act). A signal before that is the interpreter's own: Python's start
+and the import of ``bezbeam.cli`` (about 40 ms) print a KeyboardInterrupt traceback."""
 
 
 def start_run(scenario: Path, out: Path, *extra: str, ready: bool = False) -> subprocess.Popen:
@@ -542,8 +546,8 @@ def interrupt_trials(tmp_path: Path, trials: int, seed: int = 18) -> dict[str, i
                 if (out / f"{name}.pvd").exists():
                     assert all(p.exists() for _, p in read_pvd(out / f"{name}.pvd"))
         elif not (out / "summary.json").exists():
-            assert status == V.EXIT_INTERRUPTED  # stopped before its first step: nothing written
-            assert not (out / "sensors.csv").exists()
+            assert status == V.EXIT_INTERRUPTED  # stopped in its set-up: nothing written
+            assert not out.exists()
             kind = "before the run"
         else:
             summary = check_consistent(out)
@@ -561,6 +565,45 @@ def test_interrupt_at_random_moments_keeps_files_consistent(tmp_path):
 
 def test_one_interrupt_keeps_files_consistent(tmp_path):
     interrupt_trials(tmp_path, 1, seed=3)
+
+
+def setup_interrupt_trials(tmp_path: Path, trials: int, seed: int = 1805) -> dict[str, int]:
+    """Runs signalled (SIGINT or SIGTERM) a random time in [0, 1.5] s after the command's
+    handler is installed: in parsing, the first imports of scipy, numba and meshio, the
+    set-up, the numba cache load, opening the files, the first steps. Every trial ends
+    with exit 130 and one line on stderr, no traceback; either nothing is written (the
+    folder does not exist) or the folder holds an interrupted run whose files agree."""
+    rng = np.random.default_rng(seed)
+    scenario = short_pendulum(tmp_path, 1.0)
+    outcomes: dict[str, int] = {}
+    for trial in range(trials):
+        out = tmp_path / f"setup{trial}"
+        process = start_run(scenario, out, ready=True)
+        time.sleep(float(rng.uniform(0.0, 1.5)))
+        process.send_signal([signal.SIGINT, signal.SIGTERM][trial % 2])
+        _, err = process.communicate(timeout=120)
+        assert "Traceback" not in err and "Exception" not in err, err
+        assert process.returncode == V.EXIT_INTERRUPTED, (process.returncode, err)
+        if not out.exists():
+            assert err == "bezbeam: interrupted\n", err
+            kind = "nothing written"
+        else:
+            summary = check_consistent(out, "interrupted")
+            assert err == "bezbeam: interrupted: interrupted by the user\n", err
+            kind = "in the run" if summary["steps"] else "before its first step"
+        outcomes[kind] = outcomes.get(kind, 0) + 1
+    return outcomes
+
+
+def test_an_interrupt_during_the_set_up_is_exit_130_and_one_line(tmp_path):
+    outcomes = setup_interrupt_trials(tmp_path, 6)
+    assert sum(outcomes.values()) == 6
+
+
+def test_interrupts_aimed_at_the_set_up(tmp_path):
+    outcomes = setup_interrupt_trials(tmp_path, 40, seed=7)
+    assert sum(outcomes.values()) == 40 and outcomes.get("nothing written", 0) >= 10
+    print("set-up interruption outcomes:", outcomes)
 
 
 def test_two_runs_into_one_folder_at_once(tmp_path):

@@ -8,10 +8,9 @@ the top (numpy, scipy and the io layer inside ``func``), so ``bezbeam --help`` i
 from __future__ import annotations
 
 import argparse
-import contextlib
 import importlib
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from .. import vocabulary as V
@@ -97,58 +96,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         Exit status: 0 ok, 2 bad input or usage, 4 an output file could not be
         written, 130 interrupted (others from subcommands, e.g. 3 when a solver fails).
     """
-    with _terminate_as_interrupt():
-        return _main(argv)
+    from ..study.interrupts import interrupts
 
-
-@contextlib.contextmanager
-def _terminate_as_interrupt() -> Iterator[None]:
-    """SIGTERM stops the command as Ctrl-C does (exit 130, the files consistent)."""
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "SIGTERM"):
-        yield
-        return
-
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _interrupt(signum: int, frame: object) -> None:
-    """A signal stops the command (``KeyboardInterrupt``), unless the run's files are
-    already final: then it is ignored, so the exit status stays the one of the status
-    the summary says."""
-    if not _finished():
-        raise KeyboardInterrupt
-
-
-def _finished() -> bool:
-    interrupts = sys.modules.get("bezbeam.study.interrupts")  # loaded by a run, if any
-    return bool(interrupts is not None and interrupts.finished())  # type: ignore[attr-defined]
-
-
-def entry() -> None:
-    """The ``bezbeam`` console command: :func:`main`, with SIGINT and SIGTERM ignored once
-    a run's files are final and while the interpreter shuts down (a late Ctrl-C would
-    otherwise kill the process with a status its summary does not say)."""
-    import signal
-
-    signal.signal(signal.SIGINT, _interrupt)
-    status = main()
-    for s in (signal.SIGINT, getattr(signal, "SIGTERM", signal.SIGINT)):
-        signal.signal(s, signal.SIG_IGN)
-    sys.exit(status)
-
-
-def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        return int(args.func(args))
+        with interrupts():  # the command's work: a signal stops it where that is safe
+            return int(args.func(args))
     except SystemExit as exc:  # --help, --version and usage errors (parser.error)
         return _exit_status(exc)
     except KeyboardInterrupt:
@@ -162,3 +116,17 @@ def _main(argv: Sequence[str] | None) -> int:
             raise
         print(f"bezbeam: error: {_error_line(exc)}", file=sys.stderr)
         return V.EXIT_INPUT
+
+
+def entry() -> None:
+    """The ``bezbeam`` console command: :func:`main`, with SIGINT and SIGTERM handled from
+    its first line to the process's end (:mod:`bezbeam.study.interrupts`): held while the
+    command starts, raised inside its work only where that is safe (never inside an
+    import, a compiler's callback or a finaliser), dropped once a run's files are final
+    and while the command reports its outcome and the interpreter shuts down."""
+    from ..study import interrupts
+
+    interrupts.install()
+    status = main()
+    interrupts.ignore()
+    sys.exit(status)

@@ -1,43 +1,119 @@
-"""Ctrl-C (SIGINT) and SIGTERM during a run that writes files, taken between whole steps.
+"""Ctrl-C (SIGINT) and SIGTERM: when a signal may stop the program, and when it waits.
 
-:func:`interrupts` installs a handler for the length of a run: outside a
-:func:`critical` section a signal raises ``KeyboardInterrupt`` at once, as Python's
-own handler does (a long set-up or a stuck step stops); inside one (a state being
-handed to the recorder and the file sinks, a summary being written) it is held, and
-raised when the section ends. So the arrays, ``sensors.csv``, the VTK series and the
-summary always agree on the last step, whatever moment the signal comes. A signal that
-was swallowed where Python cannot raise (a C callback, e.g. numba compiling) is
-still pending and is raised at the next section's end.
+One handler, installed by the ``bezbeam`` command as its first act (:func:`install`) and
+by :func:`interrupts` for a run called from Python. A signal becomes
+``KeyboardInterrupt`` only where it can propagate cleanly:
+
+- inside :func:`interrupts` (the command's work: parsing, set-up, the run), outside a
+  :func:`critical` section, and not inside an import, a C library's callback into Python
+  (llvmlite's, while numba compiles or loads its cache) or a finaliser (``__del__``, a
+  weakref callback). There an exception would leave a half-initialised module (a later
+  ImportError, a crash at exit) or be printed as "Exception ignored ... Traceback" and
+  lost. Such a signal is held and raised as soon as the main thread is out of it (a
+  watcher thread sends it again), or at the section's end;
+- outside :func:`interrupts` (the command starting up, or reporting its outcome) it is
+  held, and raised when the work starts; once the run's files are final
+  (:func:`mark_finished`) or the command has its exit status (:func:`ignore`) a signal
+  changes nothing and is dropped.
+
+So the arrays, ``sensors.csv``, the VTK series and the summary always agree on the last
+step, whatever moment the signal comes, and no moment prints a traceback.
 """
 
 from __future__ import annotations
 
 import signal
+import sys
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-_state = {"depth": 0, "pending": False, "installed": 0, "finished": False}
+_state = {"depth": 0, "pending": 0, "live": 0, "finished": False, "resent": False}
+_SIGNALS = [signal.SIGINT] + ([signal.SIGTERM] if hasattr(signal, "SIGTERM") else [])
+_wake = threading.Event()
+_watcher: list[threading.Thread] = []
+
+RESEND_POLL_S = 0.005
+"""How often the watcher looks whether a held signal can be raised (seconds)."""
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
-    _state["pending"] = True
-    if not _state["depth"] and not _in_callback(frame):
-        _state["pending"] = False
+    if _state["resent"]:  # the watcher's copy of a held signal
+        _state["resent"] = False
+        if not _state["pending"]:  # raised meanwhile at a section's end
+            return
+    if _state["finished"]:
+        return
+    _state["pending"] = signum
+    if _state["live"] and not _state["depth"] and _unsafe(frame) is None:
+        _state["pending"] = 0
         raise KeyboardInterrupt
+    _wake.set()
 
 
-def _in_callback(frame: FrameType | None) -> bool:
-    """The signal came inside a C library's callback into Python (llvmlite's, while numba
-    compiles): an exception there cannot propagate (Python prints it as "ignored"), so
-    the signal stays pending and is raised at the next critical section's end."""
-    return frame is not None and "llvmlite" in frame.f_code.co_filename
+def _unsafe(frame: FrameType | None) -> str | None:
+    """Why an exception cannot be raised at ``frame`` now (``None``: it can): inside an
+    import, a C library's callback (llvmlite) or a finaliser, anywhere up the stack."""
+    while frame is not None:
+        code = frame.f_code
+        name = code.co_filename
+        if name.startswith("<frozen importlib"):
+            return "import"
+        if "llvmlite" in name:
+            return "callback"
+        if code.co_name == "__del__" or name.endswith(("weakref.py", "_weakrefset.py")):
+            return "finaliser"
+        frame = frame.f_back
+    return None
+
+
+def _watch(main: int) -> None:
+    """Send a held signal again once the main thread can raise it (a daemon thread)."""
+    while True:
+        _wake.wait()
+        _wake.clear()
+        while _state["pending"] and not _state["finished"]:
+            time.sleep(RESEND_POLL_S)
+            signum = _state["pending"]
+            if not (signum and _state["live"] and not _state["depth"]):
+                continue
+            if _unsafe(sys._current_frames().get(main)) is None:
+                _state["resent"] = True
+                signal.pthread_kill(main, signum)
+                time.sleep(4 * RESEND_POLL_S)  # the handler runs at the next bytecode
+
+
+def _ours() -> bool:
+    return all(signal.getsignal(s) is _handler for s in _SIGNALS)
+
+
+def install() -> None:
+    """Install the handler for SIGINT and SIGTERM for the rest of the process (the
+    ``bezbeam`` command's first act): from here on a signal is held until the command's
+    work starts (:func:`interrupts`), then raised where it is safe."""
+    for s in _SIGNALS:
+        signal.signal(s, _handler)
+    if not _watcher and hasattr(signal, "pthread_kill"):
+        main = threading.main_thread().ident
+        assert main is not None
+        thread = threading.Thread(target=_watch, args=(main,), name="bezbeam-signals", daemon=True)
+        thread.start()
+        _watcher.append(thread)
+
+
+def ignore() -> None:
+    """The command has its exit status: SIGINT and SIGTERM are ignored from here to the
+    end of the process (interpreter shutdown included)."""
+    _state["finished"] = True
+    for s in _SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
 
 
 def finished() -> bool:
     """The last run's files are final (its summary written for good): a signal after
-    this can no longer change what the run reports (the command ignores it)."""
+    this can no longer change what the run reports (it is dropped)."""
     return bool(_state["finished"])
 
 
@@ -46,42 +122,57 @@ def mark_finished(done: bool = True) -> None:
     only: a sweep's worker threads leave the command interruptible)."""
     if threading.current_thread() is threading.main_thread():
         _state["finished"] = done
+        if done:
+            _state["pending"] = 0
 
 
 def pending() -> bool:
-    """A signal came and is held (or was swallowed) and not yet raised."""
+    """A signal came and is held and not yet raised."""
     return bool(_state["pending"])
 
 
+def raise_pending() -> None:
+    """Raise ``KeyboardInterrupt`` now if a signal is held (inside :func:`interrupts`,
+    outside a section; e.g. a signal held while a run's files were being opened is
+    raised where the solve loop reports it)."""
+    if _state["pending"] and _state["live"] and not _state["depth"] and not _state["finished"]:
+        _state["pending"] = 0
+        raise KeyboardInterrupt
+
+
 @contextmanager
-def critical() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM inside; raise ``KeyboardInterrupt`` at the end if one came."""
+def critical(deliver: bool = True) -> Iterator[None]:
+    """Hold SIGINT and SIGTERM inside; raise ``KeyboardInterrupt`` at the end if one came
+    (with ``deliver`` false it stays held, for :func:`raise_pending`)."""
     _state["depth"] += 1
     try:
         yield
     finally:
         _state["depth"] -= 1
-    if not _state["depth"] and _state["pending"] and _state["installed"]:
-        _state["pending"] = False
-        raise KeyboardInterrupt
+    if deliver and threading.current_thread() is threading.main_thread():
+        raise_pending()
 
 
 @contextmanager
 def interrupts() -> Iterator[None]:
-    """Install the handler for SIGINT and SIGTERM (main thread only; elsewhere, e.g. a
-    sweep's worker thread, nothing changes)."""
+    """The work a signal may stop: inside, a signal is raised where it is safe (a signal
+    held before, e.g. while the command started, is raised on entry). Installs the
+    handler for the length of the block if it is not installed (a run called from
+    Python; main thread only: elsewhere, e.g. a sweep's worker thread, nothing changes)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    signals = [signal.SIGINT] + ([signal.SIGTERM] if hasattr(signal, "SIGTERM") else [])
-    previous = {s: signal.getsignal(s) for s in signals}
-    for s in signals:
-        signal.signal(s, _handler)
-    _state["installed"] += 1
-    _state["pending"] = False
+    previous = None if _ours() else {s: signal.getsignal(s) for s in _SIGNALS}
+    if previous is not None:  # a new command or run, in this process: nothing held, nothing final
+        install()
+        _state["pending"], _state["finished"] = 0, False
+    _state["live"] += 1
     try:
+        raise_pending()
         yield
     finally:
-        _state["installed"] -= 1
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+        _state["live"] -= 1
+        if previous is not None:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+            _state["pending"] = 0

@@ -194,43 +194,52 @@ def run(
     anything is written; a solver failure or Ctrl-C comes back as ``Result.status``.
     """
     out = Path(out)
-    setup = prepare(scenario)  # raises InputError before the folder exists
-    render = scenario.render if render is None else render
-    render = render and scenario.analysis not in ("modes", "buckling")
-    if render and not scenario.vtk:
-        raise InputError(
-            str(scenario.path), "output.render", "rendering needs the VTK series (output.vtk = true)"
-        )
-    if samples < 1:
-        raise InputError(str(scenario.path), "samples", f"must be at least 1, got {samples}")
-    if render:
-        from ..viz.render import require_gl
+    with interrupts():  # a signal before the folder exists: KeyboardInterrupt, nothing written
+        setup = prepare(scenario)  # raises InputError before the folder exists
+        render = scenario.render if render is None else render
+        render = render and scenario.analysis not in ("modes", "buckling")
+        if render and not scenario.vtk:
+            raise InputError(
+                str(scenario.path), "output.render", "rendering needs the VTK series (output.vtk = true)"
+            )
+        if samples < 1:
+            raise InputError(str(scenario.path), "samples", f"must be at least 1, got {samples}")
+        if render:
+            from ..viz.render import require_gl
 
-        require_gl()  # fail before a long run, not after it
-    _prepare_folder(out)
-    mark_finished(False)
-    with interrupts(), FolderLock(out):
-        clean_outputs(out)
-        solution = _solve_into(setup, out, quiet, samples, xdmf)
+            require_gl()  # fail before a long run, not after it
+        mark_finished(False)
+        lock = FolderLock(out)
+        # From the folder's creation to the solve loop a signal is held: the loop raises
+        # it first thing and reports it, so an interrupted run always has its summary.
+        with critical(deliver=False):
+            _prepare_folder(out)
+            lock.acquire()
         try:
-            _write_summary(out, solution)
-            if solution.status != "write-failed":
-                _pictures(scenario, solution, out, quiet, render)
-        except KeyboardInterrupt:  # while the pictures were made: the run is not ok
-            solution.status, solution.message = "interrupted", "interrupted while writing the pictures"
-        except OutputError as exc:
-            solution.status, solution.message = "write-failed", f"cannot write {exc}"
-        if solution.status in ("interrupted", "write-failed"):
-            _write_summary(out, solution)
-        mark_finished()  # the files are final: a late signal changes nothing (cli.entry)
+            solution = _solve_into(setup, out, quiet, samples, xdmf)
+            try:
+                _write_summary(out, solution)
+                if solution.status != "write-failed":
+                    _pictures(scenario, solution, out, quiet, render)
+            except KeyboardInterrupt:  # while the pictures were made: the run is not ok
+                solution.status, solution.message = "interrupted", "interrupted while writing the pictures"
+            except OutputError as exc:
+                solution.status, solution.message = "write-failed", f"cannot write {exc}"
+            if solution.status in ("interrupted", "write-failed"):
+                _write_summary(out, solution, deliver=False)  # final: a signal now is dropped
+            mark_finished()  # the files are final: a late signal changes nothing
+        finally:
+            with critical(deliver=False):
+                lock.release()
     return Result(solution.status, solution.message, out, solution.summary(), solution)
 
 
-def _write_summary(out: Path, solution: Solution) -> None:
-    """``summary.json``, written whole (an interrupt waits for it); with a full disk the
-    run's status says so and the summary is what could be written."""
+def _write_summary(out: Path, solution: Solution, deliver: bool = True) -> None:
+    """``summary.json``, written whole (an interrupt waits for it, and is raised after it
+    if ``deliver``); with a full disk the run's status says so and the summary is what
+    could be written."""
     try:
-        with critical():
+        with critical(deliver):
             write_json(out / "summary.json", solution.summary())
     except OutputError as exc:
         if solution.status != "write-failed":
@@ -253,19 +262,45 @@ def _pictures(scenario: Scenario, solution: Solution, out: Path, quiet: bool, re
 
 
 def _solve_into(setup: Setup, out: Path, quiet: bool, samples: int, xdmf: bool) -> Solution:
+    """The solve loop with the run's file sinks; a signal while the files are opened is
+    held, and raised (and reported) by the loop."""
+    with critical(deliver=False):
+        clean_outputs(out)
+        sinks, closing = _open_sinks(setup, out, samples, xdmf)
+    solution = solve(setup, sinks, progress=not quiet)
+    if setup.scenario.analysis in ("modes", "buckling"):
+        _write_modes(setup, out, solution, samples)
+    for sink in reversed(closing):  # the VTK series writes its last state here
+        try:
+            with critical(), writing(out):
+                sink.close()
+        except KeyboardInterrupt:
+            solution.status, solution.message = "interrupted", "interrupted by the user"
+        except OutputError as exc:
+            solution.status, solution.message = "write-failed", f"cannot write {exc}"
+    return solution
+
+
+def _write_modes(setup: Setup, out: Path, solution: Solution, samples: int) -> None:
+    """``modes.csv`` or ``buckling.csv`` (and ``buckling.pvd``), written whole."""
+    try:
+        with critical():
+            if solution.frequencies_hz is not None:
+                write_modes(out / "modes.csv", solution.frequencies_hz)
+            if solution.buckling_factors is not None and solution.buckling_shapes is not None:
+                write_buckling(out / "buckling.csv", solution.buckling_factors)
+                if setup.scenario.vtk:
+                    write_mode_series(setup.problem, out, solution.buckling_shapes, samples)
+    except KeyboardInterrupt:
+        solution.status, solution.message = "interrupted", "interrupted by the user"
+
+
+def _open_sinks(setup: Setup, out: Path, samples: int, xdmf: bool) -> tuple[list, list]:
+    """The file sinks of a static or dynamic run (``sensors.csv``, the VTK series) and
+    the ones to close at the end."""
     sc, problem = setup.scenario, setup.problem
-    if sc.analysis == "modes":
-        solution = solve(setup)
-        if solution.frequencies_hz is not None:
-            write_modes(out / "modes.csv", solution.frequencies_hz)
-        return solution
-    if sc.analysis == "buckling":
-        solution = solve(setup)
-        if solution.buckling_factors is not None and solution.buckling_shapes is not None:
-            write_buckling(out / "buckling.csv", solution.buckling_factors)
-            if sc.vtk:
-                write_mode_series(problem, out, solution.buckling_shapes, samples)
-        return solution
+    if sc.analysis in ("modes", "buckling"):
+        return [], []
     reference = problem.positions(problem.q0, problem.sensors)
     extra = ENERGY_NAMES if sc.energies and sc.analysis == "dynamic" else ()
     closing: list = []
@@ -283,16 +318,7 @@ def _solve_into(setup: Setup, out: Path, quiet: bool, samples: int, xdmf: bool) 
         for sink in closing:
             sink.close()
         raise
-    solution = solve(setup, sinks, progress=not quiet)
-    for sink in reversed(closing):  # the VTK series writes its last state here
-        try:
-            with critical(), writing(out):
-                sink.close()
-        except KeyboardInterrupt:
-            solution.status, solution.message = "interrupted", "interrupted by the user"
-        except OutputError as exc:
-            solution.status, solution.message = "write-failed", f"cannot write {exc}"
-    return solution
+    return sinks, closing
 
 
 def _columns(solution: Solution) -> dict[str, np.ndarray]:

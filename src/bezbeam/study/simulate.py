@@ -23,7 +23,7 @@ from ..solver.dynamics import AlphaParameters, Engine, generalized_alpha, make_e
 from ..solver.problem import Problem
 from ..viz.progress import Progress
 from .build import build_problem, check_initial_motion, check_static, initial_velocity
-from .interrupts import critical
+from .interrupts import critical, raise_pending
 
 ENERGY_NAMES = ("kinetic", "gravitational", "strain", "total")
 
@@ -275,6 +275,7 @@ def solve(
     feed = _Feed(problem, recorder, sinks)
     started = time.perf_counter()
     try:
+        raise_pending()  # a signal held while the run's files were opened
         if sc.analysis == "static":
             _static(setup, solution, feed, progress)
         elif sc.analysis == "modes":

@@ -876,3 +876,105 @@ def test_a_signal_inside_a_compilers_callback_is_held_to_the_next_whole_step():
         with pytest.raises(KeyboardInterrupt), it.critical():
             pass
     assert not it.pending()
+
+
+# -- long work announced (issue 18: "estimated and announced before long work") -------
+
+
+def big(**overrides):
+    return read_scenario(PENDULUM).with_overrides(**overrides)
+
+
+def test_long_work_is_announced_with_its_estimate():
+    from bezbeam.study.estimate import announcement, estimate
+
+    line = announcement(big(elements=8000, t_end=10.0))
+    assert line is not None and "\n" not in line
+    assert line.startswith("bezbeam: 8,000 elements, 10,000 time steps: about ")
+    assert re.search(r"about \d+(\.\d)? (s|min|h) of set-up and \d+(\.\d)? (s|min|h|days) of solving$", line)
+    # linear in the elements and the steps (the cost model)
+    e1, e2 = estimate(big(elements=2000, t_end=1.0)), estimate(big(elements=4000, t_end=2.0))
+    assert 1.9 * e1.setup_s < e2.setup_s < 2 * e1.setup_s and 3.6 * e1.solve_s < e2.solve_s < 4 * e1.solve_s
+    numpy = estimate(big(elements=2000, engine="numpy"))
+    assert numpy.solve_s > 5 * e1.solve_s  # the NumPy engine is much slower a step
+    static = announcement(big(elements=5000, analysis="static", steps=200))
+    assert static is not None and "5,000 elements, 200 load steps" in static
+    modes = announcement(big(elements=10000, analysis="modes", count=500))
+    assert modes is not None and "500 modes" in modes
+
+
+@pytest.mark.parametrize("sample", SAMPLES, ids=[s.name for s in SAMPLES])
+def test_no_sample_is_announced(sample):
+    from bezbeam.study.estimate import announcement
+
+    assert announcement(read_scenario(sample)) is None
+
+
+def test_the_sample_sweep_is_not_announced_and_a_big_one_is():
+    from bezbeam.study.estimate import sweep_announcement
+    from bezbeam.study.sweep.spec import read_sweep
+
+    sweep = read_sweep(ROOT / "samples" / "sweeps" / "pendulum_dt.toml")
+    assert sweep_announcement([c.scenario for c in sweep.cases], 2) is None
+    line = sweep_announcement([big(elements=4000, t_end=5.0)] * 50, 2)
+    assert line is not None and line.startswith("bezbeam: 50 cases on 2 workers: about ")
+    assert "(the largest: 4,000 elements, 5,000 time steps" in line
+
+
+def test_the_announcement_comes_before_the_set_up_and_quiet_suppresses_it(tmp_path, monkeypatch, capsys):
+    import bezbeam.study.run as study_run
+
+    def stop(scenario):  # the set-up: interrupted at once (nothing written)
+        print("set-up starts", file=sys.stderr)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(study_run, "prepare", stop)
+    scenario = big(elements=8000, t_end=10.0)
+    with pytest.raises(KeyboardInterrupt):
+        run(scenario, tmp_path / "out", quiet=False)
+    err = capsys.readouterr().err.splitlines()
+    assert (
+        err[0].startswith("bezbeam: 8,000 elements, 10,000 time steps: about ") and err[1] == "set-up starts"
+    )
+    with pytest.raises(KeyboardInterrupt):
+        run(scenario, tmp_path / "out", quiet=True)
+    assert capsys.readouterr().err == "set-up starts\n"
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_command_announces_a_long_run_and_quiet_does_not(tmp_path):
+    doc = (
+        PENDULUM.read_text()
+        .replace("elements = 16", "elements = 8000")
+        .replace("t_end = 1.0", "t_end = 10.0")
+    )
+    scenario = tmp_path / "big.toml"
+    scenario.write_text(doc)
+    for quiet in (False, True):
+        process = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                READY,
+                "run",
+                str(scenario),
+                "-o",
+                str(tmp_path / "out"),
+                *(["-q"] * quiet),
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=os.environ | {"PYTHONPATH": SRC},
+        )
+        assert process.stdout is not None and process.stdout.readline().strip() == "ready"
+        if not quiet:
+            assert process.stderr is not None
+            line = process.stderr.readline()  # printed before the set-up starts
+            assert line.startswith("bezbeam: 8,000 elements, 10,000 time steps: about "), line
+        else:
+            time.sleep(1.0)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=120)
+        assert process.returncode == V.EXIT_INTERRUPTED
+        assert err == "bezbeam: interrupted\n" and not (tmp_path / "out").exists()

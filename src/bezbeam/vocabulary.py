@@ -166,7 +166,7 @@ STATUS_EXIT = {
 # An input beyond one is refused at once with a one-line InputError naming the file, the
 # key and the limit (docs/scenario.md, "Limits").
 MAX_ELEMENTS = 10_000
-"""Elements of a mesh (set-up takes about 2 ms an element; 10,000 about 20 s)."""
+"""Elements of a mesh (set-up about 0.85 ms an element: 10,000 in about 9 s; COST_SETUP_S)."""
 MAX_SEGMENTS = 10_000
 """Cubic segments of a scenario's curves (all curves together)."""
 MAX_TIME_STEPS = 10_000_000
@@ -198,6 +198,20 @@ MAX_DOF_BYTES = 256 * 2**20
 """Size of a DOF file (``bezbeam convert``, ``bezbeam info``)."""
 MAX_CASES = 100_000
 """Cases of one sweep (grid, ``[[case]]`` tables or random samples)."""
+# -- the cost model of long work (study/estimate.py), announced before it starts ------
+# Each ``(a, b)``: seconds = a + b N for N elements, fitted by benchmarks/cost_model.py
+# on the 2-core development machine at a load of 6 to 8 (other jobs running), rounded.
+COST_SETUP_S = (0.07, 8.5e-4)
+"""The set-up (meshing, assembly, the engine, its first factorisation; numba cache warm)."""
+COST_STEP_S = {"compiled": (1.0e-3, 3.5e-5), "numpy": (8.5e-3, 2.6e-4)}
+"""A time step of generalized-alpha by engine, in a run writing its files (energies each
+step, the VTK series every 10); the NumPy figure also for radau / bdf."""
+COST_STATIC_STEP_S = (0.05, 2.5e-3)
+"""A static load step (or continuation step), its stability check included."""
+COST_MODE_S = (0.01, 1.5e-4)
+"""A mode of a modes or buckling analysis."""
+ANNOUNCE_S = 30.0
+"""Work estimated at this many seconds or more is announced in one line before it starts."""
 MAX_NUMBER = 1e30
 """The largest magnitude of any number in a scenario (nothing in SI units comes near)."""
 RANGES = {

@@ -126,6 +126,12 @@ def mark_finished(done: bool = True) -> None:
             _state["pending"] = 0
 
 
+def decided() -> None:
+    """The run has taken its interrupt and is ending as interrupted: a further signal
+    adds nothing and is dropped (so its summary is still written; main thread only)."""
+    mark_finished()
+
+
 def pending() -> bool:
     """A signal came and is held and not yet raised."""
     return bool(_state["pending"])

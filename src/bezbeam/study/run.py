@@ -22,7 +22,7 @@ from ..io.files import FolderLock, writing
 from ..io.results import SensorLog, write_buckling, write_json, write_modes
 from ..io.scenario import Scenario
 from ..solver.problem import Problem
-from .interrupts import critical, interrupts, mark_finished
+from .interrupts import critical, decided, interrupts, mark_finished
 from .simulate import ENERGY_NAMES, Setup, Solution, prepare, solve
 
 
@@ -194,6 +194,8 @@ def run(
     anything is written; a solver failure or Ctrl-C comes back as ``Result.status``.
     """
     out = Path(out)
+    if not quiet:
+        _announce(scenario)
     with interrupts():  # a signal before the folder exists: KeyboardInterrupt, nothing written
         setup = prepare(scenario)  # raises InputError before the folder exists
         render = scenario.render if render is None else render
@@ -222,6 +224,7 @@ def run(
                 if solution.status != "write-failed":
                     _pictures(scenario, solution, out, quiet, render)
             except KeyboardInterrupt:  # while the pictures were made: the run is not ok
+                decided()
                 solution.status, solution.message = "interrupted", "interrupted while writing the pictures"
             except OutputError as exc:
                 solution.status, solution.message = "write-failed", f"cannot write {exc}"
@@ -232,6 +235,17 @@ def run(
             with critical(deliver=False):
                 lock.release()
     return Result(solution.status, solution.message, out, solution.summary(), solution)
+
+
+def _announce(scenario: Scenario) -> None:
+    """One line on stderr before long work: the estimate of :mod:`bezbeam.study.estimate`."""
+    from .estimate import announcement
+
+    line = announcement(scenario)
+    if line is not None:
+        import sys
+
+        print(line, file=sys.stderr, flush=True)
 
 
 def _write_summary(out: Path, solution: Solution, deliver: bool = True) -> None:
@@ -275,6 +289,7 @@ def _solve_into(setup: Setup, out: Path, quiet: bool, samples: int, xdmf: bool) 
             with critical(), writing(out):
                 sink.close()
         except KeyboardInterrupt:
+            decided()
             solution.status, solution.message = "interrupted", "interrupted by the user"
         except OutputError as exc:
             solution.status, solution.message = "write-failed", f"cannot write {exc}"
@@ -292,6 +307,7 @@ def _write_modes(setup: Setup, out: Path, solution: Solution, samples: int) -> N
                 if setup.scenario.vtk:
                     write_mode_series(setup.problem, out, solution.buckling_shapes, samples)
     except KeyboardInterrupt:
+        decided()
         solution.status, solution.message = "interrupted", "interrupted by the user"
 
 

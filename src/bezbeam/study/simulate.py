@@ -23,7 +23,7 @@ from ..solver.dynamics import AlphaParameters, Engine, generalized_alpha, make_e
 from ..solver.problem import Problem
 from ..viz.progress import Progress
 from .build import build_problem, check_initial_motion, check_static, initial_velocity
-from .interrupts import critical, raise_pending
+from .interrupts import critical, decided, raise_pending
 
 ENERGY_NAMES = ("kinetic", "gravitational", "strain", "total")
 
@@ -287,6 +287,7 @@ def solve(
     except SolverError as exc:
         solution.status, solution.message = "failed", str(exc)
     except KeyboardInterrupt:
+        decided()  # a second Ctrl-C while the run winds up changes nothing
         solution.status, solution.message = "interrupted", "interrupted by the user"
     except OutputError as exc:  # a file sink could not write: the run stops there
         solution.status, solution.message = "write-failed", f"cannot write {exc}"

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import sys
 import time
 import uuid
 from collections.abc import Iterator
@@ -188,6 +189,8 @@ def run_sweep(
         else:
             todo.append(case)
     ordered = [records[c.id] for c in sweep.cases]
+    if todo and not quiet:
+        _announce(todo, min(workers or os.cpu_count() or 1, len(todo)))
     address = scheduler or ""
     bar = Progress(len(sweep.cases), quiet, delay=0.0)
 
@@ -229,6 +232,15 @@ def run_sweep(
             bar.close()
             write(wall_time_s=time.perf_counter() - started)
     return SweepReport(out, ordered, [c.id for c in todo], skipped, time.perf_counter() - started, address)
+
+
+def _announce(todo: list[Case], workers: int) -> None:
+    """One line on stderr before a long sweep (:func:`bezbeam.study.estimate.sweep_announcement`)."""
+    from ..estimate import sweep_announcement
+
+    line = sweep_announcement([c.scenario for c in todo], workers)
+    if line is not None:
+        print(line, file=sys.stderr, flush=True)
 
 
 def _submit(client: Any, sweep: Sweep, todo: list[Case], cases_dir: Path) -> Iterator[tuple[str, dict]]:

@@ -34,7 +34,9 @@ step and exits 3; an output file that cannot be written (disk full, file-size
 limit, read-only) exits 4 naming it, with every file already written whole; a
 folder in use by another run is refused (exit 4); an earlier run's outputs in
 OUT are removed first (other files stay). Ctrl-C (or SIGTERM) stops between
-steps: sensors.csv, beam.pvd and summary.json agree on the last step; exit 130."""
+steps: sensors.csv, beam.pvd and summary.json agree on the last step; exit 130.
+During the set-up it exits 130 and writes nothing. A run estimated at 30 s or
+more is announced in one line on stderr before it starts (not with -q)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -56,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         choices=V.ENGINES,
         help="override analysis.engine (generalized-alpha: compiled numba step or NumPy/SciPy)",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output, no estimate of a long run")
     p.add_argument(
         "--render",
         action="store_true",

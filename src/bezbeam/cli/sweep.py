@@ -61,7 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         choices=("elements", "dt"),
         help="a convergence study in mesh.elements or analysis.dt (see above)",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no estimate of a long sweep")
     p.set_defaults(func=run)
 
 

@@ -978,3 +978,45 @@ def test_the_command_announces_a_long_run_and_quiet_does_not(tmp_path):
         _, err = process.communicate(timeout=120)
         assert process.returncode == V.EXIT_INTERRUPTED
         assert err == "bezbeam: interrupted\n" and not (tmp_path / "out").exists()
+
+
+def _raised_within(seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:  # the watcher sends the held signal again here
+        time.sleep(0.005)
+    pytest.fail(f"the held signal was not raised within {seconds} s")
+
+
+def test_a_signal_inside_an_import_waits_for_it_and_is_raised_after_it(tmp_path, monkeypatch):
+    # A KeyboardInterrupt inside an import leaves the module half-initialised (CI: an
+    # ImportError from matplotlib, a crash at exit); it waits for the import to end.
+    from bezbeam.study import interrupts as it
+
+    (tmp_path / "slow_module_18.py").write_text(
+        "import os, signal, time\nos.kill(os.getpid(), signal.SIGINT)\ntime.sleep(0.2)\nDONE = True\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with it.interrupts(), pytest.raises(KeyboardInterrupt):
+        import slow_module_18  # noqa: F401
+
+        _raised_within(5.0)
+    assert sys.modules["slow_module_18"].DONE and not it.pending()
+
+
+def test_a_signal_inside_a_finaliser_is_not_lost_nor_printed(capsys):
+    # Raised inside __del__, Python prints "Exception ignored ... Traceback" and drops it.
+    from bezbeam.study import interrupts as it
+
+    seen = []
+
+    class Finalised:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            seen.append("finalised")
+
+    with it.interrupts(), pytest.raises(KeyboardInterrupt):
+        obj = Finalised()
+        del obj
+        _raised_within(5.0)
+    assert seen == ["finalised"] and "Exception ignored" not in capsys.readouterr().err

@@ -22,6 +22,7 @@ step, whatever moment the signal comes, and no moment prints a traceback.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -32,8 +33,7 @@ from types import FrameType
 
 _state = {"depth": 0, "pending": 0, "live": 0, "finished": False, "resent": False}
 _SIGNALS = [signal.SIGINT] + ([signal.SIGTERM] if hasattr(signal, "SIGTERM") else [])
-_wake = threading.Event()
-_watcher: list[threading.Thread] = []
+_watcher: list[tuple[threading.Thread, int]] = []  # the thread and its pipe's write end
 
 RESEND_POLL_S = 0.005
 """How often the watcher looks whether a held signal can be raised (seconds)."""
@@ -50,7 +50,11 @@ def _handler(signum: int, frame: FrameType | None) -> None:
     if _state["live"] and not _state["depth"] and _unsafe(frame) is None:
         _state["pending"] = 0
         raise KeyboardInterrupt
-    _wake.set()
+    if _watcher:  # wake the watcher; a pipe takes no lock (a nested signal cannot deadlock)
+        try:
+            os.write(_watcher[0][1], b"\0")
+        except OSError:  # full: it is awake already
+            pass
 
 
 def _unsafe(frame: FrameType | None) -> str | None:
@@ -69,11 +73,11 @@ def _unsafe(frame: FrameType | None) -> str | None:
     return None
 
 
-def _watch(main: int) -> None:
-    """Send a held signal again once the main thread can raise it (a daemon thread)."""
+def _watch(main: int, wake: int) -> None:
+    """Send a held signal again once the main thread can raise it (a daemon thread,
+    woken through the pipe ``wake``)."""
     while True:
-        _wake.wait()
-        _wake.clear()
+        os.read(wake, 64)
         while _state["pending"] and not _state["finished"]:
             time.sleep(RESEND_POLL_S)
             signum = _state["pending"]
@@ -98,9 +102,11 @@ def install() -> None:
     if not _watcher and hasattr(signal, "pthread_kill"):
         main = threading.main_thread().ident
         assert main is not None
-        thread = threading.Thread(target=_watch, args=(main,), name="bezbeam-signals", daemon=True)
+        read, write = os.pipe()
+        os.set_blocking(write, False)
+        thread = threading.Thread(target=_watch, args=(main, read), name="bezbeam-signals", daemon=True)
         thread.start()
-        _watcher.append(thread)
+        _watcher.append((thread, write))
 
 
 def ignore() -> None:

@@ -857,7 +857,7 @@ def test_a_sparse_gigabyte_cad_file_is_refused_before_it_is_read(tmp_path, suffi
         read_drawing(path)
 
 
-def test_a_signal_inside_a_compilers_callback_is_held_to_the_next_whole_step():
+def test_a_signal_inside_a_compilers_callback_is_held_to_the_next_whole_step(monkeypatch):
     # CI caught it: a SIGINT while numba compiled landed in llvmlite's ctypes callback,
     # where a KeyboardInterrupt cannot propagate (Python printed it as "Exception
     # ignored ... Traceback"). Such a signal stays pending, raised at a section's end.
@@ -871,6 +871,7 @@ def test_a_signal_inside_a_compilers_callback_is_held_to_the_next_whole_step():
     code = callback.__code__.replace(co_filename="/x/site-packages/llvmlite/binding/executionengine.py")
     frame = types.FunctionType(code, globals())()
     with it.interrupts():
+        monkeypatch.setattr(it, "_watcher", [])  # not sent again: held to the section's end
         it._handler(signal.SIGINT, frame)  # no raise
         assert it.pending()
         with pytest.raises(KeyboardInterrupt), it.critical():

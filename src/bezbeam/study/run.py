@@ -197,6 +197,7 @@ def run(
     if not quiet:
         _announce(scenario)
     with interrupts():  # a signal before the folder exists: KeyboardInterrupt, nothing written
+        mark_finished(False)  # a new run (after another one's, e.g. in compare)
         setup = prepare(scenario)  # raises InputError before the folder exists
         render = scenario.render if render is None else render
         render = render and scenario.analysis not in ("modes", "buckling")
@@ -210,7 +211,6 @@ def run(
             from ..viz.render import require_gl
 
             require_gl()  # fail before a long run, not after it
-        mark_finished(False)
         lock = FolderLock(out)
         # From the folder's creation to the solve loop a signal is held: the loop raises
         # it first thing and reports it, so an interrupted run always has its summary.

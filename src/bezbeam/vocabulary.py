@@ -132,6 +132,10 @@ matplotlib's import and drawing, most of a short run's time (benchmarks/time_to_
 NEWTON_TOL = 1e-10
 """Newton tolerance relative to the structure's size, measured on the control nets."""
 NEWTON_MAX_ITER = 12
+CONSTRAINT_TOL = 1e-12
+"""A quadratic constraint of rigid bodies (a unit rotation vector, a section aligned with
+a body) counts as held when ``|g|`` is below this (a slide between bodies: this times the
+structure's size); Newton iterates on until it is."""
 MAX_HALVINGS = 8
 FORMULA_MAX_LENGTH = 2000
 """The longest formula (characters)."""
@@ -161,6 +165,12 @@ STATUS_EXIT = {
     "write-failed": EXIT_OUTPUT,
 }
 """Exit code of a run by its status."""
+
+# -- the warm server (bezbeam serve) -------------------------------------------------
+SERVER_IDLE_MINUTES = 30.0
+"""``bezbeam serve`` exits after this many minutes without a command."""
+SERVER_START_TIMEOUT = 120.0
+"""Seconds ``bezbeam serve`` waits for the server's warm-up (a cold numba cache compiles)."""
 
 # -- limits: every input whose size sets the work is bounded up front ----------------
 # An input beyond one is refused at once with a one-line InputError naming the file, the

@@ -16,7 +16,7 @@ from typing import Any
 from .. import vocabulary as V
 from ..errors import USER_ERRORS, OutputError
 
-COMMANDS = ["run", "compare", "import_cmd", "info", "convert", "render", "sweep"]
+COMMANDS = ["run", "compare", "import_cmd", "info", "convert", "render", "sweep", "serve"]
 
 DESCRIPTION = """\
 bezbeam turns CAD curves into flexible-beam dynamics: Bézier / B-spline curves
@@ -123,10 +123,16 @@ def entry() -> None:
     its first line to the process's end (:mod:`bezbeam.study.interrupts`): held while the
     command starts, raised inside its work only where that is safe (never inside an
     import, a compiler's callback or a finaliser), dropped once a run's files are final
-    and while the command reports its outcome and the interpreter shuts down."""
+    and while the command reports its outcome and the interpreter shuts down. With a warm
+    server running (``bezbeam serve``), the command runs there (:mod:`.client`), a signal
+    held until then passed on to it."""
     from ..study import interrupts
+    from .client import delegate
 
     interrupts.install()
+    served = delegate(sys.argv[1:])  # with a warm server (bezbeam serve), the command runs there
+    if served is not None:
+        sys.exit(served)
     status = main()
     interrupts.ignore()
     sys.exit(status)

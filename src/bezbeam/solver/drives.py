@@ -132,12 +132,12 @@ class Drive:
 
     def __init__(self, mesh: BeamMesh, elimination: Elimination, driven: list[DrivenSupport]) -> None:
         self.q_p = elimination.q_p
-        self.ndof = mesh.ndof
+        self.ndof = elimination.Z.shape[0]  # all coordinates (beams, then rigid bodies)
         self.supports = driven
         rows = np.concatenate([d.rows for d in driven]) if driven else np.zeros(0, dtype=int)
         self.rows = rows
-        P = elimination.P if elimination.P is not None else sp.csr_matrix((mesh.ndof, 0))
-        self.P = P[:, rows].tocsr() if rows.size else sp.csr_matrix((mesh.ndof, 0))
+        P = elimination.P if elimination.P is not None else sp.csr_matrix((self.ndof, 0))
+        self.P = P[:, rows].tocsr() if rows.size else sp.csr_matrix((self.ndof, 0))
         """``(ndof, k)``: the driven rows' right-hand sides to ``h``."""
         self.b0 = np.concatenate([d.rhs(0.0, 0.0)[0] for d in driven]) if driven else np.zeros(0)
         self.dofs = np.unique(self.P.nonzero()[0])
@@ -213,9 +213,14 @@ def rigid_velocity(
     center: tuple[float, float] = (0.0, 0.0),
 ) -> np.ndarray:
     """The coordinates' velocity of the rigid velocity field ``r' = v + w J (r - c)`` at
-    the configuration ``q``: a point moves with the field, a vector turns (``d' = w J d``)."""
+    the configuration ``q``: a point moves with the field, a vector turns (``d' = w J d``).
+    Rigid bodies' coordinates after the beam DOFs (``x, y, c, s`` each) move alike: the
+    centre a point, ``(c, s)`` a vector."""
     pairs = q.reshape(-1, 2)
-    points = mesh.point_pairs[:, None]
+    points = mesh.point_pairs
+    if len(q) > mesh.ndof:
+        points = np.concatenate([points, np.tile([True, False], (len(q) - mesh.ndof) // 4)])
+    points = points[:, None]
     rel = pairs - np.where(points, np.asarray(center, float), 0.0)
     out = angular_velocity * rel @ QUARTER.T + np.where(points, np.asarray(velocity, float), 0.0)
     return out.reshape(-1)

@@ -35,6 +35,17 @@ _state = {"depth": 0, "pending": 0, "live": 0, "finished": False, "resent": Fals
 _SIGNALS = [signal.SIGINT] + ([signal.SIGTERM] if hasattr(signal, "SIGTERM") else [])
 _watcher: list[tuple[threading.Thread, int]] = []  # the thread and its pipe's write end
 
+
+def _forked() -> None:
+    """A fork (``bezbeam serve``'s worker) starts afresh: no watcher thread (threads do
+    not survive a fork; :func:`install` starts one), nothing held, nothing live."""
+    _watcher.clear()
+    _state.update(depth=0, pending=0, live=0, finished=False, resent=False)
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forked)
+
 RESEND_POLL_S = 0.005
 """How often the watcher looks whether a held signal can be raised (seconds)."""
 
@@ -141,6 +152,13 @@ def decided() -> None:
 def pending() -> bool:
     """A signal came and is held and not yet raised."""
     return bool(_state["pending"])
+
+
+def take_pending() -> int:
+    """The signal held (its number; 0: none), no longer held: for a caller that passes
+    it on (the client of ``bezbeam serve`` to its worker)."""
+    signum, _state["pending"] = int(_state["pending"]), 0
+    return signum
 
 
 def raise_pending() -> None:

@@ -493,9 +493,13 @@ def test_an_interrupt_held_during_a_state_is_raised_after_it(tmp_path):
 # -- interruption and two runs at once (subprocesses) --------------------------------
 
 
-READY = "from bezbeam.cli import entry; print('ready', flush=True); entry()"
-"""The ``bezbeam`` command, saying when Python has imported it (a signal before that is
-Python's own: a KeyboardInterrupt traceback from the import machinery)."""
+READY = (
+    "from bezbeam.cli import entry; from bezbeam.study.interrupts import install; install();"
+    " print('ready', flush=True); entry()"
+)
+"""The ``bezbeam`` command, saying when its handler is installed (``entry`` installs it
+again, as its first act). A signal before that is the interpreter's own: Python's start
+and the import of ``bezbeam.cli`` (about 40 ms) print a KeyboardInterrupt traceback."""
 
 
 def start_run(scenario: Path, out: Path, *extra: str, ready: bool = False) -> subprocess.Popen:
@@ -542,8 +546,8 @@ def interrupt_trials(tmp_path: Path, trials: int, seed: int = 18) -> dict[str, i
                 if (out / f"{name}.pvd").exists():
                     assert all(p.exists() for _, p in read_pvd(out / f"{name}.pvd"))
         elif not (out / "summary.json").exists():
-            assert status == V.EXIT_INTERRUPTED  # stopped before its first step: nothing written
-            assert not (out / "sensors.csv").exists()
+            assert status == V.EXIT_INTERRUPTED  # stopped in its set-up: nothing written
+            assert not out.exists()
             kind = "before the run"
         else:
             summary = check_consistent(out)
@@ -561,6 +565,45 @@ def test_interrupt_at_random_moments_keeps_files_consistent(tmp_path):
 
 def test_one_interrupt_keeps_files_consistent(tmp_path):
     interrupt_trials(tmp_path, 1, seed=3)
+
+
+def setup_interrupt_trials(tmp_path: Path, trials: int, seed: int = 1805) -> dict[str, int]:
+    """Runs signalled (SIGINT or SIGTERM) a random time in [0, 1.5] s after the command's
+    handler is installed: in parsing, the first imports of scipy, numba and meshio, the
+    set-up, the numba cache load, opening the files, the first steps. Every trial ends
+    with exit 130 and one line on stderr, no traceback; either nothing is written (the
+    folder does not exist) or the folder holds an interrupted run whose files agree."""
+    rng = np.random.default_rng(seed)
+    scenario = short_pendulum(tmp_path, 1.0)
+    outcomes: dict[str, int] = {}
+    for trial in range(trials):
+        out = tmp_path / f"setup{trial}"
+        process = start_run(scenario, out, ready=True)
+        time.sleep(float(rng.uniform(0.0, 1.5)))
+        process.send_signal([signal.SIGINT, signal.SIGTERM][trial % 2])
+        _, err = process.communicate(timeout=120)
+        assert "Traceback" not in err and "Exception" not in err, err
+        assert process.returncode == V.EXIT_INTERRUPTED, (process.returncode, err)
+        if not out.exists():
+            assert err == "bezbeam: interrupted\n", err
+            kind = "nothing written"
+        else:
+            summary = check_consistent(out, "interrupted")
+            assert err == "bezbeam: interrupted: interrupted by the user\n", err
+            kind = "in the run" if summary["steps"] else "before its first step"
+        outcomes[kind] = outcomes.get(kind, 0) + 1
+    return outcomes
+
+
+def test_an_interrupt_during_the_set_up_is_exit_130_and_one_line(tmp_path):
+    outcomes = setup_interrupt_trials(tmp_path, 6)
+    assert sum(outcomes.values()) == 6
+
+
+def test_interrupts_aimed_at_the_set_up(tmp_path):
+    outcomes = setup_interrupt_trials(tmp_path, 40, seed=7)
+    assert sum(outcomes.values()) == 40 and outcomes.get("nothing written", 0) >= 10
+    print("set-up interruption outcomes:", outcomes)
 
 
 def test_two_runs_into_one_folder_at_once(tmp_path):
@@ -814,7 +857,7 @@ def test_a_sparse_gigabyte_cad_file_is_refused_before_it_is_read(tmp_path, suffi
         read_drawing(path)
 
 
-def test_a_signal_inside_a_compilers_callback_is_held_to_the_next_whole_step():
+def test_a_signal_inside_a_compilers_callback_is_held_to_the_next_whole_step(monkeypatch):
     # CI caught it: a SIGINT while numba compiled landed in llvmlite's ctypes callback,
     # where a KeyboardInterrupt cannot propagate (Python printed it as "Exception
     # ignored ... Traceback"). Such a signal stays pending, raised at a section's end.
@@ -828,8 +871,153 @@ def test_a_signal_inside_a_compilers_callback_is_held_to_the_next_whole_step():
     code = callback.__code__.replace(co_filename="/x/site-packages/llvmlite/binding/executionengine.py")
     frame = types.FunctionType(code, globals())()
     with it.interrupts():
+        monkeypatch.setattr(it, "_watcher", [])  # not sent again: held to the section's end
         it._handler(signal.SIGINT, frame)  # no raise
         assert it.pending()
         with pytest.raises(KeyboardInterrupt), it.critical():
             pass
     assert not it.pending()
+
+
+# -- long work announced (issue 18: "estimated and announced before long work") -------
+
+
+def big(**overrides):
+    return read_scenario(PENDULUM).with_overrides(**overrides)
+
+
+def test_long_work_is_announced_with_its_estimate():
+    from bezbeam.study.estimate import announcement, estimate
+
+    line = announcement(big(elements=8000, t_end=10.0))
+    assert line is not None and "\n" not in line
+    assert line.startswith("bezbeam: 8,000 elements, 10,000 time steps: about ")
+    assert re.search(r"about \d+(\.\d)? (s|min|h) of set-up and \d+(\.\d)? (s|min|h|days) of solving$", line)
+    # linear in the elements and the steps (the cost model)
+    e1, e2 = estimate(big(elements=2000, t_end=1.0)), estimate(big(elements=4000, t_end=2.0))
+    assert 1.9 * e1.setup_s < e2.setup_s < 2 * e1.setup_s and 3.6 * e1.solve_s < e2.solve_s < 4 * e1.solve_s
+    numpy = estimate(big(elements=2000, engine="numpy"))
+    assert numpy.solve_s > 5 * e1.solve_s  # the NumPy engine is much slower a step
+    static = announcement(big(elements=5000, analysis="static", steps=200))
+    assert static is not None and "5,000 elements, 200 load steps" in static
+    modes = announcement(big(elements=10000, analysis="modes", count=500))
+    assert modes is not None and "500 modes" in modes
+
+
+@pytest.mark.parametrize("sample", SAMPLES, ids=[s.name for s in SAMPLES])
+def test_no_sample_is_announced(sample):
+    from bezbeam.study.estimate import announcement
+
+    assert announcement(read_scenario(sample)) is None
+
+
+def test_the_sample_sweep_is_not_announced_and_a_big_one_is():
+    from bezbeam.study.estimate import sweep_announcement
+    from bezbeam.study.sweep.spec import read_sweep
+
+    sweep = read_sweep(ROOT / "samples" / "sweeps" / "pendulum_dt.toml")
+    assert sweep_announcement([c.scenario for c in sweep.cases], 2) is None
+    line = sweep_announcement([big(elements=4000, t_end=5.0)] * 50, 2)
+    assert line is not None and line.startswith("bezbeam: 50 cases on 2 workers: about ")
+    assert "(the largest: 4,000 elements, 5,000 time steps" in line
+
+
+def test_the_announcement_comes_before_the_set_up_and_quiet_suppresses_it(tmp_path, monkeypatch, capsys):
+    import bezbeam.study.run as study_run
+
+    def stop(scenario):  # the set-up: interrupted at once (nothing written)
+        print("set-up starts", file=sys.stderr)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(study_run, "prepare", stop)
+    scenario = big(elements=8000, t_end=10.0)
+    with pytest.raises(KeyboardInterrupt):
+        run(scenario, tmp_path / "out", quiet=False)
+    err = capsys.readouterr().err.splitlines()
+    assert (
+        err[0].startswith("bezbeam: 8,000 elements, 10,000 time steps: about ") and err[1] == "set-up starts"
+    )
+    with pytest.raises(KeyboardInterrupt):
+        run(scenario, tmp_path / "out", quiet=True)
+    assert capsys.readouterr().err == "set-up starts\n"
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_command_announces_a_long_run_and_quiet_does_not(tmp_path):
+    doc = (
+        PENDULUM.read_text()
+        .replace("elements = 16", "elements = 8000")
+        .replace("t_end = 1.0", "t_end = 10.0")
+    )
+    scenario = tmp_path / "big.toml"
+    scenario.write_text(doc)
+    for quiet in (False, True):
+        process = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                READY,
+                "run",
+                str(scenario),
+                "-o",
+                str(tmp_path / "out"),
+                *(["-q"] * quiet),
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=os.environ | {"PYTHONPATH": SRC},
+        )
+        assert process.stdout is not None and process.stdout.readline().strip() == "ready"
+        if not quiet:
+            assert process.stderr is not None
+            line = process.stderr.readline()  # printed before the set-up starts
+            assert line.startswith("bezbeam: 8,000 elements, 10,000 time steps: about "), line
+        else:
+            time.sleep(1.0)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=120)
+        assert process.returncode == V.EXIT_INTERRUPTED
+        assert err == "bezbeam: interrupted\n" and not (tmp_path / "out").exists()
+
+
+def _raised_within(seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:  # the watcher sends the held signal again here
+        time.sleep(0.005)
+    pytest.fail(f"the held signal was not raised within {seconds} s")
+
+
+def test_a_signal_inside_an_import_waits_for_it_and_is_raised_after_it(tmp_path, monkeypatch):
+    # A KeyboardInterrupt inside an import leaves the module half-initialised (CI: an
+    # ImportError from matplotlib, a crash at exit); it waits for the import to end.
+    from bezbeam.study import interrupts as it
+
+    (tmp_path / "slow_module_18.py").write_text(
+        "import os, signal, time\nos.kill(os.getpid(), signal.SIGINT)\ntime.sleep(0.2)\nDONE = True\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with it.interrupts(), pytest.raises(KeyboardInterrupt):
+        import slow_module_18  # noqa: F401
+
+        _raised_within(5.0)
+    assert sys.modules["slow_module_18"].DONE and not it.pending()
+
+
+def test_a_signal_inside_a_finaliser_is_not_lost_nor_printed(capsys):
+    # Raised inside __del__, Python prints "Exception ignored ... Traceback" and drops it.
+    from bezbeam.study import interrupts as it
+
+    seen = []
+
+    class Finalised:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            seen.append("finalised")
+
+    with it.interrupts(), pytest.raises(KeyboardInterrupt):
+        obj = Finalised()
+        del obj
+        _raised_within(5.0)
+    assert seen == ["finalised"] and "Exception ignored" not in capsys.readouterr().err

@@ -154,6 +154,11 @@ def _wait(sock: socket.socket, pid: int) -> int:
 
     for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(s, forward)
+    from ..study.interrupts import take_pending
+
+    held = take_pending()  # came while the command was handed over
+    if held:
+        forward(held, None)
     sock.settimeout(None)
     try:
         final = receive_message(sock)

@@ -286,12 +286,14 @@ def _worker(conn: Any, fds: list[int], request: dict[str, Any]) -> None:
     import signal
     import threading
 
-    from . import _interrupt, main
+    from ..study import interrupts
+    from . import main
     from .client import send_message
 
     status = 1
     try:
-        for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGCHLD):
+        interrupts.install()  # as the console command (cli.entry): held until main's work
+        for s in (signal.SIGHUP, signal.SIGCHLD):
             signal.signal(s, signal.SIG_DFL)
         os.setsid()
         for target, fd in enumerate(fds):
@@ -324,10 +326,8 @@ def _worker(conn: Any, fds: list[int], request: dict[str, Any]) -> None:
             os.kill(os.getpid(), signal.SIGINT)
 
         threading.Thread(target=watch, daemon=True).start()
-        signal.signal(signal.SIGINT, _interrupt)
         status = main(request["argv"])
-        for s in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(s, signal.SIG_IGN)
+        interrupts.ignore()
     except KeyboardInterrupt:  # before main's own handling took over
         print("bezbeam: interrupted", file=sys.stderr)
         status = V.EXIT_INTERRUPTED

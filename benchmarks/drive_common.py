@@ -87,7 +87,9 @@ class Model:
         self.mbs = self.container.AddSystem()
         ground = self.mbs.AddNode(items.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
         self.ground = self.mbs.AddMarker(items.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
+        self.ground_body = self.mbs.AddObject(items.ObjectGround())
         self.sensors: dict[str, int] = {}
+        self.bodies: list[int] = []
 
     def beam(
         self,
@@ -112,7 +114,6 @@ class Model:
             nodes.append(
                 self.mbs.AddNode(items.NodeRigidBody2D(referenceCoordinates=[*x, angle], initialVelocities=v))
             )
-        self.bodies = []
         for i in range(elements):
             self.bodies.append(
                 self.mbs.AddObject(
@@ -154,9 +155,48 @@ class Model:
     def mass(self, node: int, mass: float, inertia: float = 0.0) -> int:
         """A rigid body of ``mass`` and ``inertia`` (about the node) sharing the beam's node."""
         items = self.items
+        return self.mbs.AddObject(items.ObjectRigidBody2D(nodeNumber=node, mass=mass, inertia=inertia))
+
+    def rigid_body(self, centre: Sequence[float], mass: float, inertia: float) -> tuple[int, int]:
+        """A free planar rigid body (ObjectRigidBody2D) on its own NodeRigidBody2D at the centre
+        of mass, reference rotation 0 (so its local frame is the global one at the reference):
+        ``(node, body)``. ``inertia`` about the centre of mass."""
+        node = self.mbs.AddNode(self.items.NodeRigidBody2D(referenceCoordinates=[*centre, 0.0]))
+        return node, self.mass(node, mass, inertia)
+
+    def body_point(self, body: int, local: Sequence[float], rigid: bool = False) -> int:
+        """A marker at ``local`` (body frame) of ``body`` (``self.ground_body``: a fixed point);
+        ``rigid``: with the body's orientation (a prismatic joint needs it)."""
+        kind = self.items.MarkerBodyRigid if rigid else self.items.MarkerBodyPosition
+        return self.mbs.AddMarker(kind(bodyNumber=body, localPosition=[*local, 0.0]))
+
+    def node_point(self, node: int) -> int:
+        return self.mbs.AddMarker(self.items.MarkerNodePosition(nodeNumber=node))
+
+    def revolute(self, a: int, b: int) -> int:
+        """ObjectJointRevolute2D between the position markers ``a`` and ``b``."""
+        return self.mbs.AddObject(self.items.ObjectJointRevolute2D(markerNumbers=[a, b]))
+
+    def prismatic(self, a: int, b: int, direction: Sequence[float]) -> int:
+        """ObjectJointPrismatic2D: ``b`` slides along ``direction`` (the frame of marker ``a``),
+        rotations equal; ``a`` and ``b`` rigid markers."""
+        d = np.asarray(direction, float) / np.linalg.norm(direction)
         return self.mbs.AddObject(
-            items.ObjectRigidBody2D(nodeNumber=node, physicsMass=mass, physicsInertia=inertia)
+            self.items.ObjectJointPrismatic2D(
+                markerNumbers=[a, b], axisMarker0=[*d, 0.0], normalMarker1=[-d[1], d[0], 0.0]
+            )
         )
+
+    def torque(self, node: int, torque: float) -> int:
+        """A constant torque (N m, counter-clockwise) on a NodeRigidBody2D (LoadTorqueVector)."""
+        marker = self.mbs.AddMarker(self.items.MarkerNodeRigid(nodeNumber=node))
+        return self.mbs.AddLoad(
+            self.items.LoadTorqueVector(markerNumber=marker, loadVector=[0.0, 0.0, torque])
+        )
+
+    def body_gravity(self, body: int, g: Sequence[float]) -> None:
+        marker = self.mbs.AddMarker(self.items.MarkerBodyMass(bodyNumber=body))
+        self.mbs.AddLoad(self.items.LoadMassProportional(markerNumber=marker, loadVector=[*g, 0.0]))
 
     def sensor(self, name: str, node: int, kind: str = "Position") -> None:
         exu, items = self.exu, self.items
@@ -177,8 +217,10 @@ class Model:
         rho_inf: float,
         absolute_tolerance: float = 1e-5,
         modified_newton: bool = False,
+        newton: dict | None = None,
     ) -> dict:
-        """Generalized-alpha with fixed dt; ``{"t", name: (n, k) sensor data, wall_s, ...}``."""
+        """Generalized-alpha with fixed dt; ``{"t", name: (n, k) sensor data, wall_s, ...}``.
+        ``newton``: further NewtonSettings (name: value)."""
         exu = self.exu
         self.mbs.Assemble()
         settings = exu.SimulationSettings()
@@ -191,6 +233,8 @@ class Model:
         integration.generalizedAlpha.spectralRadius = rho_inf
         integration.newton.absoluteTolerance = absolute_tolerance
         integration.newton.useModifiedNewton = modified_newton
+        for key, value in (newton or {}).items():
+            setattr(integration.newton, key, value)
         settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         settings.linearSolver.reuseAnalyzedPattern = True
         settings.parallel.numberOfThreads = 1
@@ -214,6 +258,15 @@ class Model:
             out["t"] = np.round(data[:, 0], 9)
             out[name] = data[:, 1:]
         return out
+
+
+def transverse(start: np.ndarray, end: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Distance of ``point`` from the chord ``start`` -> ``end``, positive to the chord's
+    left, measured from the chord's midpoint (rows: times; columns: x, y)."""
+    chord = end - start
+    unit = chord / np.linalg.norm(chord, axis=1, keepdims=True)
+    rel = point - 0.5 * (start + end)
+    return unit[:, 0] * rel[:, 1] - unit[:, 1] * rel[:, 0]
 
 
 def bezbeam_solve(path: Path, elements: int, dt: float, t_end: float, output: float, **overrides) -> dict:

@@ -114,12 +114,8 @@ def rigid_slider(t: np.ndarray) -> np.ndarray:
 
 
 def outputs(out: dict) -> dict:
-    start, end, mid = out["start"], out["end"], out["mid"]
-    chord = end - start
-    unit = chord / np.linalg.norm(chord, axis=1, keepdims=True)
-    rel = mid - 0.5 * (start + end)
-    out["x_s"] = end[:, 0]
-    out["w"] = unit[:, 0] * rel[:, 1] - unit[:, 1] * rel[:, 0]
+    out["x_s"] = out["end"][:, 0]
+    out["w"] = dc.transverse(out["start"], out["end"], out["mid"])
     return out
 
 

@@ -1,8 +1,8 @@
 """Flexible mechanisms of rigid bodies, joints and one beam (issue 15): Exudyn and bezbeam side by side.
 
-    .venv/bin/python benchmarks/mechanisms.py [--mechanisms four_bar double_pendulum slider_crank_torque]
-                                              [--compare] [--elements 8 16 32] [--reference 1024]
-    .venv/bin/python benchmarks/mechanisms.py --references [--reference 1024]
+    .venv/bin/python benchmarks/mechanisms.py [--compare] [--elements 8 16 32] [--repeat 1]
+                                              [--mechanisms four_bar double_pendulum slider_crank_torque]
+    .venv/bin/python benchmarks/mechanisms.py --references [--reference 1024] [--repeat 3]
                                               [--output tests/data/exudyn_references.json]
 
 Needs exudyn (``pip install -e '.[bench]'``); without it the script says so and exits 1.
@@ -413,11 +413,13 @@ class BezbeamModel:
             worst = max(worst, size * abs(np.hypot(c, s_) - 1.0))
         return worst
 
-    def energy(self, q: np.ndarray, v: np.ndarray) -> float:
-        """Kinetic + strain + gravity potential (the gravity force is constant)."""
+    def energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+        """The kinetic energy and the total: kinetic + strain + gravity potential (the
+        gravity force is constant: its potential is ``-f_g . (q - q0)``)."""
         pr = self.problem
         strain = pr.internal(q, tangent=False)[0]
-        return float(0.5 * v @ (pr.M @ v) + strain - pr.gravity_force @ (q - pr.q0))
+        kinetic = float(0.5 * v @ (pr.M @ v))
+        return kinetic, float(kinetic + strain - pr.gravity_force @ (q - pr.q0))
 
 
 def bezbeam_model(mech: Mechanism, elements: int, element: str = "bezier") -> BezbeamModel:
@@ -479,26 +481,31 @@ def bezbeam_run(
     rho_inf: float | None = None,
     element: str = "bezier",
     engine: str = "auto",
-    measure: bool = False,
+    drift: bool = False,
+    energy: bool = False,
 ) -> dict:
-    """The mechanism in bezbeam, as :func:`exudyn_run`; ``measure``: also ``"drift"`` and
-    ``"energy"`` at every step (``"t_all"``)."""
+    """The mechanism in bezbeam, as :func:`exudyn_run`; ``drift``, ``energy``: also
+    :meth:`BezbeamModel.drift` and :meth:`BezbeamModel.energy` at every step (at the
+    times ``"t_all"``)."""
     from bezbeam.solver.dynamics import generalized_alpha
 
     dt, t_end = dt or mech.dt, t_end or mech.t_end
     model = bezbeam_model(mech, elements, element)
     every = dc.every(dt, mech.output)
     rows: dict[str, list] = {"t": []}
-    drift, energy, t_all = [], [], []
+    drifts: list[float] = []
+    energies: list[tuple[float, float]] = []
+    t_all: list[float] = []
     start, cpu = time.perf_counter(), time.process_time()
     steps = iterations = 0
     rho = mech.rho_inf if rho_inf is None else rho_inf
     for state in generalized_alpha(model.problem, t_end, dt, rho_inf=rho, engine=engine):
         steps, iterations = state.step, iterations + state.iterations
-        if measure:
-            t_all.append(state.t)
-            drift.append(model.drift(state.q))
-            energy.append(model.energy(state.q, state.v))
+        t_all.append(state.t)
+        if drift:
+            drifts.append(model.drift(state.q))
+        if energy:
+            energies.append(model.energy(state.q, state.v))
         if state.step % every == 0:
             rows["t"].append(round(state.t, 9))
             for name, value in model.positions(state.q).items():
@@ -506,8 +513,8 @@ def bezbeam_run(
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     out: dict = {k: np.asarray(v) for k, v in rows.items()}
     out.update(wall_s=wall, cpu_s=cpu, steps=steps, iterations=iterations)
-    if measure:
-        out.update(t_all=np.asarray(t_all), drift=np.asarray(drift), energy=np.asarray(energy))
+    parts = np.asarray(energies).reshape(-1, 2)
+    out.update(t_all=np.asarray(t_all), drift=np.asarray(drifts), kinetic=parts[:, 0], energy=parts[:, 1])
     return signals(mech, out)
 
 
@@ -602,7 +609,7 @@ def errors(mech: Mechanism, run: dict, entry: dict) -> dict[str, float]:
     }
 
 
-def compare(names: list[str], elements: list[int], reference: int, path: Path, repeat: int) -> None:
+def compare(names: list[str], elements: list[int], path: Path, repeat: int) -> None:
     """Both codes at each N against the stored Exudyn reference (``--references`` first),
     and the time per step (best of ``repeat``) of each code and their ratio."""
     stored = json.loads(path.read_text())
@@ -657,7 +664,11 @@ def main() -> None:
     parser.add_argument("--reference", type=int, default=1024, help="elements of the converged reference")
     parser.add_argument("--elements", type=int, nargs="+", default=list(COARSE))
     parser.add_argument("--output", type=Path, default=REFERENCES)
-    parser.add_argument("--repeat", type=int, default=3, help="runs per timing: the best")
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        help="runs per timing, the best (default: 3 for Exudyn's in --references, 1 in --compare)",
+    )
     args = parser.parse_args()
     try:
         label = dc.exudyn_label()
@@ -665,9 +676,9 @@ def main() -> None:
         parser.exit(1, f"{error}\n")
     print(f"Flexible mechanisms of issue 15; {label}, ObjectBeamGeometricallyExact2D", flush=True)
     if args.references:
-        write_references(args.mechanisms, args.reference, args.output, args.repeat)
+        write_references(args.mechanisms, args.reference, args.output, args.repeat or 3)
     if args.compare or not args.references:
-        compare(args.mechanisms, args.elements, args.reference, args.output, args.repeat)
+        compare(args.mechanisms, args.elements, args.output, args.repeat or 1)
 
 
 if __name__ == "__main__":

@@ -167,25 +167,89 @@ def test_slider_crank_torque_reference_follows_the_rigid_mechanism():
 
 # -- bezbeam against the references --------------------------------------------------
 
-# Largest error of bezbeam (Bezier C1, structural, the NumPy or compiled engine) against
-# Exudyn's 1024 elements, per mechanism, N and signal: measured by this test (``-s``);
-# asserted with a margin of 1.5.
-MEASURED: dict[tuple[str, int], dict[str, float]] = {}
+# Largest error of bezbeam (Bezier C1, structural model, the NumPy engine: the compiled
+# one declines bodies) against Exudyn's 1024 elements over the whole run, at the same dt
+# and rho_inf, per N: measured by this test (``-s``), asserted with a margin of 1.5.
+# Exudyn's own errors at the same N (stored) are printed beside them.
+MEASURED = {
+    "four_bar": {
+        8: {"rocker_angle": 6.78e-7, "mid_x": 1.25e-4, "mid_y": 1.42e-4, "w": 1.63e-4},
+        16: {"rocker_angle": 4.06e-7, "mid_x": 7.14e-5, "mid_y": 5.50e-5, "w": 8.63e-5},
+        32: {"rocker_angle": 1.11e-7, "mid_x": 1.91e-5, "mid_y": 1.57e-5, "w": 2.38e-5},
+    },
+    "double_pendulum": {
+        8: {"end_x": 3.68e-5, "end_y": 6.08e-5, "upper_angle": 3.97e-5},
+        16: {"end_x": 1.19e-5, "end_y": 2.00e-5, "upper_angle": 1.10e-5},
+        32: {"end_x": 3.96e-6, "end_y": 6.15e-6, "upper_angle": 3.08e-6},
+    },
+    "slider_crank_torque": {
+        8: {"crank_angle": 2.62e-5, "slider_x": 2.31e-6, "w": 1.49e-5},
+        16: {"crank_angle": 6.80e-6, "slider_x": 5.38e-7, "w": 3.86e-6},
+        32: {"crank_angle": 1.88e-6, "slider_x": 1.61e-7, "w": 1.03e-6},
+    },
+}
+DRIFT = 1e-11
+"""m: the joints' largest violation at any step (measured 2.7e-13 to 1.0e-12 m)."""
 
 
 @needs_bodies
-@pytest.mark.parametrize("elements", COARSE)
 @pytest.mark.parametrize("name", NAMES)
-def test_bezbeam_mechanism_matches_exudyn(name, elements):
+def test_bezbeam_mechanism_converges_to_exudyns(name):
     mech, entry = mechanisms.MECHANISMS[name], REFERENCES[name]
-    run = mechanisms.bezbeam_run(mech, elements)
-    err = mechanisms.errors(mech, run, entry)
-    exu = {k: float(np.abs(values(name, k, elements) - values(name, k)).max()) for k in mech.keys()}
-    print(f"\n{name}, N = {elements}: largest error against Exudyn at N = {entry['elements']}")
-    for k in mech.keys():
-        print(f"  {k:>14}: bezbeam {err[k]:.3e}   Exudyn at N = {elements}: {exu[k]:.3e}")
-    measured = MEASURED.get((name, elements))
-    if measured is None:
-        pytest.skip("no measured errors recorded yet")
-    for k in mech.keys():
-        assert err[k] <= 1.5 * measured[k], k
+    err: dict[int, dict[str, float]] = {}
+    print(
+        f"\n{name}: largest error over the run against Exudyn at N = {entry['elements']} (dt = {mech.dt:g} s)"
+    )
+    print(f"{'N':>4} {'signal':>14} {'bezbeam':>10} {'Exudyn':>10}")
+    for n in COARSE:
+        run = mechanisms.bezbeam_run(mech, n, drift=True)
+        err[n] = mechanisms.errors(mech, run, entry)
+        for k in mech.keys():
+            exu = float(np.abs(values(name, k, n) - values(name, k)).max())
+            print(f"{n:>4} {k:>14} {err[n][k]:10.3e} {exu:10.3e}")
+        print(f"{n:>4} {'joint drift':>14} {run['drift'].max():10.3e} m")
+        assert run["drift"].max() < DRIFT
+        for k in mech.keys():
+            assert err[n][k] <= 1.5 * MEASURED[name][n][k], (n, k)
+    for k in mech.keys():  # every signal converges to the reference
+        assert err[32][k] < 0.5 * err[8][k], k
+
+
+@needs_bodies
+@pytest.mark.parametrize("name", NAMES)
+def test_bezbeam_mechanism_joints_hold_at_round_off(name):
+    # 100 steps at 8 elements: the attachment points of every joint together, a
+    # prismatic's slider on its line, |(c, s)| = 1 of every body; the driven crank on
+    # its prescribed angle.
+    mech = mechanisms.MECHANISMS[name]
+    run = mechanisms.bezbeam_run(mech, 8, t_end=100 * mech.dt, drift=True)
+    print(f"\n{name}: joint drift over 100 steps {run['drift'].max():.2e} m")
+    assert len(run["drift"]) == 101 and run["drift"].max() < DRIFT
+    if name == "four_bar":
+        angle = np.unwrap(np.arctan2(-run["crank"][:, 0], run["crank"][:, 1]))
+        phi = np.asarray([mechanisms.four_bar_phi(t) for t in run["t"]])
+        assert np.abs(angle - phi).max() < 1e-12
+
+
+def _energy(dt: float, t_end: float) -> tuple[float, float, float]:
+    """The double pendulum with rho_inf = 1 at 8 elements: the largest change of the total
+    energy, its change at the end, the largest kinetic energy (J)."""
+    mech = mechanisms.MECHANISMS["double_pendulum"]
+    run = mechanisms.bezbeam_run(mech, 8, dt=dt, t_end=t_end, rho_inf=1.0, energy=True)
+    e = run["energy"]
+    return float(np.abs(e - e[0]).max()), float(abs(e[-1] - e[0])), float(run["kinetic"].max())
+
+
+@needs_bodies
+def test_double_pendulum_energy_is_conserved_with_rho_inf_1():
+    # No damping, no drive: kinetic + strain + gravity potential stays; generalized-alpha
+    # with rho_inf = 1 (the trapezoidal rule) conserves it up to an O(dt^2) oscillation.
+    wide, end, kinetic = _energy(1e-3, 1.0)
+    half, _, _ = _energy(5e-4, 1.0)
+    print(
+        f"\ndouble pendulum, rho_inf = 1, 8 elements: largest |E - E0| {wide:.3e} J (dt = 1 ms),"
+        f" {half:.3e} J (0.5 ms), rate {np.log2(wide / half):.2f}; at t = 1 s {end:.2e} J;"
+        f" largest kinetic energy {kinetic:.3f} J"
+    )
+    assert wide < 2e-4 * kinetic and end < 1e-5 * kinetic  # measured 4.3e-4 J, 4.5e-7 J
+    assert np.log2(wide / half) > 1.8  # measured 2.0

@@ -22,7 +22,7 @@ Every attachment is a linear map of ``q``: a point ``r = D q + d`` and a rotatio
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -101,7 +101,7 @@ class Mechanism:
         self.mesh, self.bodies = mesh, bodies
         self.offset = mesh.ndof
         self.ndof = mesh.ndof + BODY_DOFS * len(bodies)
-        for k, b in enumerate(bodies):
+        for b in bodies:
             if not (b.mass > 0 and math.isfinite(b.mass)) or not (b.inertia > 0 and math.isfinite(b.inertia)):
                 raise ValueError(f"body {b.name!r} needs a positive mass and inertia")
 
@@ -211,13 +211,24 @@ class JointRows:
     driven_nodes: list[tuple[int, Motion]]
     driven_bodies: list[tuple[list[LinearConstraint], Motion, tuple]]
     quadratic: list[QuadraticRow]
+    forces: dict[int, tuple[int, int, np.ndarray]] = field(default_factory=dict)
+    """Per joint (index) the rows of :attr:`linear` that carry its force and the map
+    ``W`` from their multipliers to the force on side ``b`` (``W mu``): positions (the
+    identity), the normal of a slide on ground."""
 
 
 def joint_rows(mech: Mechanism, joints: list[BodyJoint], size: float) -> JointRows:
     """The rows of every joint (``ValueError`` for a joint this solver cannot hold)."""
     out = JointRows([], [], [], [])
-    for j in joints:
+    for k, j in enumerate(joints):
+        first = len(out.linear)
         _joint(mech, j, out, size)
+        if j.kind == "prismatic" and "ground" in (j.a.kind, j.b.kind):
+            d = np.asarray(j.direction, float)
+            n = QUARTER @ (d / float(np.hypot(d[0], d[1])))
+            out.forces[k] = (first, first + 1, n[:, None])
+        elif not (j.kind == "prismatic" or (j.angle is not None and "node" in (j.a.kind, j.b.kind))):
+            out.forces[k] = (first, first + 2, np.eye(2))
     return out
 
 
@@ -279,11 +290,15 @@ def _joint(mech: Mechanism, j: BodyJoint, out: JointRows, size: float) -> None:
         d0 = E @ _q0(mech)
         k = mech._body(body)
         th0 = mech.bodies[k].angle
-        w = np.array([math.cos(th0) * d0[0] + math.sin(th0) * d0[1], -math.sin(th0) * d0[0] + math.cos(th0) * d0[1]])
+        w = np.array(
+            [math.cos(th0) * d0[0] + math.sin(th0) * d0[1], -math.sin(th0) * d0[0] + math.cos(th0) * d0[1]]
+        )
         w = w / np.linalg.norm(w)
         # cross(R(e) w, r_y) = (R(e) w) . (J^T r_y)
         out.quadratic.append(
-            bilinear(f"{j.name}.alignment", mech.turn(k, w), np.zeros(2), QUARTER.T @ E, np.zeros(2), 0.0, 1.0)
+            bilinear(
+                f"{j.name}.alignment", mech.turn(k, w), np.zeros(2), QUARTER.T @ E, np.zeros(2), 0.0, 1.0
+            )
         )
         return
     # prismatic
@@ -295,7 +310,7 @@ def _joint(mech: Mechanism, j: BodyJoint, out: JointRows, size: float) -> None:
         raise ValueError(f"{where}: a prismatic joint needs a direction of nonzero length")
     n = QUARTER @ (d / length)
     if "ground" in kinds:
-        out.linear.extend(rows_of(sp.csr_matrix(n[None, :]) @ (Db - Da), [float(n @ (da - db))]))
+        out.linear.extend(rows_of(sp.csr_matrix(n[None, :]) @ (Db - Da), np.array([n @ (da - db)])))
         other = b if a.kind == "ground" else a
         E, _ = mech.rotation(other)
         out.linear.extend(rows_of(E, E @ _q0(mech)))  # the rotation held at the reference

@@ -127,9 +127,7 @@ class Problem:
         self.torques: list[BodyTorque] = list(torques or [])
         self.mechanism = Mechanism(self.mesh, self.bodies)
         self._ndof = self.mechanism.ndof
-        self._q0 = (
-            np.concatenate([self.mesh.q0, self.mechanism.reference()]) if self.bodies else self.mesh.q0
-        )
+        self._q0 = np.concatenate([self.mesh.q0, self.mechanism.reference()]) if self.bodies else self.mesh.q0
         self.section, self.model_name = section, model
         self.model = elastic_model(model, self.mesh, section, **(model_options or {}))
         self.measure = "jacobian" if model == "continuum" else "arc"
@@ -151,13 +149,27 @@ class Problem:
             rows += joint_constraints(self.mesh, node_a, node_b, kind)
         size = float(self.mesh.lengths.sum())
         mech_rows = joint_rows(self.mechanism, self.body_joints, size)
+        first_joint_row = len(rows)
         rows += mech_rows.linear
+        self.joint_forces: dict[int, tuple[int, int, np.ndarray]] = {
+            k: (first_joint_row + lo, first_joint_row + hi, W) for k, (lo, hi, W) in mech_rows.forces.items()
+        }
+        """Per body joint the constraint rows of its force and their map to it (:meth:`reactions`)."""
         driven = [
-            driven_support(self.mesh, s.node, s.motion, k, rows) for s, k in support_rows if s.motion is not None
+            driven_support(self.mesh, s.node, s.motion, k, rows)
+            for s, k in support_rows
+            if s.motion is not None
         ]
-        for node, motion in mech_rows.driven_nodes:  # a driven revolute on a beam node: a turned clamp
+        driven_joints = [
+            k
+            for k, j in enumerate(self.body_joints)
+            if j.angle is not None and "node" in (j.a.kind, j.b.kind)
+        ]
+        for k, (node, motion) in zip(driven_joints, mech_rows.driven_nodes):  # a turned clamp
             first = len(rows)
             rows += support_rows_of(self.mesh, Support(node, "clamp", motion))
+            sign = 1.0 if self.body_joints[k].b.kind == "node" else -1.0
+            self.joint_forces[k] = (first, first + 2, sign * np.eye(2))  # the node's x, y
             driven.append(driven_support(self.mesh, node, motion, list(range(first, len(rows))), rows))
         for body_rows, motion, coeffs in mech_rows.driven_bodies:
             first = len(rows)
@@ -183,7 +195,10 @@ class Problem:
                 mech.gravity(g),
             ),
             ndof=self._ndof,
-            torques=[(tuple(int(i) for i in mech.dofs(k.body)[2:]), float(k.torque), k.time) for k in self.torques],
+            torques=[
+                ((int(mech.dofs(k.body)[2]), int(mech.dofs(k.body)[3])), float(k.torque), k.time)
+                for k in self.torques
+            ],
         )
         self.sensors: list[Sensor] = []
         self._operators: dict[tuple[int, float], sp.csr_matrix] = {}
@@ -224,13 +239,25 @@ class Problem:
         return self.mechanism.rotation(att)
 
     @cached_property
+    def size(self) -> float:
+        """The structure's size (m): the beams' length, with rigid bodies plus the
+        diagonal of the box around the bodies' centres and joints' points."""
+        size = float(self.mesh.lengths.sum())
+        if not self.bodies:
+            return size
+        pts = np.array(
+            [b.position for b in self.bodies] + [a.point for j in self.body_joints for a in (j.a, j.b)], float
+        )
+        return size + float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+
+    @cached_property
     def newton_map(self) -> sp.csr_matrix:
         """What a Newton correction is measured on (a length): the Bézier control nets,
         and every body's ``x, y`` and ``c, s`` times the structure's size."""
         nets = self.mesh.nets_map
         if not self.bodies:
             return nets
-        size = float(self.mesh.lengths.sum())
+        size = self.size
         scale = np.tile([1.0, 1.0, size, size], len(self.bodies))
         m = self.mechanism
         body = sp.csr_matrix(
@@ -246,8 +273,10 @@ class Problem:
     @property
     def damped(self) -> bool:
         """Whether forces depend on velocities (material or spring damping)."""
-        return self.retardation > 0.0 or any(s.damping for s in self.springs) or any(
-            j.damping for j in self.body_joints
+        return (
+            self.retardation > 0.0
+            or any(s.damping for s in self.springs)
+            or any(j.damping for j in self.body_joints)
         )
 
     @cached_property
@@ -294,12 +323,17 @@ class Problem:
         K = asm.matrix(out.tangent) if out.tangent is not None else None
         if not self.bodies and not self.spring_dampers:
             return out.energy, asm.vector(out.force), K
-        energy, force = out.energy, self._pad_vector(asm.vector(out.force), np.zeros(self._ndof - self.mesh.ndof))
+        energy, force = (
+            out.energy,
+            self._pad_vector(asm.vector(out.force), np.zeros(self._ndof - self.mesh.ndof)),
+        )
         if K is not None:
             K = pad_square(K, self._ndof)
         if self.spring_dampers:
-            from .springs import spring_forces
-
+            try:
+                from .springs import spring_forces
+            except ImportError:  # pragma: no cover - until the spring-dampers land
+                raise ValueError("spring-dampers need bezbeam.solver.springs") from None
             e, f, Ks = spring_forces(self, q, v, tangent, rate_scale)
             energy, force = energy + e, force + f
             if K is not None and Ks is not None:
@@ -340,6 +374,33 @@ class Problem:
         linear = float(np.abs(self.constraint_matrix @ q - b).max()) if len(b) else 0.0
         return max(linear, self.quadratic.error(q))
 
+    def reactions(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        qdd: np.ndarray,
+        t: float = 0.0,
+        multipliers: np.ndarray | None = None,
+    ) -> dict[str, np.ndarray]:
+        """The force (N, global ``x, y``) that side ``a`` of each body joint exerts on side
+        ``b`` at the state ``q, v, qdd`` (full coordinates; ``multipliers`` of
+        :attr:`quadratic`'s rows, as a dynamic state carries them): the multipliers
+        ``mu`` of the eliminated rows from ``A^T mu = M qdd - (f - Q) + G^T lambda``
+        (least squares; exact where the rows are independent). A prismatic joint
+        between two bodies and a fixed joint's moment are not reported."""
+        import scipy.sparse.linalg as spla
+
+        if not self.joint_forces:
+            return {}
+        _, Q, _ = self.internal(q, tangent=False, v=v)
+        f, _ = self.loads.force(q, t, 1.0, tangent=False)
+        rhs = self.M @ qdd - (f - Q)
+        if self.quadratic.count and multipliers is not None:
+            rhs = rhs + self.quadratic.full_gradient(q).T @ multipliers
+        A = self.constraint_matrix
+        mu = spla.lsqr(A.T, rhs, atol=1e-15, btol=1e-15, iter_lim=10 * A.shape[0] + 100)[0]
+        return {self.body_joints[k].name: W @ mu[lo:hi] for k, (lo, hi, W) in self.joint_forces.items()}
+
     def sensor(self, name: str, point: np.ndarray | tuple[float, float] | str) -> Sensor:
         """A sensor at ``"start"``, ``"end"`` or the axis point nearest ``[x, y]``."""
         n = self.mesh.n_elements
@@ -352,7 +413,8 @@ class Problem:
         """Axis positions ``(len(sensors), 2)`` of the sensors at ``q``."""
         if not sensors:
             return np.zeros((0, 2))
-        return np.array([self._position_operator(s.element, s.xi) @ q for s in sensors])
+        qb = q[: self.mesh.ndof]
+        return np.array([self._position_operator(s.element, s.xi) @ qb for s in sensors])
 
     def _position_operator(self, element: int, xi: float) -> sp.csr_matrix:
         """The point operator of an axis point, built once (sensors are read every step)."""

@@ -33,8 +33,22 @@ from scipy.integrate import solve_ivp
 from bezbeam.solver.problem import Problem
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import mechanisms  # noqa: E402  (benchmarks/mechanisms.py: the shared builder)
+
+
+def _builder():
+    """benchmarks/mechanisms.py (the shared builder), imported without leaving benchmarks/
+    on the path (its modules would shadow the tests' own, e.g. cad_corpus)."""
+    folder = str(ROOT / "benchmarks")
+    sys.path.insert(0, folder)
+    try:
+        import mechanisms
+    finally:
+        while folder in sys.path:
+            sys.path.remove(folder)
+    return mechanisms
+
+
+mechanisms = _builder()
 
 REFERENCES = json.loads((ROOT / "tests" / "data" / "exudyn_references.json").read_text())
 NAMES = tuple(mechanisms.MECHANISMS)
@@ -120,6 +134,8 @@ def _rigid_double_pendulum(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def test_double_pendulum_reference_is_near_the_rigid_double_pendulum():
     # The steel lower link bends by a fraction of a millimetre while it swings: the
     # flexible double pendulum stays near the rigid one (Lagrange's equations, solve_ivp).
+    # Exudyn with EA, kGA, EI 1e4 times larger comes to 6.5e-5 rad of it at dt = 1 ms and
+    # 4.1e-6 rad at 0.25 ms (64 elements; benchmarks/mechanisms.py's model).
     t = np.asarray(REFERENCES["double_pendulum"]["times"])
     angle, tip = _rigid_double_pendulum(t)
     reference = np.stack([values("double_pendulum", "end_x"), values("double_pendulum", "end_y")], axis=1)
@@ -251,5 +267,5 @@ def test_double_pendulum_energy_is_conserved_with_rho_inf_1():
         f" {half:.3e} J (0.5 ms), rate {np.log2(wide / half):.2f}; at t = 1 s {end:.2e} J;"
         f" largest kinetic energy {kinetic:.3f} J"
     )
-    assert wide < 2e-4 * kinetic and end < 1e-5 * kinetic  # measured 4.3e-4 J, 4.5e-7 J
+    assert wide < 2e-4 * kinetic and end < 1e-5 * kinetic  # measured 4.3e-4 J, 2.4e-7 J
     assert np.log2(wide / half) > 1.8  # measured 2.0

@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/mechanisms.py [--compare] [--elements 8 16 32] [--repeat 1]
                                               [--mechanisms four_bar double_pendulum slider_crank_torque]
+    .venv/bin/python benchmarks/mechanisms.py --per-step 300 [--elements 8 16 32] [--repeat 3]
     .venv/bin/python benchmarks/mechanisms.py --references [--reference 1024] [--repeat 3]
                                               [--output tests/data/exudyn_references.json]
 
@@ -58,7 +59,8 @@ and the discretisation error estimate of benchmarks/exudyn_references.py (three 
 N and in dt), Exudyn's values at 8/16/32 elements and its time per step there, into
 tests/data/exudyn_references.json under the mechanism's name (the other keys are kept).
 ``--compare`` prints, at 8/16/32 elements, the largest error of both codes against the
-stored reference and the time per step of each code and their ratio (bezbeam / Exudyn).
+stored reference and the time per step of each code and their ratio (bezbeam / Exudyn);
+``--per-step STEPS`` times only the first STEPS steps of each, best of --repeat.
 """
 
 from __future__ import annotations
@@ -652,6 +654,25 @@ def compare(names: list[str], elements: list[int], path: Path, repeat: int) -> N
                 )
 
 
+def per_step(names: list[str], elements: list[int], steps: int, repeat: int) -> None:
+    """Time per step of both codes over the first ``steps`` steps (the time loop alone,
+    best of ``repeat``) and their ratio."""
+    print(f"\nTime per step over the first {steps} steps, best of {repeat} (the time loop alone)")
+    print(
+        f"{'mechanism':>20} {'N':>4} {'bezbeam ms':>11} {'its':>5} {'Exudyn ms':>10} {'its':>5} {'ratio':>6}"
+    )
+    for name in names:
+        mech = MECHANISMS[name]
+        t_end = steps * mech.dt
+        for n in elements:
+            cells = []
+            for run in (bezbeam_run, exudyn_run):
+                best = min((run(mech, n, mech.dt, t_end) for _ in range(repeat)), key=lambda r: r["wall_s"])
+                cells.append((1e3 * best["wall_s"] / best["steps"], best["iterations"] / best["steps"]))
+            (b, bi), (e, ei) = cells
+            print(f"{name:>20} {n:>4} {b:11.3f} {bi:5.2f} {e:10.4f} {ei:5.2f} {b / e:6.1f}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -663,6 +684,9 @@ def main() -> None:
     )
     parser.add_argument("--reference", type=int, default=1024, help="elements of the converged reference")
     parser.add_argument("--elements", type=int, nargs="+", default=list(COARSE))
+    parser.add_argument(
+        "--per-step", type=int, metavar="STEPS", help="time per step over the first STEPS steps"
+    )
     parser.add_argument("--output", type=Path, default=REFERENCES)
     parser.add_argument(
         "--repeat",
@@ -677,7 +701,9 @@ def main() -> None:
     print(f"Flexible mechanisms of issue 15; {label}, ObjectBeamGeometricallyExact2D", flush=True)
     if args.references:
         write_references(args.mechanisms, args.reference, args.output, args.repeat or 3)
-    if args.compare or not args.references:
+    if args.per_step:
+        per_step(args.mechanisms, args.elements, args.per_step, args.repeat or 3)
+    if args.compare or not (args.references or args.per_step):
         compare(args.mechanisms, args.elements, args.output, args.repeat or 1)
 
 

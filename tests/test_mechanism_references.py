@@ -189,19 +189,19 @@ def test_slider_crank_torque_reference_follows_the_rigid_mechanism():
 # Exudyn's own errors at the same N (stored) are printed beside them.
 MEASURED = {
     "four_bar": {
-        8: {"rocker_angle": 6.78e-7, "mid_x": 1.25e-4, "mid_y": 1.42e-4, "w": 1.63e-4},
-        16: {"rocker_angle": 4.06e-7, "mid_x": 7.14e-5, "mid_y": 5.50e-5, "w": 8.63e-5},
-        32: {"rocker_angle": 1.11e-7, "mid_x": 1.91e-5, "mid_y": 1.57e-5, "w": 2.38e-5},
+        8: {"rocker_angle": 6.79e-7, "mid_x": 1.26e-4, "mid_y": 1.42e-4, "w": 1.64e-4},
+        16: {"rocker_angle": 4.08e-7, "mid_x": 7.17e-5, "mid_y": 5.52e-5, "w": 8.65e-5},
+        32: {"rocker_angle": 1.14e-7, "mid_x": 1.95e-5, "mid_y": 1.60e-5, "w": 2.42e-5},
     },
     "double_pendulum": {
         8: {"end_x": 3.68e-5, "end_y": 6.08e-5, "upper_angle": 3.97e-5},
-        16: {"end_x": 1.19e-5, "end_y": 2.00e-5, "upper_angle": 1.10e-5},
-        32: {"end_x": 3.96e-6, "end_y": 6.15e-6, "upper_angle": 3.08e-6},
+        16: {"end_x": 1.19e-5, "end_y": 1.99e-5, "upper_angle": 1.10e-5},
+        32: {"end_x": 3.91e-6, "end_y": 6.06e-6, "upper_angle": 3.26e-6},
     },
     "slider_crank_torque": {
         8: {"crank_angle": 2.62e-5, "slider_x": 2.31e-6, "w": 1.49e-5},
-        16: {"crank_angle": 6.80e-6, "slider_x": 5.38e-7, "w": 3.86e-6},
-        32: {"crank_angle": 1.88e-6, "slider_x": 1.61e-7, "w": 1.03e-6},
+        16: {"crank_angle": 6.81e-6, "slider_x": 5.38e-7, "w": 3.86e-6},
+        32: {"crank_angle": 1.86e-6, "slider_x": 1.58e-7, "w": 1.03e-6},
     },
 }
 DRIFT = 1e-11

@@ -70,7 +70,7 @@ import json
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -107,7 +107,7 @@ def rectangle(E: float, nu: float, rho: float, height: float, width: float) -> d
 @dataclass(frozen=True)
 class Body:
     """A rigid body: mass, inertia about the centre of mass ``centre`` (reference), and the
-    global reference points of its ends (for the pictures)."""
+    global reference points of its ends (recorded with the reference)."""
 
     name: str
     mass: float
@@ -151,7 +151,6 @@ class Mechanism:
     rho_inf: float = 0.8
     gravity: tuple[float, float] | None = GRAVITY
     torques: tuple[tuple[str, float], ...] = ()
-    extra: dict = field(default_factory=dict)
 
     def body(self, name: str) -> int:
         return [b.name for b in self.bodies].index(name)
@@ -435,7 +434,7 @@ def bezbeam_model(mech: Mechanism, elements: int, element: str = "bezier") -> Be
     reference = mesh_chain(chain_from_line(list(mech.beam[0]), list(mech.beam[1])), elements=elements)
     s = mech.section
     section = Section(EA=s.EA, kGA=s.kGA, EI=s.EI, rhoA=s.rhoA, rhoI=s.rhoI)
-    bodies = [RigidBody(b.name, b.mass, b.inertia, b.centre, outline=b.ends) for b in mech.bodies]
+    bodies = [RigidBody(b.name, b.mass, b.inertia, b.centre) for b in mech.bodies]
 
     def attachment(side: str, point) -> Attachment:
         if side == "ground":

@@ -603,10 +603,13 @@ def write_references(names: list[str], elements: int, output: Path, repeat: int)
 
 
 def errors(mech: Mechanism, run: dict, entry: dict) -> dict[str, float]:
-    """The largest difference of each signal of ``run`` from the stored reference."""
-    times = entry["times"]
+    """The largest difference of each signal of ``run`` from the stored reference (over
+    the reference's times up to the run's end)."""
+    keep = [i for i, t in enumerate(entry["times"]) if t <= run["t"][-1] + 1e-9]
+    times = [entry["times"][i] for i in keep]
     return {
-        k: float(np.abs(dc.at(run, k, times) - np.asarray(entry["values"][k])).max()) for k in mech.keys()
+        k: float(np.abs(dc.at(run, k, times) - np.asarray(entry["values"][k])[keep]).max())
+        for k in mech.keys()
     }
 
 

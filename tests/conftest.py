@@ -72,8 +72,8 @@ SLOW = {
     "test_file_size_limit_is_an_output_error": "a run under ulimit -f (subprocess)",
     "test_the_pendulum_failure_says_which_element_bends_beyond_the_fitted_range": "1.62 s of the pendulum",
     "test_warm_cache_serves_a_run": "compiles the numba kernels into an empty cache",
-    "test_bezbeam_mechanism_converges_to_exudyns": "a mechanism at 8, 16 and 32 elements over its whole run (1-3 min)",
-    "test_double_pendulum_energy_is_conserved_with_rho_inf_1": "the double pendulum over 1 s at two steps (about 80 s)",
+    "test_bezbeam_mechanism_converges_to_exudyns": "a mechanism at 8, 16 and 32 elements over its whole run (0.5-2 min)",
+    "test_double_pendulum_energy_is_conserved_with_rho_inf_1": "the double pendulum over 1 s at two steps (about 30 s)",
 }
 
 

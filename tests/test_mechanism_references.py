@@ -269,3 +269,14 @@ def test_double_pendulum_energy_is_conserved_with_rho_inf_1():
     )
     assert wide < 2e-4 * kinetic and end < 1e-5 * kinetic  # measured 4.3e-4 J, 2.4e-7 J
     assert np.log2(wide / half) > 1.8  # measured 2.0
+
+
+@needs_bodies
+def test_bezbeam_double_pendulum_at_8_elements_matches_exudyn():
+    # The quick one of the comparisons above: the first half second at 8 elements.
+    mech, entry = mechanisms.MECHANISMS["double_pendulum"], REFERENCES["double_pendulum"]
+    err = mechanisms.errors(mech, mechanisms.bezbeam_run(mech, 8, t_end=0.5), entry)
+    print(f"\ndouble pendulum, 8 elements, 0.5 s: largest errors against Exudyn at 1024: {err}")
+    measured = {"end_x": 3.14e-5, "end_y": 2.64e-5, "upper_angle": 1.63e-5}
+    for k in mech.keys():
+        assert err[k] <= 1.5 * measured[k], k

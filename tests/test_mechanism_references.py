@@ -21,7 +21,6 @@ at round-off, and the double pendulum's energy with rho_inf = 1 is conserved. Ru
 
 from __future__ import annotations
 
-import inspect
 import json
 import sys
 from pathlib import Path
@@ -29,8 +28,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-from bezbeam.solver.problem import Problem
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -53,10 +50,6 @@ mechanisms = _builder()
 REFERENCES = json.loads((ROOT / "tests" / "data" / "exudyn_references.json").read_text())
 NAMES = tuple(mechanisms.MECHANISMS)
 COARSE = mechanisms.COARSE
-HAVE_BODIES = "bodies" in inspect.signature(Problem).parameters
-needs_bodies = pytest.mark.skipif(
-    not HAVE_BODIES, reason="bezbeam's Problem takes no rigid bodies yet (the bodies branch of issue 15)"
-)
 
 
 def values(name: str, key: str, elements: int | None = None) -> np.ndarray:
@@ -208,7 +201,6 @@ DRIFT = 1e-11
 """m: the joints' largest violation at any step (measured 2.7e-13 to 1.0e-12 m)."""
 
 
-@needs_bodies
 @pytest.mark.parametrize("name", NAMES)
 def test_bezbeam_mechanism_converges_to_exudyns(name):
     mech, entry = mechanisms.MECHANISMS[name], REFERENCES[name]
@@ -231,7 +223,6 @@ def test_bezbeam_mechanism_converges_to_exudyns(name):
         assert err[32][k] < 0.5 * err[8][k], k
 
 
-@needs_bodies
 @pytest.mark.parametrize("name", NAMES)
 def test_bezbeam_mechanism_joints_hold_at_round_off(name):
     # 100 steps at 8 elements: the attachment points of every joint together, a
@@ -256,7 +247,6 @@ def _energy(dt: float, t_end: float) -> tuple[float, float, float]:
     return float(np.abs(e - e[0]).max()), float(abs(e[-1] - e[0])), float(run["kinetic"].max())
 
 
-@needs_bodies
 def test_double_pendulum_energy_is_conserved_with_rho_inf_1():
     # No damping, no drive: kinetic + strain + gravity potential stays; generalized-alpha
     # with rho_inf = 1 (the trapezoidal rule) conserves it up to an O(dt^2) oscillation.
@@ -271,7 +261,6 @@ def test_double_pendulum_energy_is_conserved_with_rho_inf_1():
     assert np.log2(wide / half) > 1.8  # measured 2.0
 
 
-@needs_bodies
 def test_bezbeam_double_pendulum_at_8_elements_matches_exudyn():
     # The quick one of the comparisons above: the first half second at 8 elements.
     mech, entry = mechanisms.MECHANISMS["double_pendulum"], REFERENCES["double_pendulum"]

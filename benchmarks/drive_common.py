@@ -209,6 +209,18 @@ class Model:
             )
         )
 
+    def object_sensor(self, name: str, item: int, kind: str = "Force") -> None:
+        """A sensor of object ``item`` (e.g. a joint's constraint force)."""
+        exu, items = self.exu, self.items
+        self.sensors[name] = self.mbs.AddSensor(
+            items.SensorObject(
+                objectNumber=item,
+                outputVariableType=getattr(exu.OutputVariableType, kind),
+                storeInternal=True,
+                writeToFile=False,
+            )
+        )
+
     def solve(
         self,
         dt: float,

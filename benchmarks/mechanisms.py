@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/mechanisms.py [--compare] [--elements 8 16 32] [--repeat 1]
                                               [--mechanisms four_bar double_pendulum slider_crank_torque]
     .venv/bin/python benchmarks/mechanisms.py --per-step 300 [--elements 8 16 32] [--repeat 3]
+    .venv/bin/python benchmarks/mechanisms.py --reactions 256 [--elements 8 32]
     .venv/bin/python benchmarks/mechanisms.py --references [--reference 1024] [--repeat 3]
                                               [--output tests/data/exudyn_references.json]
 
@@ -60,7 +61,9 @@ N and in dt), Exudyn's values at 8/16/32 elements and its time per step there, i
 tests/data/exudyn_references.json under the mechanism's name (the other keys are kept).
 ``--compare`` prints, at 8/16/32 elements, the largest error of both codes against the
 stored reference and the time per step of each code and their ratio (bezbeam / Exudyn);
-``--per-step STEPS`` times only the first STEPS steps of each, best of --repeat.
+``--per-step STEPS`` times only the first STEPS steps of each, best of --repeat;
+``--reactions N_REF`` compares the revolute joints' reaction forces (bezbeam's
+``Problem.reactions``, Exudyn's joint Force) against Exudyn at N_REF elements.
 """
 
 from __future__ import annotations
@@ -299,8 +302,12 @@ def exudyn_run(
     absolute_tolerance: float = NEWTON_TOLERANCE,
     rho_inf: float | None = None,
     newton: dict | None = NEWTON,
+    reactions: bool = False,
 ) -> dict:
-    """The mechanism in Exudyn: ``{"t", the signals, "start", "mid", "end", body: (n, 2), wall_s, ...}``."""
+    """The mechanism in Exudyn: ``{"t", the signals, "start", "mid", "end", body: (n, 2), wall_s, ...}``;
+    ``reactions``: also ``"revolute<i>"`` (n, 2), the force side ``a`` of the mechanism's
+    joint ``i`` exerts on side ``b`` (minus the joint's Force output, which is the force
+    on its first marker's body)."""
     if elements % 2:
         raise ValueError("Exudyn's midpoint is a node: N must be even")
     dt, t_end = dt or mech.dt, t_end or mech.t_end
@@ -324,9 +331,11 @@ def exudyn_run(
         node, body, centre = parts[side]
         return model.body_point(body, np.asarray(point) - centre, rigid)
 
-    for j in mech.joints:
+    for i, j in enumerate(mech.joints):
         if j.kind == "revolute":
-            model.revolute(marker(j.a, j.point), marker(j.b, j.point))
+            joint = model.revolute(marker(j.a, j.point), marker(j.b, j.point))
+            if reactions:
+                model.object_sensor(f"revolute{i}", joint)
             if j.angle is not None:
                 assert j.a == "ground", "a drive turns a body against ground"
                 model.hold(parts[j.b][0], 2, j.angle)
@@ -351,6 +360,8 @@ def exudyn_run(
     )
     for name in ("start", "mid", "end", *parts):
         out[name] = out[name][:, :2]
+    for name in [k for k in out if k.startswith("revolute")]:
+        out[name] = -out[name][:, :2]
     return signals(mech, out)
 
 
@@ -484,6 +495,7 @@ def bezbeam_run(
     engine: str = "auto",
     drift: bool = False,
     energy: bool = False,
+    reactions: bool = False,
 ) -> dict:
     """The mechanism in bezbeam, as :func:`exudyn_run`; ``drift``, ``energy``: also
     :meth:`BezbeamModel.drift` and :meth:`BezbeamModel.energy` at every step (at the
@@ -511,6 +523,11 @@ def bezbeam_run(
             rows["t"].append(round(state.t, 9))
             for name, value in model.positions(state.q).items():
                 rows.setdefault(name, []).append(value)
+            if reactions:  # Problem.reactions: the force of side a on side b of each joint
+                forces = model.problem.reactions(state.q, state.v, state.qdd, state.t, state.multipliers)
+                for name, value in forces.items():
+                    if name.startswith("revolute"):
+                        rows.setdefault(name, []).append(value)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     out: dict = {k: np.asarray(v) for k, v in rows.items()}
     out.update(wall_s=wall, cpu_s=cpu, steps=steps, iterations=iterations)
@@ -613,6 +630,27 @@ def errors(mech: Mechanism, run: dict, entry: dict) -> dict[str, float]:
     }
 
 
+def reaction_table(names: list[str], elements: list[int], reference: int) -> None:
+    """The revolute joints' reaction forces of both codes at each N against Exudyn's at
+    ``reference`` elements (run here): the largest difference over the run (N)."""
+    print(f"\nRevolute joint reactions: largest difference over the run from Exudyn at N = {reference} (N)")
+    for name in names:
+        mech = MECHANISMS[name]
+        ref = exudyn_run(mech, reference, reactions=True)
+        joints = [f"revolute{i}" for i, j in enumerate(mech.joints) if j.kind == "revolute"]
+        size = max(float(np.abs(ref[k]).max()) for k in joints)
+        print(
+            f"{name} (largest reaction {size:.3f} N): "
+            + ", ".join(f"{k}: {mech.joints[int(k[8:])].a}-{mech.joints[int(k[8:])].b}" for k in joints)
+        )
+        print(f"{'N':>5} {'code':>8} " + " ".join(f"{k:>10}" for k in joints))
+        for n in elements:
+            for code, run in (("exudyn", exudyn_run), ("bezbeam", bezbeam_run)):
+                out = run(mech, n, reactions=True)
+                cells = " ".join(f"{np.abs(out[k] - ref[k]).max():10.3e}" for k in joints)
+                print(f"{n:>5} {code:>8} {cells}", flush=True)
+
+
 def compare(names: list[str], elements: list[int], path: Path, repeat: int) -> None:
     """Both codes at each N against the stored Exudyn reference (``--references`` first),
     and the time per step (best of ``repeat``) of each code and their ratio."""
@@ -689,6 +727,12 @@ def main() -> None:
     parser.add_argument(
         "--per-step", type=int, metavar="STEPS", help="time per step over the first STEPS steps"
     )
+    parser.add_argument(
+        "--reactions",
+        type=int,
+        metavar="N_REF",
+        help="the joints' reactions against Exudyn at N_REF elements",
+    )
     parser.add_argument("--output", type=Path, default=REFERENCES)
     parser.add_argument(
         "--repeat",
@@ -705,7 +749,9 @@ def main() -> None:
         write_references(args.mechanisms, args.reference, args.output, args.repeat or 3)
     if args.per_step:
         per_step(args.mechanisms, args.elements, args.per_step, args.repeat or 3)
-    if args.compare or not (args.references or args.per_step):
+    if args.reactions:
+        reaction_table(args.mechanisms, args.elements, args.reactions)
+    if args.compare or not (args.references or args.per_step or args.reactions):
         compare(args.mechanisms, args.elements, args.output, args.repeat or 1)
 
 

@@ -121,7 +121,20 @@ def generalized_alpha(
             out, full, its = done.out, done.full, done.its
             for j in range(done.accepted):
                 step += 1
-                yield DynamicState(ts[j], full[j, 0], full[j, 1], full[j, 2], int(its[j]), step, hs[j])
+                if not problem.bodies:
+                    yield DynamicState(ts[j], full[j, 0], full[j, 1], full[j, 2], int(its[j]), step, hs[j])
+                    continue
+                yield DynamicState(
+                    ts[j],
+                    full[j, 0],
+                    full[j, 1],
+                    full[j, 2],
+                    int(its[j]),
+                    step,
+                    hs[j],
+                    problem.constraint_error(full[j, 0], ts[j]),
+                    done.multipliers[j].copy(),
+                )
             if done.accepted:
                 last = done.accepted - 1
                 qdd_prev, h_prev = (out[last - 1, 3] if last else qdd), hs[last]

@@ -154,6 +154,49 @@ class Pressure(NamedTuple):
     band: np.ndarray
 
 
+class Quadratic(NamedTuple):
+    """The quadratic constraints ``g_i(q) = 1/2 q^T H_i q + a_i . q - b_i`` of rigid bodies
+    (:class:`bezbeam.solver.quadratic.QuadraticConstraints`), ``m`` rows, on the ``nt``
+    full coordinates ``tdof`` they touch: there ``q_t = q_p[tdof[t]] + sum_p tw[p]
+    u[tidx[p]]`` over ``p`` in ``tptr[t]:tptr[t + 1]`` (the rows of ``Z``, CSR; banded
+    numbering). Row ``i`` has the entries ``hv[p]`` at ``(hr[p], hc[p])`` of ``H_i`` (local
+    indices), ``p`` in ``hptr[i]:hptr[i + 1]``, the dense ``a[i]`` on them, ``b[i]`` and
+    its ``scale[i]``; the lower entries ``uv[p]`` at ``(ui[p], uj[p])`` of ``Z^T H_i Z``
+    (banded numbering, ``ui >= uj``), ``p`` in ``uptr[i]:uptr[i + 1]``. ``lam`` holds
+    the multipliers of the last step; ``frozen`` (the gradients ``H q + a`` on the touched
+    coordinates), ``W = S^-1 G^T`` by rows and the LU factors ``schur``, ``piv`` of
+    ``G S^-1 G^T`` are those of the factorisation (valid with :class:`Factors`);
+    ``qt``, ``grad``, ``value``, ``y``, ``work`` are scratch. ``limit[0]`` is
+    :data:`bezbeam.vocabulary.CONSTRAINT_TOL`. Without rows every array is empty."""
+
+    tptr: np.ndarray
+    tidx: np.ndarray
+    tw: np.ndarray
+    tdof: np.ndarray
+    hptr: np.ndarray
+    hr: np.ndarray
+    hc: np.ndarray
+    hv: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    scale: np.ndarray
+    uptr: np.ndarray
+    ui: np.ndarray
+    uj: np.ndarray
+    uv: np.ndarray
+    lam: np.ndarray
+    frozen: np.ndarray
+    W: np.ndarray
+    schur: np.ndarray
+    piv: np.ndarray
+    qt: np.ndarray
+    grad: np.ndarray
+    value: np.ndarray
+    y: np.ndarray
+    work: np.ndarray
+    limit: np.ndarray
+
+
 def csr(A: sp.csr_matrix) -> Csr:
     """:class:`Csr` of a SciPy CSR matrix (copies)."""
     return Csr(A.indptr.astype(np.int64), A.indices.astype(np.int64), A.data.astype(float))
@@ -684,6 +727,142 @@ def csr_absmax(A: Csr, x: np.ndarray) -> float:
     return out
 
 
+# -- quadratic constraints (rigid bodies) -------------------------------------------------
+# The bordered Newton system [[S, G^T], [G, 0]] of the NumPy engine's ConstrainedEngine,
+# S the banded M + c (K + sum lambda_i H_i), by the Schur complement: W = S^-1 G^T (one
+# banded solve a row, at the factorisation), G W (m x m, LU with partial pivoting).
+
+
+@njit(cache=True)
+def quad_terms(u: np.ndarray, quad: Quadratic, q_p: np.ndarray) -> float:
+    """At free coordinates ``u`` (banded numbering; ``q_p`` the full prescribed part):
+    ``quad.qt`` the touched coordinates, ``quad.value`` every ``g_i``, ``quad.grad`` every
+    ``H_i q + a_i`` on them; returns ``max |g_i| / scale_i`` (``nan`` if not finite)."""
+    tptr, tidx, tw, qt, grad, value = quad.tptr, quad.tidx, quad.tw, quad.qt, quad.grad, quad.value
+    for t in range(qt.size):
+        s = q_p[quad.tdof[t]]
+        for p in range(tptr[t], tptr[t + 1]):
+            s += tw[p] * u[tidx[p]]
+        qt[t] = s
+    error = 0.0
+    for i in range(value.size):
+        for t in range(qt.size):
+            grad[i, t] = 0.0
+        for p in range(quad.hptr[i], quad.hptr[i + 1]):
+            grad[i, quad.hr[p]] += quad.hv[p] * qt[quad.hc[p]]
+        v = 0.0
+        for t in range(qt.size):
+            v += (0.5 * grad[i, t] + quad.a[i, t]) * qt[t]
+            grad[i, t] += quad.a[i, t]
+        value[i] = v - quad.b[i]
+        e = abs(value[i]) / quad.scale[i]
+        if not math.isfinite(e):
+            return math.nan
+        error = max(error, e)
+    return error
+
+
+@njit(cache=True)
+def quad_residual(quad: Quadratic, lam: np.ndarray, r: np.ndarray) -> None:
+    """``r += G^T lambda`` with ``G`` of :func:`quad_terms` (``quad.grad``)."""
+    tptr, tidx, tw, grad = quad.tptr, quad.tidx, quad.tw, quad.grad
+    for t in range(quad.qt.size):
+        s = 0.0
+        for i in range(lam.size):
+            s += lam[i] * grad[i, t]
+        for p in range(tptr[t], tptr[t + 1]):
+            r[tidx[p]] += tw[p] * s
+
+
+@njit(cache=True)
+def quad_hessian(quad: Quadratic, lam: np.ndarray, c: float, band: np.ndarray) -> None:
+    """``band += c sum_i lambda_i Z^T H_i Z`` (lower band; rows with ``lambda_i = 0`` skipped)."""
+    for i in range(lam.size):
+        if lam[i] == 0.0:
+            continue
+        s = c * lam[i]
+        for p in range(quad.uptr[i], quad.uptr[i + 1]):
+            j = quad.uj[p]
+            band[j, quad.ui[p] - j] += s * quad.uv[p]
+
+
+@njit(cache=True)
+def _frozen_product(quad: Quadratic, i: int, x: np.ndarray) -> float:
+    """``G_i x`` with the gradient of the factorisation (``quad.frozen``)."""
+    tptr, tidx, tw = quad.tptr, quad.tidx, quad.tw
+    s = 0.0
+    for t in range(quad.qt.size):
+        z = 0.0
+        for p in range(tptr[t], tptr[t + 1]):
+            z += tw[p] * x[tidx[p]]
+        s += quad.frozen[i, t] * z
+    return s
+
+
+@njit(cache=True)
+def quad_factor(quad: Quadratic, band: np.ndarray) -> bool:
+    """With ``band`` the factors of ``S``: freeze ``G`` (``quad.grad``), ``W = S^-1 G^T``,
+    and the LU factors of ``G W``. ``False`` if that is singular or not finite."""
+    m, nf = quad.W.shape
+    tptr, tidx, tw, work = quad.tptr, quad.tidx, quad.tw, quad.work
+    for i in range(m):
+        for t in range(quad.qt.size):
+            quad.frozen[i, t] = quad.grad[i, t]
+        for k in range(nf):
+            work[k] = 0.0
+        for t in range(quad.qt.size):
+            for p in range(tptr[t], tptr[t + 1]):
+                work[tidx[p]] += tw[p] * quad.grad[i, t]
+        ldl_solve(band, work, quad.W[i])
+    C, piv = quad.schur, quad.piv
+    for i in range(m):
+        for k in range(m):
+            C[i, k] = _frozen_product(quad, i, quad.W[k])
+    for j in range(m):  # LU, partial pivoting
+        best, pj = abs(C[j, j]), j
+        for i in range(j + 1, m):
+            if abs(C[i, j]) > best:
+                best, pj = abs(C[i, j]), i
+        if best == 0.0 or not math.isfinite(best):
+            return False
+        piv[j] = pj
+        if pj != j:
+            for k in range(m):
+                C[j, k], C[pj, k] = C[pj, k], C[j, k]
+        for i in range(j + 1, m):
+            C[i, j] /= C[j, j]
+            for k in range(j + 1, m):
+                C[i, k] -= C[i, j] * C[j, k]
+    return True
+
+
+@njit(cache=True)
+def quad_solve(quad: Quadratic, c: float, z: np.ndarray) -> None:
+    """The bordered solve: with ``z = S^-1 r1`` on entry and ``r2 = g / c``
+    (``quad.value``), ``y = (G W)^-1 (r2 - G z)`` into ``quad.y`` and ``z += W^T y``, so
+    that ``-z, -y`` solve ``[[S, G^T], [G, 0]] x = -[r1, r2]`` (``G`` frozen)."""
+    m = quad.y.size
+    y, C, piv = quad.y, quad.schur, quad.piv
+    for i in range(m):
+        y[i] = quad.value[i] / c - _frozen_product(quad, i, z)
+    for j in range(m):
+        pj = piv[j]
+        if pj != j:
+            y[j], y[pj] = y[pj], y[j]
+    for i in range(m):
+        for k in range(i):
+            y[i] -= C[i, k] * y[k]
+    for i in range(m - 1, -1, -1):
+        for k in range(i + 1, m):
+            y[i] -= C[i, k] * y[k]
+        y[i] /= C[i, i]
+    W = quad.W
+    for i in range(m):
+        yi = y[i]
+        for k in range(z.size):
+            z[k] += W[i, k] * yi
+
+
 # -- point moments ---------------------------------------------------------------------
 # The formula of bezbeam.solver.loads, compiled from the same function (division by a
 # zero director gives inf/nan, which the Newton iteration detects, as in NumPy).
@@ -778,8 +957,10 @@ def _step_kernel(source_key: str) -> Any:
         factors: Factors,
         work: Work,
         expand: Expansion,
+        quad: Quadratic,
         out: np.ndarray,
         full: np.ndarray,
+        lam_out: np.ndarray,
     ) -> int:
         """One generalized-alpha step (the algorithm of :meth:`bezbeam.solver.dynamics.numpy_step.NumpyEngine.step`).
 
@@ -793,6 +974,11 @@ def _step_kernel(source_key: str) -> Any:
         map to the control nets; ``factors`` are kept across steps (modified Newton). On
         success ``out`` rows are ``u+, v+, a+, qdd+``, ``full`` rows the full
         ``q+, v+, qdd+``, and the Newton iteration count is returned; ``-1`` on failure.
+        With quadratic constraints (``quad``, rigid bodies) the algorithm is that of
+        :meth:`bezbeam.solver.dynamics.numpy_step.ConstrainedEngine.step`: Newton on
+        ``(qdd+, lambda+)`` from ``quad.lam``, the bordered system by the Schur
+        complement (:func:`quad_factor`, :func:`quad_solve`); on success ``quad.lam`` and
+        ``lam_out`` hold the step's multipliers.
         """
         _ = source_key
         tol, max_iter, modified = newton.tol, newton.max_iter, newton.modified
@@ -822,6 +1008,9 @@ def _step_kernel(source_key: str) -> Any:
         du = np.empty(nf)
         previous = np.inf
         its = -1
+        nq = quad.lam.size
+        lam = quad.y if nq == 0 else quad.lam.copy()
+        error = quad_terms(u1, quad, expand.q_p) if nq else 0.0
         for it in range(1, max_iter + 1):
             refactor = factor[0] == 0.0 or not modified
             gather(u1, emap, ev)
@@ -844,13 +1033,28 @@ def _step_kernel(source_key: str) -> Any:
                 r[i] -= g[i]
                 if not math.isfinite(r[i]):
                     finite = False
+            if nq:
+                quad_residual(quad, lam, r)
+                if refactor:
+                    quad_hessian(quad, lam, c, band)
+                for i in range(nf):
+                    if not math.isfinite(r[i]):
+                        finite = False
+                if not math.isfinite(error):
+                    finite = False
             if not finite:
                 return -1
             if refactor:
                 if not ldl_band(band):
                     return -1
+                if nq and not quad_factor(quad, band):
+                    return -1
                 factor[0], factor[1] = 1.0, h
             ldl_solve(band, r, dq)
+            if nq:
+                quad_solve(quad, c, dq)
+                for i in range(nq):
+                    lam[i] += quad.y[i]
             for i in range(nf):
                 dq[i] = -dq[i]
                 du[i] = c * dq[i]
@@ -859,14 +1063,20 @@ def _step_kernel(source_key: str) -> Any:
             change = csr_absmax(nets, du)
             if not math.isfinite(change):
                 return -1
-            if converged(change, previous, tol):
+            if nq:
+                error = quad_terms(u1, quad, expand.q_p)
+            if converged(change, previous, tol) and (nq == 0 or error <= quad.limit[0]):
                 its = it
                 break
             if refactorise(modified, it, change, previous):
                 factor[0] = 0.0
-            previous = change
+            previous = change if nq == 0 else max(change, 1e-300)
         if its < 0:
             return -1
+        if nq:
+            for i in range(nq):
+                quad.lam[i] = lam[i]
+                lam_out[i] = lam[i]
         a1 = algorithmic_acceleration(alpha, a, qdd, qdd1)
         v1 = velocity(alpha, h, v, a, a1)
         if permuted:  # back to the free coordinates' order
@@ -907,9 +1117,11 @@ def _entry_kernel(source_key: str) -> Any:
         factors: tuple,
         work: tuple,
         expand: tuple,
+        quad: tuple,
         out: np.ndarray,
         full: np.ndarray,
         its: np.ndarray,
+        lams: np.ndarray,
     ) -> int:
         """``hs.size`` steps of :func:`step` in one call, step ``j`` of size ``hs[j]``, from
         ``state`` (``u, v, a, qdd, t``): the number of steps accepted (``hs.size`` unless
@@ -918,7 +1130,7 @@ def _entry_kernel(source_key: str) -> Any:
         Step ``j`` has the external force ``f_in[j]``, the moments ``torques[j]`` and the
         pressures ``pvalues[j]`` (the values at its end time), writes ``out[j]`` (``u+,
         v+, a+, qdd+``), ``full[j]`` (full ``q+, v+, qdd+``) and its iteration count
-        ``its[j]``. Newton starts step 0 from the acceleration ``guess`` and every later
+        ``its[j]`` (with rigid bodies its multipliers ``lams[j]``). Newton starts step 0 from the acceleration ``guess`` and every later
         step as the integrator does (:func:`bezbeam.solver.dynamics.generalized_alpha`):
         from the linear extrapolation ``2 qdd - qdd_prev`` when the step size repeats,
         else from ``qdd``. The arguments are plain tuples (:func:`plain`): numba's
@@ -931,6 +1143,7 @@ def _entry_kernel(source_key: str) -> Any:
         em, ma, ne = ElementMap(*emap), Mass(Csr(*mass[0]), mass[1]), Csr(*nets)
         fa, wo = Factors(*factors), Work(*work)
         ex = Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3])
+        qu = Quadratic(*quad)
         u, v, a, qdd, t = state
         qdd_prev = qdd
         start = guess
@@ -956,8 +1169,10 @@ def _entry_kernel(source_key: str) -> Any:
                 fa,
                 wo,
                 ex,
+                qu,
                 out[j],
                 full[j],
+                lams[j],
             )
             if n < 0:
                 return j

@@ -49,8 +49,8 @@ def model_unsupported(model: object) -> str | None:
 
 def plan(problem: Problem) -> Plan | str:
     """The compiled engine's :class:`Plan` of ``problem``, or why it cannot run it."""
-    if problem.bodies or problem.spring_dampers:
-        return "rigid bodies run on the NumPy engine" if problem.bodies else "springs run on the NumPy engine"
+    if problem.spring_dampers:
+        return "springs run on the NumPy engine"
     reason = model_unsupported(problem.model)
     if reason:
         return reason
@@ -88,6 +88,8 @@ def band_layout(problem: Problem, index: np.ndarray) -> Layout:
     )
     incidence = (owner @ abs(Zel)).tocsr()
     pattern = (incidence.T @ incidence + abs(problem.M_free)).tocsr()
+    for extra in body_couplings(problem):  # what the quadratic rows and the torques couple
+        pattern = (pattern + abs(extra)).tocsr()
     pattern.data[:] = 1.0
 
     def width(p: np.ndarray | None) -> int:
@@ -101,6 +103,26 @@ def band_layout(problem: Problem, index: np.ndarray) -> Layout:
     pos = np.empty_like(perm)
     pos[perm] = np.arange(perm.size)
     return Layout(Zel, perm, pos, w)
+
+
+def torque_directors(problem: Problem) -> list[sp.csr_matrix]:
+    """Per torque on a rigid body the ``(2, ndof)`` map to its ``(c, s)`` (a point moment's
+    director: :func:`bezbeam.solver.loads.moment_terms` is the torque's formula too)."""
+    out = []
+    for (ic, is_), _, _ in problem.loads.torques:
+        out.append(sp.csr_matrix((np.ones(2), ([0, 1], [ic, is_])), shape=(2, problem.ndof)))
+    return out
+
+
+def body_couplings(problem: Problem) -> list[sp.csr_matrix]:
+    """The free-coordinate patterns the rigid bodies add to the iteration matrix: the
+    quadratic rows' ``Z^T H_i Z`` and the torques' ``(L Z)^T (L Z)`` (none without bodies)."""
+    Z = problem.elimination.Z.tocsr()
+    out = [abs(H) for H in problem.quadratic.Hu]
+    for L in torque_directors(problem):
+        LZ = abs(L @ Z)
+        out.append((LZ.T @ LZ).tocsr())
+    return out
 
 
 def element_dofs(index: np.ndarray) -> np.ndarray:

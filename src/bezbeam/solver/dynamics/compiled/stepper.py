@@ -12,8 +12,8 @@ from ...problem import Problem
 from ..alpha import AlphaParameters, Newton, StepState
 from ..system import drive_inertia
 from . import kernels
-from .kernels import ElementMap, Expansion, Factors, Mass, Moments, Pressure, csr, plain, work
-from .layout import Plan, plan
+from .kernels import ElementMap, Expansion, Factors, Mass, Moments, Pressure, Quadratic, csr, plain, work
+from .layout import Plan, plan, torque_directors
 from .model import CompiledModel
 
 RUN_STEPS = 64
@@ -50,7 +50,7 @@ class CompiledEngine:
         self.model, dofs = self.compiled.model, self.compiled.dofs
         mesh, elim = problem.mesh, problem.elimination
         n = mesh.n_elements
-        self.n_free, self.ndof = elim.n_free, mesh.ndof
+        self.n_free, self.ndof = elim.n_free, problem.ndof
         layout = found.layout
         perm, pos, width = layout.perm, layout.pos, layout.width
         # element DOF -> free coordinates in the banded numbering (see kernels: emap)
@@ -85,7 +85,7 @@ class CompiledEngine:
         low = Mc.row >= Mc.col
         np.add.at(band, (Mc.col[low], Mc.row[low] - Mc.col[low]), Mc.data[low])
         self.mass = Mass(csr(M), band)
-        self.nets = csr((mesh.nets_map @ elim.Z).tocsr()[:, perm].tocsr())
+        self.nets = csr((problem.newton_map @ elim.Z).tocsr()[:, perm].tocsr())
         self.factors = Factors(np.zeros_like(band), np.zeros(2))
         self.work = work(n)
         Zt = elim.Z.T.tocsr()
@@ -95,9 +95,13 @@ class CompiledEngine:
             (pressure * (Zt @ (P @ elim.q_p)), time) for P, pressure, time in problem.loads.pressures
         ]
         self.pressure = pressure_matrices(problem, perm, width)
+        # the point moments, then the torques on bodies (a moment on the body's (c, s))
+        self._moments = list(problem.loads.moments) + [
+            (L, torque, time) for L, (_, torque, time) in zip(torque_directors(problem), problem.loads.torques)
+        ]
         self._clock = LoadClock(
             [time for _, time in self.loads],
-            [time for _, _, time in problem.loads.moments],
+            [time for _, _, time in self._moments],
             [time for _, _, time in problem.loads.pressures],
         )
         self._load_matrix = (
@@ -106,7 +110,8 @@ class CompiledEngine:
         self._constant: np.ndarray | None = None
         if all(time is constant for _, time in self.loads):
             self._constant = self.external(0.0)
-        self.moments = moment_directors(problem, pos)
+        self.moments = moment_directors(problem, pos, self._moments)
+        self.quad = quadratic_arrays(problem, pos)
         # drives: h(t) into the element map, the expansion and the moments' directors each
         # step; the force -Z^T M h'' with the external one (see bezbeam.solver.drives)
         # (small dense blocks of P: a drive moves a few coordinates; their rows of Z^T M P)
@@ -122,11 +127,9 @@ class CompiledEngine:
         ZtMP = drive_inertia(problem).tocsr()
         self._inertia_rows = np.unique(ZtMP.nonzero()[0])
         self._inertia = ZtMP[self._inertia_rows].toarray()
-        self._moment_rows = (
-            sp.vstack([L for L, _, _ in problem.loads.moments]).tocsr() if problem.loads.moments else None
-        )
+        self._moment_rows = sp.vstack([L for L, _, _ in self._moments]).tocsr() if self._moments else None
         self._rates: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._torques = np.array([moment for _, moment, _ in problem.loads.moments], dtype=float)
+        self._torques = np.array([moment for _, moment, _ in self._moments], dtype=float)
         self._pressure_values = np.array(
             [pressure for _, pressure, _ in problem.loads.pressures], dtype=float
         )
@@ -146,6 +149,7 @@ class CompiledEngine:
             )
         )
         self._expansion = plain(self.expansion)
+        self._quad = plain(self.quad)
         self._newton: tuple[Newton | None, tuple[float, int, bool]] = (None, (0.0, 0, False))
         # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
         self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * self.ndof)))
@@ -153,6 +157,16 @@ class CompiledEngine:
     def invalidate(self) -> None:
         """Drop the factors (the next step refactorises)."""
         self.factors.state[0] = 0.0
+
+    @property
+    def multipliers(self) -> np.ndarray:
+        """The multipliers of the quadratic rows after the last step (a copy; the next
+        step's Newton starts from them); set by the integrator's consistent start."""
+        return self.quad.lam.copy()
+
+    @multipliers.setter
+    def multipliers(self, lam: np.ndarray) -> None:
+        self.quad.lam[:] = lam
 
     def strain_energy(self, q: np.ndarray) -> float:
         """Strain energy at the full coordinates ``q`` (on the kernel)."""
@@ -206,6 +220,8 @@ class CompiledEngine:
             return None
         u1, v1, a1, qdd1 = done.out[0]
         self._full = (u1, done.full[0])
+        if self.quad.lam.size:
+            self.quad.lam[:] = done.multipliers[0]
         return StepState(u1, v1, a1, qdd1, state.t + h), int(done.its[0])
 
     def run(
@@ -223,12 +239,13 @@ class CompiledEngine:
         out = np.empty((m, 4, self.n_free))
         full = np.empty((m, 3, self.ndof))
         its = np.zeros(m, dtype=np.int64)
+        lams = np.empty((m, self.quad.lam.size))
         f_ext, torques, pressures = self._values(ts)
         start = (state.u, state.v, state.a, state.qdd, float(state.t))
         first = state.qdd if guess is None else guess
         if not self.drive.active:
-            accepted = self._kernel(start, first, hs, f_ext, torques, pressures, out, full, its)
-            return Run(accepted, out, full, its)
+            accepted = self._kernel(start, first, hs, f_ext, torques, pressures, out, full, its, lams)
+            return Run(accepted, out, full, its, lams)
         accepted = 0
         for j in range(m):
             self.set_drive(ts[j])
@@ -244,6 +261,7 @@ class CompiledEngine:
                 out[j : j + 1],
                 full[j : j + 1],
                 its[j : j + 1],
+                lams[j : j + 1],
             )
             if done == 0:
                 break
@@ -254,9 +272,9 @@ class CompiledEngine:
             first = 2 * qdd - state.qdd if j + 1 < m and hs[j + 1] == hs[j] else qdd
             state = StepState(u, v, a, qdd, ts[j])
             start = (u, v, a, qdd, float(ts[j]))
-        return Run(accepted, out, full, its)
+        return Run(accepted, out, full, its, lams)
 
-    def _kernel(self, start, guess, hs, f_ext, torques, pressures, out, full, its) -> int:  # type: ignore[no-untyped-def]
+    def _kernel(self, start, guess, hs, f_ext, torques, pressures, out, full, its, lams) -> int:  # type: ignore[no-untyped-def]
         """:func:`.kernels.ga_run` on the engine's arrays."""
         alpha, model, moments, pressure, emap, mass, nets, factors, work = self._fixed
         return int(
@@ -278,9 +296,11 @@ class CompiledEngine:
                 factors,
                 work,
                 self._expansion,
+                self._quad,
                 out,
                 full,
                 its,
+                lams,
             )
         )
 
@@ -309,12 +329,14 @@ class CompiledEngine:
 class Run(NamedTuple):
     """Steps of :meth:`CompiledEngine.run`: the first ``accepted`` converged; step ``j``
     has ``out[j]`` (free ``u, v, a, qdd``), ``full[j]`` (full ``q, v, qdd``) and
-    ``its[j]`` Newton iterations."""
+    ``its[j]`` Newton iterations; ``multipliers[j]`` those of the quadratic rows
+    (``(m, 0)`` without rigid bodies)."""
 
     accepted: int
     out: np.ndarray
     full: np.ndarray
     its: np.ndarray
+    multipliers: np.ndarray
 
 
 class LoadClock:
@@ -360,13 +382,14 @@ class LoadClock:
         return self._at(t, 2)
 
 
-def moment_directors(problem: Problem, pos: np.ndarray) -> Moments:
-    """:class:`.kernels.Moments` of the problem's point moments: the rows of ``L Z`` (``L``
-    the map from DOFs to the director at the moment's node) in the banded numbering
-    (``pos``: free coordinate -> row) and ``L q_p``."""
+def moment_directors(problem: Problem, pos: np.ndarray, moments: list | None = None) -> Moments:
+    """:class:`.kernels.Moments` of the point moments ``moments`` (default the problem's:
+    ``(L, moment, time)``): the rows of ``L Z`` (``L`` the map from DOFs to the director at
+    the moment's node, or to a body's ``(c, s)``) in the banded numbering (``pos``: free
+    coordinate -> row) and ``L q_p``."""
     elim = problem.elimination
     Z = elim.Z.tocsr()
-    rows = [L for L, _, _ in problem.loads.moments]
+    rows = [L for L, _, _ in (problem.loads.moments if moments is None else moments)]
     if not rows:
         return Moments(np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
     L = sp.vstack(rows).tocsr()
@@ -396,3 +419,74 @@ def pressure_matrices(problem: Problem, perm: np.ndarray, width: int) -> Pressur
     if not blocks:
         return Pressure(csr(sp.csr_matrix((0, elim.n_free))), np.zeros((0, elim.n_free, width + 1)))
     return Pressure(csr(sp.vstack(blocks).tocsr()), np.stack(bands))
+
+
+def quadratic_arrays(problem: Problem, pos: np.ndarray) -> Quadratic:
+    """:class:`.kernels.Quadratic` of the problem's quadratic rows (rigid bodies) on the
+    free coordinates in the banded numbering (``pos``: free coordinate -> row); empty
+    arrays without rows."""
+    from ....vocabulary import CONSTRAINT_TOL
+
+    quad, elim = problem.quadratic, problem.elimination
+    m, nf = quad.count, elim.n_free
+    Z = elim.Z.tocsr()
+    rows = quad.rows
+    touched = np.unique(
+        np.concatenate(
+            [np.zeros(0, dtype=np.int64)]
+            + [np.concatenate([sp.coo_matrix(r.H).row, sp.coo_matrix(r.H).col, np.nonzero(r.a)[0]]) for r in rows]
+        ).astype(np.int64)
+    )
+    local = {int(d): k for k, d in enumerate(touched)}
+    Zt = Z[touched].tocsr()
+    Zt.eliminate_zeros()
+    hptr, hr, hc, hv = [0], [], [], []
+    uptr, ui, uj, uv = [0], [], [], []
+    a = np.zeros((m, touched.size))
+    for i, r in enumerate(rows):
+        H = sp.coo_matrix(r.H)
+        keep = H.data != 0
+        hr += [local[int(x)] for x in H.row[keep]]
+        hc += [local[int(x)] for x in H.col[keep]]
+        hv += list(H.data[keep])
+        hptr.append(len(hv))
+        a[i] = np.asarray(r.a, float)[touched]
+        Hu = sp.coo_matrix(quad.Hu[i])
+        row, col = pos[Hu.row], pos[Hu.col]
+        low = (row >= col) & (Hu.data != 0)
+        ui += list(row[low])
+        uj += list(col[low])
+        uv += list(Hu.data[low])
+        uptr.append(len(uv))
+
+    def ints(x: list) -> np.ndarray:
+        return np.array(x, dtype=np.int64)
+
+    return Quadratic(
+        Zt.indptr.astype(np.int64),
+        pos[Zt.indices].astype(np.int64),
+        Zt.data.astype(float),
+        touched,
+        ints(hptr),
+        ints(hr),
+        ints(hc),
+        np.array(hv, dtype=float),
+        a,
+        quad.b.astype(float).copy(),
+        quad.scale.astype(float).copy(),
+        ints(uptr),
+        ints(ui),
+        ints(uj),
+        np.array(uv, dtype=float),
+        np.zeros(m),
+        np.zeros((m, touched.size)),
+        np.zeros((m, nf)),
+        np.zeros((m, m)),
+        np.zeros(m, dtype=np.int64),
+        np.zeros(touched.size),
+        np.zeros((m, touched.size)),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(nf),
+        np.array([CONSTRAINT_TOL], dtype=float),
+    )

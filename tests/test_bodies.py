@@ -240,7 +240,7 @@ def test_driven_crank_follows_its_drive_exactly():
         assert np.allclose(s.v[-2:], rate * np.array([-math.sin(th), math.cos(th)]), atol=1e-13, rtol=0)
 
 
-def four_bar(elements=4):
+def four_bar(elements=4, element="bezier"):
     phi = parse_formula("where(t < 0.5, pi*(t - 0.5/pi*sin(2*pi*t)), 2*pi*(t - 0.25))")
     xc = (9.6 + math.sqrt(5.12)) / 34
     B, C, O4 = (0.0, 0.1), (xc, 4 * xc - 1.1), (0.4, 0.0)
@@ -258,7 +258,7 @@ def four_bar(elements=4):
     section = Section.rectangle(0.004, 0.01, Material(7e10, 0.33, 2700.0))
     return Problem(
         ref,
-        "bezier",
+        element,
         section,
         "structural",
         {},
@@ -269,12 +269,10 @@ def four_bar(elements=4):
     )
 
 
-def test_four_bar_holds_its_loop_and_runs_on_the_numpy_engine():
+def test_four_bar_holds_its_loop():
     p = four_bar()
-    assert unsupported(p) == "rigid bodies run on the NumPy engine"
-    assert make_engine(p, "auto").name == "numpy"
-    with pytest.raises(ValueError, match="rigid bodies run on the NumPy engine"):
-        make_engine(p, "compiled")
+    assert unsupported(p) is None  # the compiled engine runs it too (test_compiled_bodies.py)
+    assert make_engine(p, "auto").name == "compiled"
     states = run(p, 0.1, 1e-3)
     assert max(s.constraint_error for s in states) < 1e-11
     C = p.positions(states[-1].q, [p.sensor("C", "end")])[0]
@@ -283,24 +281,26 @@ def test_four_bar_holds_its_loop_and_runs_on_the_numpy_engine():
     assert abs(np.linalg.norm(C - [0.4, 0.0]) - 0.3) < 1e-12  # C on the rocker's circle
 
 
-def test_slider_is_held_on_its_line_and_the_crank_turns():
+def slider_crank(elements=4, element="bezier"):
+    """The slider-crank of the mechanisms (issue 15): a crank turned by 0.2 N m, a
+    flexible rod, a slider on a prismatic joint to ground; no gravity."""
     section = Section(EA=5.654867e6, kGA=1.927795e6, EI=12.72345, rhoA=0.2225190, rhoI=5.006678e-7)
     O, A = (-0.15, 0.0), (-0.15, 0.15)
     S = (-0.15 + math.sqrt(0.0675), 0.0)
-    ref = mesh_chain(chain_from_line(list(A), list(S)), elements=4)
+    ref = mesh_chain(chain_from_line(list(A), list(S)), elements=elements)
     crank = RigidBody("crank", 0.1, 0.1 * 0.15**2 / 12, (-0.15, 0.075), angle=math.pi / 2)
     slider = RigidBody("slider", 0.03337785, 1e-6, S)
     joints = [
         pivot(O),
         BodyJoint("A", "revolute", Attachment("body", A, body=0), Attachment("node", A, node=0)),
-        BodyJoint("S", "revolute", Attachment("node", S, node=4), Attachment("body", S, body=1)),
+        BodyJoint("S", "revolute", Attachment("node", S, node=elements), Attachment("body", S, body=1)),
         BodyJoint(
             "guide", "prismatic", Attachment("ground", S), Attachment("body", S, body=1), direction=(1.0, 0.0)
         ),
     ]
-    p = Problem(
+    return Problem(
         ref,
-        "bezier",
+        element,
         section,
         "structural",
         {},
@@ -310,6 +310,10 @@ def test_slider_is_held_on_its_line_and_the_crank_turns():
         body_joints=joints,
         torques=[BodyTorque(0, 0.2)],
     )
+
+
+def test_slider_is_held_on_its_line_and_the_crank_turns():
+    p = slider_crank()
     assert p.quadratic.names == ["crank.unit"]  # the slider's rotation is held linearly
     states = run(p, 0.05, 1e-4)
     q = states[-1].q

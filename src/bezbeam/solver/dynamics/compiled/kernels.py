@@ -126,8 +126,9 @@ class Expansion(NamedTuple):
 
 
 class Factors(NamedTuple):
-    """The banded ``L D L^T`` factors of ``M + c K_T`` and ``state = [valid, h]`` (kept
-    across steps: modified Newton)."""
+    """The banded ``L D L^T`` factors of ``M + c K_T`` and ``state = [valid, h, ...]``
+    (kept across steps: modified Newton); ``state[2:]`` holds the quadratic rows and
+    their factors (:func:`pack_quadratic`, as ``int64``)."""
 
     band: np.ndarray
     state: np.ndarray
@@ -167,7 +168,9 @@ class Quadratic(NamedTuple):
     coordinates), ``W = S^-1 G^T`` by rows and the LU factors ``schur``, ``piv`` of
     ``G S^-1 G^T`` are those of the factorisation (valid with :class:`Factors`);
     ``qt``, ``grad``, ``value``, ``y``, ``work`` are scratch. ``limit[0]`` is
-    :data:`bezbeam.vocabulary.CONSTRAINT_TOL`. Without rows every array is empty."""
+    :data:`bezbeam.vocabulary.CONSTRAINT_TOL`; ``history[j, :m]`` receives the
+    multipliers of step ``j`` of a run (``(steps, max(m, 1))``). Without rows every array
+    but ``history`` is empty."""
 
     tptr: np.ndarray
     tidx: np.ndarray
@@ -195,6 +198,76 @@ class Quadratic(NamedTuple):
     y: np.ndarray
     work: np.ndarray
     limit: np.ndarray
+    history: np.ndarray
+
+
+_QUAD_INTS = ("tptr", "tidx", "tdof", "hptr", "hr", "hc", "uptr", "ui", "uj", "piv")
+_QUAD_FLOATS = tuple(f for f in Quadratic._fields if f not in _QUAD_INTS)
+_QUAD_HEADER = 4 + len(_QUAD_INTS) + 1 + len(_QUAD_FLOATS) + 1
+
+
+def pack_quadratic(quad: Quadratic) -> np.ndarray:
+    """``quad`` as one ``int64`` array (the floats stored as their bits), read back by
+    :func:`unpack_quadratic` (views): the engine keeps it in ``Factors.state[2:]``, so
+    the kernel call unboxes no array more than without bodies (about 0.3 µs an array;
+    with drives the engine calls the kernel every step). It starts with ``m, nt, nf``,
+    where the floats start, and the offsets of the fields."""
+    m, nt = quad.a.shape
+    nf = quad.W.shape[1]
+    int_sizes = [getattr(quad, f).size for f in _QUAD_INTS]
+    float_sizes = [getattr(quad, f).size for f in _QUAD_FLOATS]
+    int_off = _QUAD_HEADER + np.concatenate([[0], np.cumsum(int_sizes)]).astype(np.int64)
+    float_off = np.concatenate([[0], np.cumsum(float_sizes)]).astype(np.int64)
+    head = np.concatenate([np.array([m, nt, nf, int_off[-1]]), int_off, float_off]).astype(np.int64)
+    assert head.size == _QUAD_HEADER
+    ints = [np.asarray(getattr(quad, f), dtype=np.int64).ravel() for f in _QUAD_INTS]
+    floats = np.concatenate([np.asarray(getattr(quad, f), dtype=float).ravel() for f in _QUAD_FLOATS])
+    return np.concatenate([head, *ints, floats.view(np.int64)])
+
+
+def _unpack_quadratic(buf: np.ndarray) -> Quadratic:
+    """The :class:`Quadratic` of :func:`pack_quadratic`'s array (views into it; in
+    Python and, compiled, in the kernels: :func:`unpack_quadratic`)."""
+    m, nt, nf = buf[0], buf[1], buf[2]
+    o = buf[4:15]
+    f = buf[15:33]
+    values = buf[buf[3] :].view(np.float64)
+
+    def fl(k: int) -> np.ndarray:
+        return values[f[k] : f[k + 1]]
+
+    return Quadratic(
+        buf[o[0] : o[1]],
+        buf[o[1] : o[2]],
+        fl(0),
+        buf[o[2] : o[3]],
+        buf[o[3] : o[4]],
+        buf[o[4] : o[5]],
+        buf[o[5] : o[6]],
+        fl(1),
+        fl(2).reshape((m, nt)),
+        fl(3),
+        fl(4),
+        buf[o[6] : o[7]],
+        buf[o[7] : o[8]],
+        buf[o[8] : o[9]],
+        fl(5),
+        fl(6),
+        fl(7).reshape((m, nt)),
+        fl(8).reshape((m, nf)),
+        fl(9).reshape((m, m)),
+        buf[o[9] : o[10]],
+        fl(10),
+        fl(11).reshape((m, nt)),
+        fl(12),
+        fl(13),
+        fl(14),
+        fl(15),
+        fl(16).reshape((fl(16).size // max(m, 1), max(m, 1))),
+    )
+
+
+unpack_quadratic = njit(cache=True, inline="always")(_unpack_quadratic)
 
 
 def csr(A: sp.csr_matrix) -> Csr:
@@ -936,7 +1009,7 @@ converged = njit(cache=True)(ga.converged)
 refactorise = njit(cache=True)(ga.refactorise)
 
 
-def _step_kernel(source_key: str) -> Any:
+def _step_kernel(source_key: str, bodies: bool) -> Any:
     # Inlined into ga_step by numba: a call would pass ~40 arrays and cost 1 µs a step.
     @njit(cache=True, inline="always")
     def step(
@@ -1008,9 +1081,11 @@ def _step_kernel(source_key: str) -> Any:
         du = np.empty(nf)
         previous = np.inf
         its = -1
-        nq = quad.lam.size
-        lam = quad.y if nq == 0 else quad.lam.copy()
-        error = quad_terms(u1, quad, expand.q_p) if nq else 0.0
+        nq, lam, error = 0, dq, 0.0  # (``bodies`` is a constant: numba prunes its branches)
+        if bodies:
+            nq = quad.lam.size
+            lam = quad.lam.copy()
+            error = quad_terms(u1, quad, expand.q_p)
         for it in range(1, max_iter + 1):
             refactor = factor[0] == 0.0 or not modified
             gather(u1, emap, ev)
@@ -1033,7 +1108,7 @@ def _step_kernel(source_key: str) -> Any:
                 r[i] -= g[i]
                 if not math.isfinite(r[i]):
                     finite = False
-            if nq:
+            if bodies:
                 quad_residual(quad, lam, r)
                 if refactor:
                     quad_hessian(quad, lam, c, band)
@@ -1047,11 +1122,12 @@ def _step_kernel(source_key: str) -> Any:
             if refactor:
                 if not ldl_band(band):
                     return -1
-                if nq and not quad_factor(quad, band):
-                    return -1
+                if bodies:
+                    if not quad_factor(quad, band):
+                        return -1
                 factor[0], factor[1] = 1.0, h
             ldl_solve(band, r, dq)
-            if nq:
+            if bodies:
                 quad_solve(quad, c, dq)
                 for i in range(nq):
                     lam[i] += quad.y[i]
@@ -1063,17 +1139,21 @@ def _step_kernel(source_key: str) -> Any:
             change = csr_absmax(nets, du)
             if not math.isfinite(change):
                 return -1
-            if nq:
+            done = converged(change, previous, tol)
+            if bodies:
                 error = quad_terms(u1, quad, expand.q_p)
-            if converged(change, previous, tol) and (nq == 0 or error <= quad.limit[0]):
+                done = done and error <= quad.limit[0]
+            if done:
                 its = it
                 break
             if refactorise(modified, it, change, previous):
                 factor[0] = 0.0
-            previous = change if nq == 0 else max(change, 1e-300)
+            previous = change
+            if bodies:
+                previous = max(change, 1e-300)
         if its < 0:
             return -1
-        if nq:
+        if bodies:
             for i in range(nq):
                 quad.lam[i] = lam[i]
                 lam_out[i] = lam[i]
@@ -1094,10 +1174,11 @@ def _step_kernel(source_key: str) -> Any:
     return step
 
 
-step = _step_kernel(SOURCE_KEY)
+step = _step_kernel(SOURCE_KEY, False)
+step_bodies = _step_kernel(SOURCE_KEY, True)
 
 
-def _entry_kernel(source_key: str) -> Any:
+def _entry_kernel(source_key: str, bodies: bool) -> Any:
     @njit(cache=True)
     def ga_run(
         state: tuple,
@@ -1117,11 +1198,9 @@ def _entry_kernel(source_key: str) -> Any:
         factors: tuple,
         work: tuple,
         expand: tuple,
-        quad: tuple,
         out: np.ndarray,
         full: np.ndarray,
         its: np.ndarray,
-        lams: np.ndarray,
     ) -> int:
         """``hs.size`` steps of :func:`step` in one call, step ``j`` of size ``hs[j]``, from
         ``state`` (``u, v, a, qdd, t``): the number of steps accepted (``hs.size`` unless
@@ -1130,7 +1209,8 @@ def _entry_kernel(source_key: str) -> Any:
         Step ``j`` has the external force ``f_in[j]``, the moments ``torques[j]`` and the
         pressures ``pvalues[j]`` (the values at its end time), writes ``out[j]`` (``u+,
         v+, a+, qdd+``), ``full[j]`` (full ``q+, v+, qdd+``) and its iteration count
-        ``its[j]`` (with rigid bodies its multipliers ``lams[j]``). Newton starts step 0 from the acceleration ``guess`` and every later
+        ``its[j]`` (with rigid bodies its multipliers in the row ``j`` of the quadratic
+        rows' ``history``: :func:`pack_quadratic`'s array is ``factors.state[2:]``). Newton starts step 0 from the acceleration ``guess`` and every later
         step as the integrator does (:func:`bezbeam.solver.dynamics.generalized_alpha`):
         from the linear extrapolation ``2 qdd - qdd_prev`` when the step size repeats,
         else from ``qdd``. The arguments are plain tuples (:func:`plain`): numba's
@@ -1143,7 +1223,10 @@ def _entry_kernel(source_key: str) -> Any:
         em, ma, ne = ElementMap(*emap), Mass(Csr(*mass[0]), mass[1]), Csr(*nets)
         fa, wo = Factors(*factors), Work(*work)
         ex = Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3])
-        qu = Quadratic(*quad)
+        qu = fa.state  # without quadratic rows: unused
+        hist = fa.state
+        if bodies:
+            qu = unpack_quadratic(fa.state[2:].view(np.int64))
         u, v, a, qdd, t = state
         qdd_prev = qdd
         start = guess
@@ -1151,29 +1234,56 @@ def _entry_kernel(source_key: str) -> Any:
             h = hs[j]
             if j > 0:
                 start = 2 * qdd - qdd_prev if h == hs[j - 1] else qdd
-            n = step(
-                StepState(u, v, a, qdd, t),
-                start,
-                h,
-                al,
-                nw,
-                f_in[j],
-                torques[j],
-                pvalues[j],
-                ml,
-                mo,
-                pr,
-                em,
-                ma,
-                ne,
-                fa,
-                wo,
-                ex,
-                qu,
-                out[j],
-                full[j],
-                lams[j],
-            )
+            if bodies:
+                hist = qu.history[j]
+            if bodies:
+                n = step_bodies(
+                    StepState(u, v, a, qdd, t),
+                    start,
+                    h,
+                    al,
+                    nw,
+                    f_in[j],
+                    torques[j],
+                    pvalues[j],
+                    ml,
+                    mo,
+                    pr,
+                    em,
+                    ma,
+                    ne,
+                    fa,
+                    wo,
+                    ex,
+                    qu,
+                    out[j],
+                    full[j],
+                    hist,
+                )
+            else:
+                n = step(
+                    StepState(u, v, a, qdd, t),
+                    start,
+                    h,
+                    al,
+                    nw,
+                    f_in[j],
+                    torques[j],
+                    pvalues[j],
+                    ml,
+                    mo,
+                    pr,
+                    em,
+                    ma,
+                    ne,
+                    fa,
+                    wo,
+                    ex,
+                    qu,
+                    out[j],
+                    full[j],
+                    hist,
+                )
             if n < 0:
                 return j
             its[j] = n
@@ -1184,4 +1294,6 @@ def _entry_kernel(source_key: str) -> Any:
     return ga_run
 
 
-ga_run = _entry_kernel(SOURCE_KEY)
+ga_run = _entry_kernel(SOURCE_KEY, False)
+ga_run_bodies = _entry_kernel(SOURCE_KEY, True)
+"""``ga_run`` with quadratic constraints (rigid bodies): :func:`step` compiled with them."""

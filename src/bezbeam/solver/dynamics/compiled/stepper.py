@@ -86,7 +86,6 @@ class CompiledEngine:
         np.add.at(band, (Mc.col[low], Mc.row[low] - Mc.col[low]), Mc.data[low])
         self.mass = Mass(csr(M), band)
         self.nets = csr((problem.newton_map @ elim.Z).tocsr()[:, perm].tocsr())
-        self.factors = Factors(np.zeros_like(band), np.zeros(2))
         self.work = work(n)
         Zt = elim.Z.T.tocsr()
         self.loads = [(Zt @ vec, time) for vec, time in problem.loads.applied]
@@ -111,7 +110,13 @@ class CompiledEngine:
         if all(time is constant for _, time in self.loads):
             self._constant = self.external(0.0)
         self.moments = moment_directors(problem, pos, self._moments)
-        self.quad = quadratic_arrays(problem, pos)
+        # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
+        self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * problem.ndof)))
+        packed = kernels.pack_quadratic(quadratic_arrays(problem, pos, self.run_steps))
+        state = np.zeros(2 + packed.size)
+        state[2:].view(np.int64)[:] = packed
+        self.factors = Factors(np.zeros_like(band), state)
+        self.quad = kernels._unpack_quadratic(state[2:].view(np.int64))  # views: the kernel writes there
         # drives: h(t) into the element map, the expansion and the moments' directors each
         # step; the force -Z^T M h'' with the external one (see bezbeam.solver.drives)
         # (small dense blocks of P: a drive moves a few coordinates; their rows of Z^T M P)
@@ -149,10 +154,7 @@ class CompiledEngine:
             )
         )
         self._expansion = plain(self.expansion)
-        self._quad = plain(self.quad)
         self._newton: tuple[Newton | None, tuple[float, int, bool]] = (None, (0.0, 0, False))
-        # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
-        self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * self.ndof)))
 
     def invalidate(self) -> None:
         """Drop the factors (the next step refactorises)."""
@@ -220,8 +222,6 @@ class CompiledEngine:
             return None
         u1, v1, a1, qdd1 = done.out[0]
         self._full = (u1, done.full[0])
-        if self.quad.lam.size:
-            self.quad.lam[:] = done.multipliers[0]
         return StepState(u1, v1, a1, qdd1, state.t + h), int(done.its[0])
 
     def run(
@@ -239,14 +239,14 @@ class CompiledEngine:
         out = np.empty((m, 4, self.n_free))
         full = np.empty((m, 3, self.ndof))
         its = np.zeros(m, dtype=np.int64)
-        lams = np.empty((m, self.quad.lam.size))
         f_ext, torques, pressures = self._values(ts)
         start = (state.u, state.v, state.a, state.qdd, float(state.t))
         first = state.qdd if guess is None else guess
         if not self.drive.active:
-            accepted = self._kernel(start, first, hs, f_ext, torques, pressures, out, full, its, lams)
-            return Run(accepted, out, full, its, lams)
+            accepted = self._kernel(start, first, hs, f_ext, torques, pressures, out, full, its)
+            return Run(accepted, out, full, its, self.quad.history[:accepted, : self.quad.lam.size].copy())
         accepted = 0
+        lams = np.empty((m, self.quad.lam.size))
         for j in range(m):
             self.set_drive(ts[j])
             assert self._rates is not None
@@ -261,10 +261,10 @@ class CompiledEngine:
                 out[j : j + 1],
                 full[j : j + 1],
                 its[j : j + 1],
-                lams[j : j + 1],
             )
             if done == 0:
                 break
+            lams[j] = self.quad.history[0, : self.quad.lam.size]
             full[j, 1, self._moved] += self._rates[0]
             full[j, 2, self._moved] += self._rates[1]
             accepted += 1
@@ -272,13 +272,14 @@ class CompiledEngine:
             first = 2 * qdd - state.qdd if j + 1 < m and hs[j + 1] == hs[j] else qdd
             state = StepState(u, v, a, qdd, ts[j])
             start = (u, v, a, qdd, float(ts[j]))
-        return Run(accepted, out, full, its, lams)
+        return Run(accepted, out, full, its, lams[:accepted])
 
-    def _kernel(self, start, guess, hs, f_ext, torques, pressures, out, full, its, lams) -> int:  # type: ignore[no-untyped-def]
+    def _kernel(self, start, guess, hs, f_ext, torques, pressures, out, full, its) -> int:  # type: ignore[no-untyped-def]
         """:func:`.kernels.ga_run` on the engine's arrays."""
         alpha, model, moments, pressure, emap, mass, nets, factors, work = self._fixed
+        run = kernels.ga_run_bodies if self.quad.lam.size else kernels.ga_run
         return int(
-            kernels.ga_run(
+            run(
                 start,
                 guess,
                 hs,
@@ -296,11 +297,9 @@ class CompiledEngine:
                 factors,
                 work,
                 self._expansion,
-                self._quad,
                 out,
                 full,
                 its,
-                lams,
             )
         )
 
@@ -421,10 +420,10 @@ def pressure_matrices(problem: Problem, perm: np.ndarray, width: int) -> Pressur
     return Pressure(csr(sp.vstack(blocks).tocsr()), np.stack(bands))
 
 
-def quadratic_arrays(problem: Problem, pos: np.ndarray) -> Quadratic:
+def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic:
     """:class:`.kernels.Quadratic` of the problem's quadratic rows (rigid bodies) on the
-    free coordinates in the banded numbering (``pos``: free coordinate -> row); empty
-    arrays without rows."""
+    free coordinates in the banded numbering (``pos``: free coordinate -> row), with a
+    history of ``steps`` rows; empty arrays without rows."""
     from ....vocabulary import CONSTRAINT_TOL
 
     quad, elim = problem.quadratic, problem.elimination
@@ -489,4 +488,5 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray) -> Quadratic:
         np.zeros(m),
         np.zeros(nf),
         np.array([CONSTRAINT_TOL], dtype=float),
+        np.zeros((steps, max(m, 1))),
     )

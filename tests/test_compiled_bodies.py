@@ -9,6 +9,12 @@ import math
 
 import numpy as np
 import pytest
+
+from bezbeam.solver.bodies import BodyTorque, RigidBody
+from bezbeam.solver.dynamics import generalized_alpha, make_engine
+from bezbeam.solver.dynamics.compiled.layout import unsupported
+from bezbeam.solver.loads import Gravity
+from bezbeam.vocabulary import NEWTON_TOL
 from test_bodies import (
     G,
     bodies_only,
@@ -19,16 +25,12 @@ from test_bodies import (
     slider_crank,
 )
 
-from bezbeam.solver.bodies import BodyTorque, RigidBody
-from bezbeam.solver.dynamics import generalized_alpha, make_engine
-from bezbeam.solver.dynamics.compiled.layout import unsupported
-from bezbeam.solver.loads import Gravity
-from bezbeam.vocabulary import NEWTON_TOL
-
 
 def both(problem, t_end, dt, rho_inf=0.8):
     """The states of both engines, checked to take the same path."""
-    runs = [list(generalized_alpha(problem, t_end, dt, rho_inf=rho_inf, engine=e)) for e in ("numpy", "compiled")]
+    runs = [
+        list(generalized_alpha(problem, t_end, dt, rho_inf=rho_inf, engine=e)) for e in ("numpy", "compiled")
+    ]
     a, b = runs
     assert len(a) == len(b) == int(round(t_end / dt)) + 1
     assert [s.iterations for s in a] == [s.iterations for s in b]

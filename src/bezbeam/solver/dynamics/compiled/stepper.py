@@ -96,7 +96,8 @@ class CompiledEngine:
         self.pressure = pressure_matrices(problem, perm, width)
         # the point moments, then the torques on bodies (a moment on the body's (c, s))
         self._moments = list(problem.loads.moments) + [
-            (L, torque, time) for L, (_, torque, time) in zip(torque_directors(problem), problem.loads.torques)
+            (L, torque, time)
+            for L, (_, torque, time) in zip(torque_directors(problem), problem.loads.torques)
         ]
         self._clock = LoadClock(
             [time for _, time in self.loads],
@@ -433,7 +434,10 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
     touched = np.unique(
         np.concatenate(
             [np.zeros(0, dtype=np.int64)]
-            + [np.concatenate([sp.coo_matrix(r.H).row, sp.coo_matrix(r.H).col, np.nonzero(r.a)[0]]) for r in rows]
+            + [
+                np.concatenate([sp.coo_matrix(r.H).row, sp.coo_matrix(r.H).col, np.nonzero(r.a)[0]])
+                for r in rows
+            ]
         ).astype(np.int64)
     )
     local = {int(d): k for k, d in enumerate(touched)}

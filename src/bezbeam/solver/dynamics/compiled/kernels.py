@@ -1226,7 +1226,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         qu = fa.state  # without quadratic rows: unused
         hist = fa.state
         if bodies:
-            qu = unpack_quadratic(fa.state[2:].view(np.int64))
+            qu = unpack_quadratic(fa.state[2:].view(np.int64))  # type: ignore[assignment]
         u, v, a, qdd, t = state
         qdd_prev = qdd
         start = guess
@@ -1235,8 +1235,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
             if j > 0:
                 start = 2 * qdd - qdd_prev if h == hs[j - 1] else qdd
             if bodies:
-                hist = qu.history[j]
-            if bodies:
+                hist = qu.history[j]  # type: ignore[attr-defined]
                 n = step_bodies(
                     StepState(u, v, a, qdd, t),
                     start,

@@ -125,6 +125,13 @@ def test_injected_newton_failure_mid_run(tmp_path, monkeypatch, capsys):
             return None if state.t >= 0.02 - 1e-12 else _original(self, state, *args)
 
         monkeypatch.setattr(cls, "step", step)
+
+    def run(self, state, hs, ts, *args, _original=CompiledEngine.run):  # the steps before t = 0.02
+        starts = [state.t, *ts[:-1]]
+        keep = sum(1 for t in starts if t < 0.02 - 1e-12)
+        return _original(self, state, hs[:keep], ts[:keep], *args)
+
+    monkeypatch.setattr(CompiledEngine, "run", run)
     out = tmp_path / "out"
     code = main(["run", str(PENDULUM), "--t-end", "0.05", "--elements", "4", "-q", "-o", str(out)])
     err = capsys.readouterr().err

@@ -107,7 +107,7 @@ def test_engine_belongs_to_its_problem_and_parameters():
 
 
 def test_compiled_step_loads_from_numba_cache():
-    """A second process finds ga_step in numba's cache; its key covers alpha.py and
+    """A second process finds ga_run in numba's cache; its key covers alpha.py and
     loads.moment_terms, whose formulas it compiles (numba's cache sees only the kernels'
     own file)."""
     from bezbeam.solver import loads
@@ -123,7 +123,7 @@ def test_compiled_step_loads_from_numba_cache():
         " from bezbeam.solver.dynamics.compiled import kernels;"
         f" p = build_problem(read_scenario(Path({str(PENDULUM)!r})).with_overrides(elements=2));"
         " list(generalized_alpha(p, 2e-3, 1e-3, engine='compiled'));"
-        " print(sum(kernels.ga_step.stats.cache_hits.values()), sum(kernels.ga_step.stats.cache_misses.values()))"
+        " print(sum(kernels.ga_run.stats.cache_hits.values()), sum(kernels.ga_run.stats.cache_misses.values()))"
     )
     runs = [
         subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True) for _ in "ab"

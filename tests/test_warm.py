@@ -15,7 +15,7 @@ import bezbeam
 from bezbeam.solver.dynamics.compiled import kernels
 solution = bezbeam.simulate(bezbeam.study.warm.scenario("bezier").with_overrides(elements=5, t_end=3e-3))
 assert solution.ok and solution.engine == "compiled", solution.message
-misses = {k.__name__: dict(k.stats.cache_misses) for k in (kernels.ga_step, kernels._structural_forces)}
+misses = {k.__name__: dict(k.stats.cache_misses) for k in (kernels.ga_run, kernels._structural_forces)}
 print(sum(len(m) for m in misses.values()), misses)
 """
 

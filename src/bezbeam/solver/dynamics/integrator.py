@@ -109,29 +109,52 @@ def generalized_alpha(
         n_steps = int(np.ceil(t_end / dt - 1e-9))
     qdd_prev: np.ndarray | None = None
     h_prev: float | None = None
-    for k in range(1, n_steps + 1):
+    runner = getattr(stepper, "run", None)  # an engine that takes several steps a call
+    run_steps = int(getattr(stepper, "run_steps", 1))
+    k = 0  # steps done
+    while k < n_steps:
+        failed = False  # the whole step k + 1 already failed (in a run)
+        if runner is not None:
+            hs, ts = schedule(t, k, min(run_steps, n_steps - k), dt, t_end, n_steps)
+            guess = 2 * qdd - qdd_prev if qdd_prev is not None and h_prev == hs[0] else None
+            done = runner(state, np.array(hs), ts, newton, guess)
+            out, full, its = done.out, done.full, done.its
+            for j in range(done.accepted):
+                step += 1
+                yield DynamicState(ts[j], full[j, 0], full[j, 1], full[j, 2], int(its[j]), step, hs[j])
+            if done.accepted:
+                last = done.accepted - 1
+                qdd_prev, h_prev = (out[last - 1, 3] if last else qdd), hs[last]
+                u, v, a, qdd = out[last]
+                t = ts[last]
+                state = StepState(u, v, a, qdd, t)
+                k += done.accepted
+            if done.accepted == len(hs):
+                continue
+            failed = True
+        k += 1
         t_target = min(k * dt, t_end) if k < n_steps else t_end
         h_nominal = t_target - t
         pieces, halvings = 1, 0
         while True:
             h = h_nominal / pieces
-            trial = state
-            ok = True
-            total_its = 0
-            # Predict the acceleration by linear extrapolation when the step size repeats.
-            guess: np.ndarray | None = (
-                2 * qdd - qdd_prev if pieces == 1 and qdd_prev is not None and h_prev == h else None
-            )
-            for _ in range(pieces):
-                result = stepper.step(trial, h, newton, guess)
-                guess = None
-                if result is None:
-                    ok = False
+            if not failed:
+                trial = state
+                ok = True
+                total_its = 0
+                # Predict the acceleration by linear extrapolation when the step size repeats.
+                guess = 2 * qdd - qdd_prev if pieces == 1 and qdd_prev is not None and h_prev == h else None
+                for _ in range(pieces):
+                    result = stepper.step(trial, h, newton, guess)
+                    guess = None
+                    if result is None:
+                        ok = False
+                        break
+                    trial, its_ = result
+                    total_its += its_
+                if ok:
                     break
-                trial, its = result
-                total_its += its
-            if ok:
-                break
+            failed = False
             if halvings == max_halvings:
                 raise SolverError(
                     f"Newton failed at t = {t:.6g} s even with the step cut to {h:.3g} s"
@@ -145,6 +168,22 @@ def generalized_alpha(
         u, v, _, qdd, t = state
         step += 1
         yield record(u, v, qdd, t, total_its, step, h_nominal)
+
+
+def schedule(
+    t: float, k: int, m: int, dt: float, t_end: float, n_steps: int
+) -> tuple[list[float], list[float]]:
+    """The sizes and end times of steps ``k + 1 .. k + m`` from time ``t`` (``k`` steps
+    done), each step ending at its multiple of ``dt`` (the last at ``t_end``), computed
+    as the steps compute them: ``h = t_target - t``, then ``t + h``."""
+    hs, ts = [], []
+    for i in range(k + 1, k + m + 1):
+        t_target = min(i * dt, t_end) if i < n_steps else t_end
+        h = t_target - t
+        t = t + h
+        hs.append(h)
+        ts.append(t)
+    return hs, ts
 
 
 ARC_SERIES_RANGE = 0.8

@@ -886,10 +886,10 @@ step = _step_kernel(SOURCE_KEY)
 
 def _entry_kernel(source_key: str) -> Any:
     @njit(cache=True)
-    def ga_step(
+    def ga_run(
         state: tuple,
-        qdd_guess: np.ndarray,
-        h: float,
+        guess: np.ndarray,
+        hs: np.ndarray,
         alpha: tuple,
         newton: tuple,
         f_in: np.ndarray,
@@ -906,34 +906,64 @@ def _entry_kernel(source_key: str) -> Any:
         expand: tuple,
         out: np.ndarray,
         full: np.ndarray,
+        its: np.ndarray,
     ) -> int:
-        """:func:`step`, called from Python with its named tuples as plain ones
-        (:func:`plain`): numba's dispatcher types a plain tuple in C but a named one in
-        Python, which would cost 14 µs a step. The named tuples are rebuilt here, free."""
+        """``hs.size`` steps of :func:`step` in one call, step ``j`` of size ``hs[j]``, from
+        ``state`` (``u, v, a, qdd, t``): the number of steps accepted (``hs.size`` unless
+        Newton failed in step ``j``: then ``j``, the steps before it kept).
+
+        Step ``j`` has the external force ``f_in[j]``, the moments ``torques[j]`` and the
+        pressures ``pvalues[j]`` (the values at its end time), writes ``out[j]`` (``u+,
+        v+, a+, qdd+``), ``full[j]`` (full ``q+, v+, qdd+``) and its iteration count
+        ``its[j]``. Newton starts step 0 from the acceleration ``guess`` and every later
+        step as the integrator does (:func:`bezbeam.solver.dynamics.generalized_alpha`):
+        from the linear extrapolation ``2 qdd - qdd_prev`` when the step size repeats,
+        else from ``qdd``. The arguments are plain tuples (:func:`plain`): numba's
+        dispatcher types a plain tuple in C but a named one in Python, which would cost
+        14 µs a call. The named tuples are rebuilt here, free.
+        """
         _ = source_key
-        return step(
-            StepState(*state),
-            qdd_guess,
-            h,
-            AlphaParameters(*alpha),
-            Newton(*newton),
-            f_in,
-            torques,
-            pvalues,
-            ModelArrays(*model),
-            Moments(*moments),
-            Pressure(Csr(*pressure[0]), pressure[1]),
-            ElementMap(*emap),
-            Mass(Csr(*mass[0]), mass[1]),
-            Csr(*nets),
-            Factors(*factors),
-            Work(*work),
-            Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3]),
-            out,
-            full,
-        )
+        al, nw, ml = AlphaParameters(*alpha), Newton(*newton), ModelArrays(*model)
+        mo, pr = Moments(*moments), Pressure(Csr(*pressure[0]), pressure[1])
+        em, ma, ne = ElementMap(*emap), Mass(Csr(*mass[0]), mass[1]), Csr(*nets)
+        fa, wo = Factors(*factors), Work(*work)
+        ex = Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3])
+        u, v, a, qdd, t = state
+        qdd_prev = qdd
+        start = guess
+        for j in range(hs.size):
+            h = hs[j]
+            if j > 0:
+                start = 2 * qdd - qdd_prev if h == hs[j - 1] else qdd
+            n = step(
+                StepState(u, v, a, qdd, t),
+                start,
+                h,
+                al,
+                nw,
+                f_in[j],
+                torques[j],
+                pvalues[j],
+                ml,
+                mo,
+                pr,
+                em,
+                ma,
+                ne,
+                fa,
+                wo,
+                ex,
+                out[j],
+                full[j],
+            )
+            if n < 0:
+                return j
+            its[j] = n
+            qdd_prev = qdd
+            u, v, a, qdd, t = out[j, 0], out[j, 1], out[j, 2], out[j, 3], t + h
+        return hs.size
 
-    return ga_step
+    return ga_run
 
 
-ga_step = _entry_kernel(SOURCE_KEY)
+ga_run = _entry_kernel(SOURCE_KEY)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -13,6 +15,12 @@ from . import kernels
 from .kernels import ElementMap, Expansion, Factors, Mass, Moments, Pressure, csr, plain, work
 from .layout import Plan, plan
 from .model import CompiledModel
+
+RUN_STEPS = 64
+"""The most steps :meth:`CompiledEngine.run` is asked for at once (the integrator's runs):
+at 8 elements a step costs about 13 µs in the kernel and a call about 8 µs more."""
+RUN_VALUES = 2**18
+"""The most floats of a run's states (2 MB; fewer steps a run on large meshes)."""
 
 
 class CompiledEngine:
@@ -139,6 +147,8 @@ class CompiledEngine:
         )
         self._expansion = plain(self.expansion)
         self._newton: tuple[Newton | None, tuple[float, int, bool]] = (None, (0.0, 0, False))
+        # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
+        self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * self.ndof)))
 
     def invalidate(self) -> None:
         """Drop the factors (the next step refactorises)."""
@@ -191,48 +201,98 @@ class CompiledEngine:
         self, state: StepState, h: float, newton: Newton, guess: np.ndarray | None
     ) -> tuple[StepState, int] | None:
         """One step from ``state`` (time ``t``) to ``t + h``: ``(state, iterations)`` or ``None``."""
-        u, v, a, qdd, t = state
+        done = self.run(state, np.array([float(h)]), [state.t + h], newton, guess)
+        if done.accepted == 0:
+            return None
+        u1, v1, a1, qdd1 = done.out[0]
+        self._full = (u1, done.full[0])
+        return StepState(u1, v1, a1, qdd1, state.t + h), int(done.its[0])
+
+    def run(
+        self, state: StepState, hs: np.ndarray, ts: list[float], newton: Newton, guess: np.ndarray | None
+    ) -> Run:
+        """Steps of sizes ``hs`` from ``state`` in one kernel call (:func:`.kernels.ga_run`),
+        step ``j`` ending at ``ts[j]`` (``ts[j] = ts[j - 1] + hs[j]``, computed by the
+        caller as the states' times), Newton starting the first from ``guess`` (``None``:
+        ``state.qdd``) and the others as the integrator would: the :class:`Run`, whose
+        first ``accepted`` steps converged. With drives, one call a step (``h(t)`` is set
+        between them)."""
         if newton is not self._newton[0]:  # the settings as the kernel's types: one signature
             self._newton = (newton, (float(newton.tol), int(newton.max_iter), bool(newton.modified)))
-        out = np.empty((4, self.n_free))
-        full = np.empty((3, self.ndof))
+        m = len(hs)
+        out = np.empty((m, 4, self.n_free))
+        full = np.empty((m, 3, self.ndof))
+        its = np.zeros(m, dtype=np.int64)
+        f_ext, torques, pressures = self._values(ts)
+        start = (state.u, state.v, state.a, state.qdd, float(state.t))
+        first = state.qdd if guess is None else guess
+        if not self.drive.active:
+            accepted = self._kernel(start, first, hs, f_ext, torques, pressures, out, full, its)
+            return Run(accepted, out, full, its)
+        accepted = 0
+        for j in range(m):
+            self.set_drive(ts[j])
+            assert self._rates is not None
+            f_ext[j, self._inertia_rows] -= self._inertia @ self._rates[2]
+            done = self._kernel(
+                start,
+                first,
+                hs[j : j + 1],
+                f_ext[j : j + 1],
+                torques[j : j + 1],
+                pressures[j : j + 1],
+                out[j : j + 1],
+                full[j : j + 1],
+                its[j : j + 1],
+            )
+            if done == 0:
+                break
+            full[j, 1, self._moved] += self._rates[0]
+            full[j, 2, self._moved] += self._rates[1]
+            accepted += 1
+            u, v, a, qdd = out[j]
+            first = 2 * qdd - state.qdd if j + 1 < m and hs[j + 1] == hs[j] else qdd
+            state = StepState(u, v, a, qdd, ts[j])
+            start = (u, v, a, qdd, float(ts[j]))
+        return Run(accepted, out, full, its)
+
+    def _kernel(self, start, guess, hs, f_ext, torques, pressures, out, full, its) -> int:  # type: ignore[no-untyped-def]
+        """:func:`.kernels.ga_run` on the engine's arrays."""
         alpha, model, moments, pressure, emap, mass, nets, factors, work = self._fixed
-        f_ext = self.external(t + h)
-        if self.drive.active:
-            self.set_drive(t + h)
-            assert self._rates is not None
-            f_ext = f_ext.copy()
-            f_ext[self._inertia_rows] -= self._inertia @ self._rates[2]
-        its = kernels.ga_step(
-            (u, v, a, qdd, t),
-            qdd if guess is None else guess,
-            float(h),
-            alpha,
-            self._newton[1],
-            f_ext,
-            self.torques(t + h),
-            self.pressures(t + h),
-            model,
-            moments,
-            pressure,
-            emap,
-            mass,
-            nets,
-            factors,
-            work,
-            self._expansion,
-            out,
-            full,
+        return int(
+            kernels.ga_run(
+                start,
+                guess,
+                hs,
+                alpha,
+                self._newton[1],
+                f_ext,
+                torques,
+                pressures,
+                model,
+                moments,
+                pressure,
+                emap,
+                mass,
+                nets,
+                factors,
+                work,
+                self._expansion,
+                out,
+                full,
+                its,
+            )
         )
-        if its < 0:
-            return None
-        u1, v1, a1, qdd1 = out
-        if self.drive.active:
-            assert self._rates is not None
-            full[1, self._moved] += self._rates[0]
-            full[2, self._moved] += self._rates[1]
-        self._full = (u1, full)
-        return StepState(u1, v1, a1, qdd1, t + h), int(its)
+
+    def _values(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The external forces, moments and pressures at the times ``ts``: ``(m, n)`` arrays."""
+        loads, moments, pressures = self._clock.table(ts)
+        if self._constant is not None:
+            f_ext = np.empty((len(ts), self.n_free))
+            f_ext[:] = self._constant
+        else:
+            f_ext = loads @ self._load_matrix.T
+        return f_ext, moments * self._torques, pressures * self._pressure_values
 
     def full(
         self, u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float = 0.0
@@ -244,6 +304,17 @@ class CompiledEngine:
         Z = self.problem.elimination.Z.tocsr()
         h, hd, hdd = self.drive.rates(t)
         return h + Z @ u, Z @ v + hd, Z @ qdd + hdd
+
+
+class Run(NamedTuple):
+    """Steps of :meth:`CompiledEngine.run`: the first ``accepted`` converged; step ``j``
+    has ``out[j]`` (free ``u, v, a, qdd``), ``full[j]`` (full ``q, v, qdd``) and
+    ``its[j]`` Newton iterations."""
+
+    accepted: int
+    out: np.ndarray
+    full: np.ndarray
+    its: np.ndarray
 
 
 class LoadClock:
@@ -275,6 +346,12 @@ class LoadClock:
 
     def loads(self, t: float) -> np.ndarray:
         return self._at(t, 0)
+
+    def table(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The three groups' values at each of the times ``ts``: ``(len(ts), group size)``."""
+        values = np.array([[time(t) for time in self._functions] for t in ts], dtype=float)
+        values = values.reshape(len(ts), len(self._functions))
+        return values[:, self._groups[0]], values[:, self._groups[1]], values[:, self._groups[2]]
 
     def moments(self, t: float) -> np.ndarray:
         return self._at(t, 1)

@@ -41,10 +41,13 @@ times (every 0.2 s), the observed order, and the largest distance between the tw
 that setting; the wall time of each run.
 
 ``--per-step``: the time per step of each code at each N (dt = ``--dt``, the whole run of
-``t_end``): the CPU time of the process in the time loop (bezbeam from the first step to
-the last, after a short warm-up run that loads numba's cache; Exudyn's ``SolveDynamic``)
-over the number of steps, the best of ``--repeat`` runs; CPU time rather than wall time,
-so that other processes on a shared machine count less (both codes step on one thread).
+``t_end``): the CPU time of the process in the time loop (bezbeam's ``generalized_alpha``
+from the initial acceleration to the last step, the engine built before with the problem,
+after a short warm-up run that loads numba's cache; Exudyn's ``SolveDynamic``, its system
+assembled before)
+over the number of steps, the median of ``--repeat`` runs of each code, run alternately;
+CPU time rather than wall time, so that other processes on a shared machine count less
+(both codes step on one thread).
 Also printed: the Newton iterations per step, and the ratio bezbeam / Exudyn.
 """
 
@@ -94,15 +97,18 @@ def bezbeam_run(
 ) -> dict:
     """bezbeam: ``{"t", "start" (n, 2), "end" (n, 2), "wall_s", "iterations", "steps"}``."""
     from bezbeam.io.scenario import read_scenario
-    from bezbeam.solver.dynamics import generalized_alpha
+    from bezbeam.solver.dynamics import AlphaParameters, generalized_alpha, make_engine
     from bezbeam.study.build import build_problem
 
     scenario = read_scenario(SAMPLE).with_overrides(element=element, elements=elements, dt=dt, t_end=t_end)
     problem = build_problem(scenario)
+    # the engine is built with the problem, as bezbeam's runs build it (study.simulate.prepare)
+    # and as Exudyn's Assemble builds its system, before the clock starts
+    stepper = make_engine(problem, engine, AlphaParameters.from_rho(RHO_INF))
     every = _every(dt)
     times, positions, iterations = [], [], 0
     start, cpu = time.perf_counter(), time.process_time()
-    for state in generalized_alpha(problem, t_end, dt, rho_inf=RHO_INF, engine=engine):
+    for state in generalized_alpha(problem, t_end, dt, rho_inf=RHO_INF, engine=stepper):
         iterations += state.iterations
         if state.step % every == 0:
             times.append(state.t)
@@ -251,11 +257,12 @@ def per_step(elements: list[int], dt: float, t_end: float, element: str, engine:
     bezbeam_run(elements[0], dt, 2 * OUTPUT, element, engine)  # warm-up: numba's cache
     print(f"{'N':>4} {'bezbeam ms/step':>16} {'its':>5} {'Exudyn ms/step':>15} {'its':>5} {'ratio':>6}")
     for n in elements:
-        b = min(
-            (bezbeam_run(n, dt, t_end, element, engine) for _ in range(repeat)), key=lambda r: r["wall_s"]
-        )
-        e = min((exudyn_run(n, dt, t_end) for _ in range(repeat)), key=lambda r: r["wall_s"])
-        tb, te = 1e3 * b["wall_s"] / steps, 1e3 * e["wall_s"] / steps
+        runs: dict[str, list[dict]] = {"bezbeam": [], "exudyn": []}
+        for _ in range(repeat):  # alternately, so that the machine's load falls on both alike
+            runs["bezbeam"].append(bezbeam_run(n, dt, t_end, element, engine))
+            runs["exudyn"].append(exudyn_run(n, dt, t_end))
+        b, e = (sorted(r, key=lambda x: x["cpu_s"])[len(r) // 2] for r in runs.values())
+        tb, te = 1e3 * b["cpu_s"] / steps, 1e3 * e["cpu_s"] / steps
         print(
             f"{n:>4} {tb:16.4f} {b['iterations'] / steps:5.2f} {te:15.4f} {e['iterations'] / steps:5.2f}"
             f" {tb / te:6.2f}",
@@ -274,7 +281,7 @@ def main() -> None:
     parser.add_argument("--element", choices=["bezier", "ancf"], default="bezier")
     parser.add_argument("--engine", choices=["auto", "compiled", "numpy"], default="auto")
     parser.add_argument("--per-step", action="store_true", help="time per step of both codes at each N")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per timing (--per-step): the best")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per timing (--per-step): the median")
     args = parser.parse_args()
     try:
         exu = exudyn()

@@ -250,6 +250,7 @@ def _structural_forces(
     y = np.empty(12)  # sum over points of the line-strain gradient weighted for the coupling
     b = np.empty(12)  # gradient of the integral of the axial strain (element-mean part)
     Kzz = np.empty((4, 4))
+    T = np.empty((4, 12))  # Kzz Cz
     ke = np.empty((12, 12))
     g0 = np.empty(4)
     g1 = np.empty(4)
@@ -382,11 +383,15 @@ def _structural_forces(
             gam_h -= s0 * dpa * P2 + s1 * dps * P1
             # coupling: (c0 g0 + c1 g1) gphi^T
             c0, c1 = -kmat * EAl * w * dpa * P2, -kmat * kGA * w * dps * P1
+            yz0, yz1 = c0 * g0[0] + c1 * g1[0], c0 * g0[1] + c1 * g1[1]
+            yz2, yz3 = c0 * g0[2] + c1 * g1[2], c0 * g0[3] + c1 * g1[3]
             for j in range(6):
                 sx, sy = Sx[e, p, j], Sy[e, p, j]
-                for c in range(2):
-                    y[2 * j + c] += sx * (c0 * g0[c] + c1 * g1[c]) + sy * (c0 * g0[2 + c] + c1 * g1[2 + c])
-                    b[2 * j + c] += w * (sx * g0[c] + sy * g0[2 + c] - dpa * P2 * gphi[2 * j + c])
+                y[2 * j] += sx * yz0 + sy * yz2
+                y[2 * j + 1] += sx * yz1 + sy * yz3
+                if local < 1.0:
+                    for c in range(2):
+                        b[2 * j + c] += w * (sx * g0[c] + sy * g0[2 + c] - dpa * P2 * gphi[2 * j + c])
             # Kzz = sum_m D_m w g_m g_m^T + s_m H_m (H_aa = 0)
             for r in range(4):
                 for k in range(4):
@@ -419,20 +424,18 @@ def _structural_forces(
                 off = sm * (-(ba0 * d1 + d0 * ba1) * i3 + c3 * d0 * d1)
                 Kzz[2, 3] += off
                 Kzz[3, 2] += off
-            # ke += Cz^T Kzz Cz, Cz = [Sx; Sy] (x) I2, upper triangle
+            # ke += Cz^T (Kzz Cz), Cz = [Sx; Sy] (x) I2, upper triangle; T = Kzz Cz first
+            for k in range(6):
+                xk, yk = Sx[e, p, k], Sy[e, p, k]
+                for r in range(4):
+                    T[r, 2 * k] = Kzz[r, 0] * xk + Kzz[r, 2] * yk
+                    T[r, 2 * k + 1] = Kzz[r, 1] * xk + Kzz[r, 3] * yk
             for j in range(6):
                 xj, yj = Sx[e, p, j], Sy[e, p, j]
-                for k in range(j, 6):
-                    xk, yk = Sx[e, p, k], Sy[e, p, k]
-                    xx, xy, yx, yy = xj * xk, xj * yk, yj * xk, yj * yk
-                    for ci in range(2):
-                        for ck in range(2):
-                            ke[2 * j + ci, 2 * k + ck] += (
-                                xx * Kzz[ci, ck]
-                                + xy * Kzz[ci, 2 + ck]
-                                + yx * Kzz[2 + ci, ck]
-                                + yy * Kzz[2 + ci, 2 + ck]
-                            )
+                for ci in range(2):
+                    row = 2 * j + ci
+                    for col in range(row, 12):
+                        ke[row, col] += xj * T[ci, col] + yj * T[2 + ci, col]
         # cross-section penalty at both nodes
         cp = 0.5 * kpen * L0
         eps_a = 0.5 * (ra2 - elem[e, 2])
@@ -465,14 +468,14 @@ def _structural_forces(
                 ke[2 * j + 1, 2 * k] += aa * A10 + bb * B10
                 ke[2 * j + 1, 2 * k + 1] += aa * A11 + bb * B11
         cb = kmat * (EA - EAl) / L0  # the element-mean axial part: (EA - EAl) / L0 b b^T
-        for r in range(12):
+        for r in range(12):  # the rank-one terms, and Ke from the upper triangle
+            bg, gr, br = beta * gphi[r] + y[r], gphi[r], cb * b[r]
             for k in range(r, 12):
-                ke[r, k] += beta * gphi[r] * gphi[k] + y[r] * gphi[k] + gphi[r] * y[k] + cb * b[r] * b[k]
-        for r in range(12):
-            Ke[e, r, r] = ke[r, r]
-            for k in range(r + 1, 12):
-                Ke[e, r, k] = ke[r, k]
-                Ke[e, k, r] = ke[r, k]
+                value = ke[r, k] + bg * gphi[k] + gr * y[k]
+                if local < 1.0:
+                    value += br * b[k]
+                Ke[e, r, k] = value
+                Ke[e, k, r] = value
     return energy
 
 

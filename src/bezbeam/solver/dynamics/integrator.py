@@ -5,6 +5,11 @@ steps. Here is what is the same whatever the engine: the Newton iteration starts
 the linearly extrapolated acceleration; a step whose Newton iteration fails is halved
 (repeatedly) and the next step tries the nominal size again.
 
+An engine with a ``run`` method (the compiled one: ``run_steps`` at a time) is asked for
+the nominal steps ahead in one call, Newton starting each as it would here; the states
+it returns are yielded one by one, and at the first step that fails the halving goes on
+from the last converged state as above. Same steps, same states, fewer calls.
+
 The integrator is a generator of :class:`.system.DynamicState` so that writers and
 progress bars consume states as they come.
 """

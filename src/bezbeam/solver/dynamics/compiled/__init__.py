@@ -3,7 +3,8 @@
 The NumPy engine spends nearly all of a small problem's step in Python overhead (tens
 of array operations and a SuperLU call per Newton iteration) and, on large ones, in
 assembling and factorising a general sparse matrix. This engine runs the whole Newton
-iteration of a step in one compiled call (:func:`.kernels.ga_step`): element forces
+iteration of a step, and of up to 64 steps in a row, in one compiled call
+(:func:`.kernels.ga_run`, asked by the integrator for the steps ahead): element forces
 and tangents point by point, a direct scatter into a banded matrix (a beam numbered
 node by node has half-bandwidth 11), and a banded ``L D L^T`` factorisation without
 pivoting (``M/c + K_T`` is symmetric and dominated by the mass term at the step sizes

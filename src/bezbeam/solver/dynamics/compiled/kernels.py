@@ -41,7 +41,7 @@ from numba import njit  # noqa: E402
 # -- the arrays the kernels take, as named tuples -----------------------------------------
 # Inside compiled code a named tuple is a struct read by field name, at no cost. From
 # Python, numba's dispatcher types a plain tuple in C but a named one in Python (about
-# 0.3 µs an array, each call), so the kernel called every step, ga_step, receives them
+# 0.3 µs an array, each call), so the kernel called from Python, ga_run, receives them
 # as plain() tuples and names them again. (They are defined here, not in a module of
 # their own, because numba's cache would not see a change of their fields there.)
 
@@ -758,7 +758,7 @@ refactorise = njit(cache=True)(ga.refactorise)
 
 
 def _step_kernel(source_key: str) -> Any:
-    # Inlined into ga_step by numba: a call would pass ~40 arrays and cost 1 µs a step.
+    # Inlined into ga_run by numba: a call would pass ~40 arrays and cost 1 µs a step.
     @njit(cache=True, inline="always")
     def step(
         state: StepState,

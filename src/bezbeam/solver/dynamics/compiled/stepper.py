@@ -1,4 +1,4 @@
-"""The compiled engine: generalized-alpha steps of one problem on :func:`.kernels.ga_step`."""
+"""The compiled engine: generalized-alpha steps of one problem on :func:`.kernels.ga_run`."""
 
 from __future__ import annotations
 
@@ -131,7 +131,7 @@ class CompiledEngine:
             [pressure for _, pressure, _ in problem.loads.pressures], dtype=float
         )
         self.bandwidth = width
-        # ga_step's arguments that do not change, as plain tuples (see kernels.plain)
+        # ga_run's arguments that do not change, as plain tuples (see kernels.plain)
         self._fixed = plain(
             (
                 self.alpha,

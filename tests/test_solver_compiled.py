@@ -245,6 +245,44 @@ def test_halving_on_the_compiled_engine():
     assert max(np.abs(x.q - y.q).max() for x, y in zip(a, b)) < 1e-10
 
 
+def runs_and_single_steps(pr, t_end, dt, run_steps=64, **kw):
+    """The compiled engine's states with the integrator's runs of ``run_steps`` steps a
+    call, and with one call a step (``run_steps = 1``: Newton's starting guess and the
+    halving then come from the integrator itself)."""
+    out = []
+    for steps in (run_steps, 1):
+        engine = make_engine(pr, "compiled", AlphaParameters.from_rho(0.8))
+        engine.run_steps = steps
+        out.append(list(generalized_alpha(pr, t_end, dt, rho_inf=0.8, engine=engine, **kw)))
+    return out
+
+
+@pytest.mark.parametrize("run_steps", [3, 64])
+def test_runs_of_steps_equal_one_call_a_step(run_steps):
+    """Several steps a kernel call give the states of one call a step, bit for bit: the
+    spaghetti (its load switched off inside a run), and the pendulum with max_iter = 3,
+    whose failed steps fall inside runs and are halved from the last converged state."""
+    spaghetti = build_problem(read_scenario(SPAGHETTI).with_overrides(elements=8))
+    cases = [(spaghetti, 3.0, 0.01, {}), (pendulum("bezier", 4), 0.1, 5e-3, {"max_iter": 3})]
+    for pr, t_end, dt, kw in cases:
+        a, b = runs_and_single_steps(pr, t_end, dt, run_steps, **kw)
+        assert len(a) == len(b) == round(t_end / dt) + 1
+        assert [(s.t, s.step, s.h, s.iterations) for s in a] == [(s.t, s.step, s.h, s.iterations) for s in b]
+        for x, y in zip(a, b):
+            assert np.array_equal(x.q, y.q) and np.array_equal(x.v, y.v) and np.array_equal(x.qdd, y.qdd)
+    assert any(s.iterations > 3 for s in a)  # halved steps in the pendulum's
+
+
+def test_states_of_a_run_stay_valid():
+    """The states of one run are views of its arrays: the next run writes new ones."""
+    pr = pendulum("bezier", 4)
+    engine = make_engine(pr, "compiled", AlphaParameters.from_rho(0.8))
+    engine.run_steps = 4
+    kept = [(s.q, s.q.copy()) for s in generalized_alpha(pr, 0.05, 1e-3, rho_inf=0.8, engine=engine)]
+    assert all(np.array_equal(q, copy) for q, copy in kept)
+    assert len({id(q) for q, _ in kept}) == len(kept)
+
+
 def test_reduced_force_and_energy_match_problem(rng):
     pr = pendulum("ancf")
     stepper = make_engine(pr, "compiled", AlphaParameters(0.1, 0.4, 0.8, 0.4))

@@ -114,7 +114,8 @@ def generalized_alpha(
         n_steps = int(np.ceil(t_end / dt - 1e-9))
     qdd_prev: np.ndarray | None = None
     h_prev: float | None = None
-    runner = getattr(stepper, "run", None)  # an engine that takes several steps a call
+    # an engine that takes several steps a call (never with bodies: their states carry more)
+    runner = None if problem.bodies else getattr(stepper, "run", None)
     run_steps = int(getattr(stepper, "run_steps", 1))
     k = 0  # steps done
     while k < n_steps:

@@ -1,4 +1,4 @@
-"""The compiled engine: generalized-alpha steps of one problem on :func:`.kernels.ga_step`."""
+"""The compiled engine: generalized-alpha steps of one problem on :func:`.kernels.ga_run`."""
 
 from __future__ import annotations
 
@@ -140,7 +140,7 @@ class CompiledEngine:
             [pressure for _, pressure, _ in problem.loads.pressures], dtype=float
         )
         self.bandwidth = width
-        # ga_step's arguments that do not change, as plain tuples (see kernels.plain)
+        # ga_run's arguments that do not change, as plain tuples (see kernels.plain)
         self._fixed = plain(
             (
                 self.alpha,
@@ -156,6 +156,8 @@ class CompiledEngine:
         )
         self._expansion = plain(self.expansion)
         self._newton: tuple[Newton | None, tuple[float, int, bool]] = (None, (0.0, 0, False))
+        # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
+        self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * self.ndof)))
 
     def invalidate(self) -> None:
         """Drop the factors (the next step refactorises)."""

@@ -112,3 +112,14 @@ def test_spring_dampers_still_decline():
     p = bodies_only([bar], [pivot(stiffness=3.0)])
     assert unsupported(p) == "springs run on the NumPy engine"
     assert make_engine(p, "auto").name == "numpy"
+
+
+def test_halved_steps_with_bodies_take_the_same_path():
+    """With at most 3 Newton iterations some steps fail and are halved (a failed step
+    inside a run of the compiled engine keeps the multipliers of the last accepted one)."""
+    p = four_bar(8)
+    runs = [list(generalized_alpha(p, 0.03, 1e-3, engine=e, max_iter=3)) for e in ("numpy", "compiled")]
+    a, b = runs
+    assert [s.iterations for s in a] == [s.iterations for s in b]
+    assert max(s.iterations for s in a) > 3  # halved: two pieces
+    agree(a, b, p.size)

@@ -135,7 +135,7 @@ def generalized_alpha(
                 t = ts[last]
                 state = StepState(u, v, a, qdd, t)
                 k += done.accepted
-            if done.accepted == len(hs):
+            if 0 < done.accepted == len(its):  # all it took converged (it may take fewer than asked)
                 continue
             failed = True
         k += 1

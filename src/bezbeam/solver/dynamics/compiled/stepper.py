@@ -219,11 +219,12 @@ class CompiledEngine:
         between them)."""
         if newton is not self._newton[0]:  # the settings as the kernel's types: one signature
             self._newton = (newton, (float(newton.tol), int(newton.max_iter), bool(newton.modified)))
-        m = len(hs)
+        f_ext, torques, pressures = self._values(ts)
+        m = len(f_ext)  # fewer than asked if a time function raises at a later time
+        hs = hs[:m]
         out = np.empty((m, 4, self.n_free))
         full = np.empty((m, 3, self.ndof))
         its = np.zeros(m, dtype=np.int64)
-        f_ext, torques, pressures = self._values(ts)
         start = (state.u, state.v, state.a, state.qdd, float(state.t))
         first = state.qdd if guess is None else guess
         if not self.drive.active:
@@ -285,10 +286,11 @@ class CompiledEngine:
         )
 
     def _values(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The external forces, moments and pressures at the times ``ts``: ``(m, n)`` arrays."""
+        """The external forces, moments and pressures at the times ``ts``: ``(m, n)``
+        arrays, ``m`` the rows of :meth:`LoadClock.table`."""
         loads, moments, pressures = self._clock.table(ts)
         if self._constant is not None:
-            f_ext = np.empty((len(ts), self.n_free))
+            f_ext = np.empty((len(loads), self.n_free))
             f_ext[:] = self._constant
         else:
             f_ext = loads @ self._load_matrix.T
@@ -307,9 +309,10 @@ class CompiledEngine:
 
 
 class Run(NamedTuple):
-    """Steps of :meth:`CompiledEngine.run`: the first ``accepted`` converged; step ``j``
-    has ``out[j]`` (free ``u, v, a, qdd``), ``full[j]`` (full ``q, v, qdd``) and
-    ``its[j]`` Newton iterations."""
+    """Steps of :meth:`CompiledEngine.run`: ``len(its)`` steps taken (those asked for, or
+    fewer: up to a time at which a load's time function raises), the first ``accepted``
+    converged; step ``j`` has ``out[j]`` (free ``u, v, a, qdd``), ``full[j]`` (full ``q,
+    v, qdd``) and ``its[j]`` Newton iterations."""
 
     accepted: int
     out: np.ndarray
@@ -348,9 +351,19 @@ class LoadClock:
         return self._at(t, 0)
 
     def table(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The three groups' values at each of the times ``ts``: ``(len(ts), group size)``."""
-        values = np.array([[time(t) for time in self._functions] for t in ts], dtype=float)
-        values = values.reshape(len(ts), len(self._functions))
+        """The three groups' values at the times ``ts``: ``(rows, group size)``, a row a
+        time up to the first time at which a function raises (a formula undefined there):
+        at the first time the error is raised, at a later one the table stops before it
+        (the step that needs that time raises it when it comes first)."""
+        rows = []
+        for i, t in enumerate(ts):
+            try:
+                rows.append([float(time(t)) for time in self._functions])
+            except Exception:
+                if i == 0:
+                    raise
+                break
+        values = np.array(rows, dtype=float).reshape(len(rows), len(self._functions))
         return values[:, self._groups[0]], values[:, self._groups[1]], values[:, self._groups[2]]
 
     def moments(self, t: float) -> np.ndarray:

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from bezbeam.formula import parse_formula
 from bezbeam.solver.bodies import BodyTorque, RigidBody
 from bezbeam.solver.dynamics import generalized_alpha, make_engine
 from bezbeam.solver.dynamics.compiled.layout import unsupported
@@ -123,3 +124,13 @@ def test_halved_steps_with_bodies_take_the_same_path():
     assert [s.iterations for s in a] == [s.iterations for s in b]
     assert max(s.iterations for s in a) > 3  # halved: two pieces
     agree(a, b, p.size)
+
+
+def test_nothing_free_runs_on_the_numpy_engine():
+    """A driven body on a held beam: no free coordinate, nothing for the kernels."""
+    crank = RigidBody("crank", 0.2, 0.2 * 0.1**2 / 12, (0.0, 0.05), angle=math.pi / 2)
+    p = bodies_only([crank], [pivot(angle=parse_formula("2*t"))], [Gravity((0.0, -G))])
+    assert p.elimination.n_free == 0
+    assert "no free coordinate" in unsupported(p)
+    states = list(generalized_alpha(p, 0.01, 1e-3))  # auto: the NumPy engine
+    assert np.allclose(states[-1].q[-2:], [math.cos(math.pi / 2 + 0.02), math.sin(math.pi / 2 + 0.02)])

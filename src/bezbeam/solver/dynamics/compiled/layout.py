@@ -51,6 +51,8 @@ def plan(problem: Problem) -> Plan | str:
     """The compiled engine's :class:`Plan` of ``problem``, or why it cannot run it."""
     if problem.spring_dampers:
         return "springs run on the NumPy engine"
+    if problem.elimination.n_free == 0:
+        return "no free coordinate (everything is held or driven): the NumPy engine steps it"
     reason = model_unsupported(problem.model)
     if reason:
         return reason

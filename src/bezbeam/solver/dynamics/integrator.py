@@ -5,6 +5,11 @@ steps. Here is what is the same whatever the engine: the Newton iteration starts
 the linearly extrapolated acceleration; a step whose Newton iteration fails is halved
 (repeatedly) and the next step tries the nominal size again.
 
+An engine with a ``run`` method (the compiled one: ``run_steps`` at a time) is asked for
+the nominal steps ahead in one call, Newton starting each as it would here; the states
+it returns are yielded one by one, and at the first step that fails the halving goes on
+from the last converged state as above. Same steps, same states, fewer calls.
+
 The integrator is a generator of :class:`.system.DynamicState` so that writers and
 progress bars consume states as they come.
 """
@@ -109,29 +114,67 @@ def generalized_alpha(
         n_steps = int(np.ceil(t_end / dt - 1e-9))
     qdd_prev: np.ndarray | None = None
     h_prev: float | None = None
-    for k in range(1, n_steps + 1):
+    # an engine that takes several steps a call (with rigid bodies its runs carry the
+    # multipliers; the states the constraint error, as single steps)
+    runner = getattr(stepper, "run", None)
+    run_steps = int(getattr(stepper, "run_steps", 1))
+    k = 0  # steps done
+    while k < n_steps:
+        failed = False  # the whole step k + 1 already failed (in a run)
+        if runner is not None:
+            hs, ts = schedule(t, k, min(run_steps, n_steps - k), dt, t_end, n_steps)
+            guess = 2 * qdd - qdd_prev if qdd_prev is not None and h_prev == hs[0] else None
+            done = runner(state, np.array(hs), ts, newton, guess)
+            out, full, its = done.out, done.full, done.its
+            for j in range(done.accepted):
+                step += 1
+                if not problem.bodies:
+                    yield DynamicState(ts[j], full[j, 0], full[j, 1], full[j, 2], int(its[j]), step, hs[j])
+                    continue
+                yield DynamicState(
+                    ts[j],
+                    full[j, 0],
+                    full[j, 1],
+                    full[j, 2],
+                    int(its[j]),
+                    step,
+                    hs[j],
+                    problem.constraint_error(full[j, 0], ts[j]),
+                    done.multipliers[j].copy(),
+                )
+            if done.accepted:
+                last = done.accepted - 1
+                qdd_prev, h_prev = (out[last - 1, 3] if last else qdd), hs[last]
+                u, v, a, qdd = out[last]
+                t = ts[last]
+                state = StepState(u, v, a, qdd, t)
+                k += done.accepted
+            if 0 < done.accepted == len(its):  # all it took converged (it may take fewer than asked)
+                continue
+            failed = True
+        k += 1
         t_target = min(k * dt, t_end) if k < n_steps else t_end
         h_nominal = t_target - t
         pieces, halvings = 1, 0
         while True:
             h = h_nominal / pieces
-            trial = state
-            ok = True
-            total_its = 0
-            # Predict the acceleration by linear extrapolation when the step size repeats.
-            guess: np.ndarray | None = (
-                2 * qdd - qdd_prev if pieces == 1 and qdd_prev is not None and h_prev == h else None
-            )
-            for _ in range(pieces):
-                result = stepper.step(trial, h, newton, guess)
-                guess = None
-                if result is None:
-                    ok = False
+            if not failed:
+                trial = state
+                ok = True
+                total_its = 0
+                # Predict the acceleration by linear extrapolation when the step size repeats.
+                guess = 2 * qdd - qdd_prev if pieces == 1 and qdd_prev is not None and h_prev == h else None
+                for _ in range(pieces):
+                    result = stepper.step(trial, h, newton, guess)
+                    guess = None
+                    if result is None:
+                        ok = False
+                        break
+                    trial, its_ = result
+                    total_its += its_
+                if ok:
                     break
-                trial, its = result
-                total_its += its
-            if ok:
-                break
+            failed = False
             if halvings == max_halvings:
                 raise SolverError(
                     f"Newton failed at t = {t:.6g} s even with the step cut to {h:.3g} s"
@@ -145,6 +188,22 @@ def generalized_alpha(
         u, v, _, qdd, t = state
         step += 1
         yield record(u, v, qdd, t, total_its, step, h_nominal)
+
+
+def schedule(
+    t: float, k: int, m: int, dt: float, t_end: float, n_steps: int
+) -> tuple[list[float], list[float]]:
+    """The sizes and end times of steps ``k + 1 .. k + m`` from time ``t`` (``k`` steps
+    done), each step ending at its multiple of ``dt`` (the last at ``t_end``), computed
+    as the steps compute them: ``h = t_target - t``, then ``t + h``."""
+    hs, ts = [], []
+    for i in range(k + 1, k + m + 1):
+        t_target = min(i * dt, t_end) if i < n_steps else t_end
+        h = t_target - t
+        t = t + h
+        hs.append(h)
+        ts.append(t)
+    return hs, ts
 
 
 ARC_SERIES_RANGE = 0.8

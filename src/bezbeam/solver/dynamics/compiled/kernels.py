@@ -41,7 +41,7 @@ from numba import njit  # noqa: E402
 # -- the arrays the kernels take, as named tuples -----------------------------------------
 # Inside compiled code a named tuple is a struct read by field name, at no cost. From
 # Python, numba's dispatcher types a plain tuple in C but a named one in Python (about
-# 0.3 µs an array, each call), so the kernel called every step, ga_step, receives them
+# 0.3 µs an array, each call), so the kernel called from Python, ga_run, receives them
 # as plain() tuples and names them again. (They are defined here, not in a module of
 # their own, because numba's cache would not see a change of their fields there.)
 
@@ -126,8 +126,9 @@ class Expansion(NamedTuple):
 
 
 class Factors(NamedTuple):
-    """The banded ``L D L^T`` factors of ``M + c K_T`` and ``state = [valid, h]`` (kept
-    across steps: modified Newton)."""
+    """The banded ``L D L^T`` factors of ``M + c K_T`` and ``state = [valid, h, ...]``
+    (kept across steps: modified Newton); ``state[2:]`` holds the quadratic rows and
+    their factors (:func:`pack_quadratic`, as ``int64``)."""
 
     band: np.ndarray
     state: np.ndarray
@@ -152,6 +153,121 @@ class Pressure(NamedTuple):
 
     P: Csr
     band: np.ndarray
+
+
+class Quadratic(NamedTuple):
+    """The quadratic constraints ``g_i(q) = 1/2 q^T H_i q + a_i . q - b_i`` of rigid bodies
+    (:class:`bezbeam.solver.quadratic.QuadraticConstraints`), ``m`` rows, on the ``nt``
+    full coordinates ``tdof`` they touch: there ``q_t = q_p[tdof[t]] + sum_p tw[p]
+    u[tidx[p]]`` over ``p`` in ``tptr[t]:tptr[t + 1]`` (the rows of ``Z``, CSR; banded
+    numbering). Row ``i`` has the entries ``hv[p]`` at ``(hr[p], hc[p])`` of ``H_i`` (local
+    indices), ``p`` in ``hptr[i]:hptr[i + 1]``, the dense ``a[i]`` on them, ``b[i]`` and
+    its ``scale[i]``; the lower entries ``uv[p]`` at ``(ui[p], uj[p])`` of ``Z^T H_i Z``
+    (banded numbering, ``ui >= uj``), ``p`` in ``uptr[i]:uptr[i + 1]``. ``lam`` holds
+    the multipliers of the last step; ``frozen`` (the gradients ``H q + a`` on the touched
+    coordinates), ``W = S^-1 G^T`` by rows and the LU factors ``schur``, ``piv`` of
+    ``G S^-1 G^T`` are those of the factorisation (valid with :class:`Factors`);
+    ``qt``, ``grad``, ``value``, ``y``, ``work`` are scratch. ``limit[0]`` is
+    :data:`bezbeam.vocabulary.CONSTRAINT_TOL`; ``history[j, :m]`` receives the
+    multipliers of step ``j`` of a run (``(steps, max(m, 1))``). Without rows every array
+    but ``history`` is empty."""
+
+    tptr: np.ndarray
+    tidx: np.ndarray
+    tw: np.ndarray
+    tdof: np.ndarray
+    hptr: np.ndarray
+    hr: np.ndarray
+    hc: np.ndarray
+    hv: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    scale: np.ndarray
+    uptr: np.ndarray
+    ui: np.ndarray
+    uj: np.ndarray
+    uv: np.ndarray
+    lam: np.ndarray
+    frozen: np.ndarray
+    W: np.ndarray
+    schur: np.ndarray
+    piv: np.ndarray
+    qt: np.ndarray
+    grad: np.ndarray
+    value: np.ndarray
+    y: np.ndarray
+    work: np.ndarray
+    limit: np.ndarray
+    history: np.ndarray
+
+
+_QUAD_INTS = ("tptr", "tidx", "tdof", "hptr", "hr", "hc", "uptr", "ui", "uj", "piv")
+_QUAD_FLOATS = tuple(f for f in Quadratic._fields if f not in _QUAD_INTS)
+_QUAD_HEADER = 4 + len(_QUAD_INTS) + 1 + len(_QUAD_FLOATS) + 1
+
+
+def pack_quadratic(quad: Quadratic) -> np.ndarray:
+    """``quad`` as one ``int64`` array (the floats stored as their bits), read back by
+    :func:`unpack_quadratic` (views): the engine keeps it in ``Factors.state[2:]``, so
+    the kernel call unboxes no array more than without bodies (about 0.3 µs an array;
+    with drives the engine calls the kernel every step). It starts with ``m, nt, nf``,
+    where the floats start, and the offsets of the fields."""
+    m, nt = quad.a.shape
+    nf = quad.W.shape[1]
+    int_sizes = [getattr(quad, f).size for f in _QUAD_INTS]
+    float_sizes = [getattr(quad, f).size for f in _QUAD_FLOATS]
+    int_off = _QUAD_HEADER + np.concatenate([[0], np.cumsum(int_sizes)]).astype(np.int64)
+    float_off = np.concatenate([[0], np.cumsum(float_sizes)]).astype(np.int64)
+    head = np.concatenate([np.array([m, nt, nf, int_off[-1]]), int_off, float_off]).astype(np.int64)
+    assert head.size == _QUAD_HEADER
+    ints = [np.asarray(getattr(quad, f), dtype=np.int64).ravel() for f in _QUAD_INTS]
+    floats = np.concatenate([np.asarray(getattr(quad, f), dtype=float).ravel() for f in _QUAD_FLOATS])
+    return np.concatenate([head, *ints, floats.view(np.int64)])
+
+
+def _unpack_quadratic(buf: np.ndarray) -> Quadratic:
+    """The :class:`Quadratic` of :func:`pack_quadratic`'s array (views into it; in
+    Python and, compiled, in the kernels: :func:`unpack_quadratic`)."""
+    m, nt, nf = buf[0], buf[1], buf[2]
+    o = buf[4:15]
+    f = buf[15:33]
+    values = buf[buf[3] :].view(np.float64)
+
+    def fl(k: int) -> np.ndarray:
+        return values[f[k] : f[k + 1]]
+
+    return Quadratic(
+        buf[o[0] : o[1]],
+        buf[o[1] : o[2]],
+        fl(0),
+        buf[o[2] : o[3]],
+        buf[o[3] : o[4]],
+        buf[o[4] : o[5]],
+        buf[o[5] : o[6]],
+        fl(1),
+        fl(2).reshape((m, nt)),
+        fl(3),
+        fl(4),
+        buf[o[6] : o[7]],
+        buf[o[7] : o[8]],
+        buf[o[8] : o[9]],
+        fl(5),
+        fl(6),
+        fl(7).reshape((m, nt)),
+        fl(8).reshape((m, nf)),
+        fl(9).reshape((m, m)),
+        buf[o[9] : o[10]],
+        fl(10),
+        fl(11).reshape((m, nt)),
+        fl(12),
+        fl(13),
+        fl(14),
+        fl(15),
+        fl(16).reshape((fl(16).size // max(m, 1), max(m, 1))),
+    )
+
+
+unpack_quadratic = njit(cache=True, inline="always")(_unpack_quadratic)
 
 
 def csr(A: sp.csr_matrix) -> Csr:
@@ -250,6 +366,7 @@ def _structural_forces(
     y = np.empty(12)  # sum over points of the line-strain gradient weighted for the coupling
     b = np.empty(12)  # gradient of the integral of the axial strain (element-mean part)
     Kzz = np.empty((4, 4))
+    T = np.empty((4, 12))  # Kzz Cz
     ke = np.empty((12, 12))
     g0 = np.empty(4)
     g1 = np.empty(4)
@@ -382,11 +499,15 @@ def _structural_forces(
             gam_h -= s0 * dpa * P2 + s1 * dps * P1
             # coupling: (c0 g0 + c1 g1) gphi^T
             c0, c1 = -kmat * EAl * w * dpa * P2, -kmat * kGA * w * dps * P1
+            yz0, yz1 = c0 * g0[0] + c1 * g1[0], c0 * g0[1] + c1 * g1[1]
+            yz2, yz3 = c0 * g0[2] + c1 * g1[2], c0 * g0[3] + c1 * g1[3]
             for j in range(6):
                 sx, sy = Sx[e, p, j], Sy[e, p, j]
-                for c in range(2):
-                    y[2 * j + c] += sx * (c0 * g0[c] + c1 * g1[c]) + sy * (c0 * g0[2 + c] + c1 * g1[2 + c])
-                    b[2 * j + c] += w * (sx * g0[c] + sy * g0[2 + c] - dpa * P2 * gphi[2 * j + c])
+                y[2 * j] += sx * yz0 + sy * yz2
+                y[2 * j + 1] += sx * yz1 + sy * yz3
+                if local < 1.0:
+                    for c in range(2):
+                        b[2 * j + c] += w * (sx * g0[c] + sy * g0[2 + c] - dpa * P2 * gphi[2 * j + c])
             # Kzz = sum_m D_m w g_m g_m^T + s_m H_m (H_aa = 0)
             for r in range(4):
                 for k in range(4):
@@ -419,20 +540,18 @@ def _structural_forces(
                 off = sm * (-(ba0 * d1 + d0 * ba1) * i3 + c3 * d0 * d1)
                 Kzz[2, 3] += off
                 Kzz[3, 2] += off
-            # ke += Cz^T Kzz Cz, Cz = [Sx; Sy] (x) I2, upper triangle
+            # ke += Cz^T (Kzz Cz), Cz = [Sx; Sy] (x) I2, upper triangle; T = Kzz Cz first
+            for k in range(6):
+                xk, yk = Sx[e, p, k], Sy[e, p, k]
+                for r in range(4):
+                    T[r, 2 * k] = Kzz[r, 0] * xk + Kzz[r, 2] * yk
+                    T[r, 2 * k + 1] = Kzz[r, 1] * xk + Kzz[r, 3] * yk
             for j in range(6):
                 xj, yj = Sx[e, p, j], Sy[e, p, j]
-                for k in range(j, 6):
-                    xk, yk = Sx[e, p, k], Sy[e, p, k]
-                    xx, xy, yx, yy = xj * xk, xj * yk, yj * xk, yj * yk
-                    for ci in range(2):
-                        for ck in range(2):
-                            ke[2 * j + ci, 2 * k + ck] += (
-                                xx * Kzz[ci, ck]
-                                + xy * Kzz[ci, 2 + ck]
-                                + yx * Kzz[2 + ci, ck]
-                                + yy * Kzz[2 + ci, 2 + ck]
-                            )
+                for ci in range(2):
+                    row = 2 * j + ci
+                    for col in range(row, 12):
+                        ke[row, col] += xj * T[ci, col] + yj * T[2 + ci, col]
         # cross-section penalty at both nodes
         cp = 0.5 * kpen * L0
         eps_a = 0.5 * (ra2 - elem[e, 2])
@@ -465,14 +584,14 @@ def _structural_forces(
                 ke[2 * j + 1, 2 * k] += aa * A10 + bb * B10
                 ke[2 * j + 1, 2 * k + 1] += aa * A11 + bb * B11
         cb = kmat * (EA - EAl) / L0  # the element-mean axial part: (EA - EAl) / L0 b b^T
-        for r in range(12):
+        for r in range(12):  # the rank-one terms, and Ke from the upper triangle
+            bg, gr, br = beta * gphi[r] + y[r], gphi[r], cb * b[r]
             for k in range(r, 12):
-                ke[r, k] += beta * gphi[r] * gphi[k] + y[r] * gphi[k] + gphi[r] * y[k] + cb * b[r] * b[k]
-        for r in range(12):
-            Ke[e, r, r] = ke[r, r]
-            for k in range(r + 1, 12):
-                Ke[e, r, k] = ke[r, k]
-                Ke[e, k, r] = ke[r, k]
+                value = ke[r, k] + bg * gphi[k] + gr * y[k]
+                if local < 1.0:
+                    value += br * b[k]
+                Ke[e, r, k] = value
+                Ke[e, k, r] = value
     return energy
 
 
@@ -681,6 +800,142 @@ def csr_absmax(A: Csr, x: np.ndarray) -> float:
     return out
 
 
+# -- quadratic constraints (rigid bodies) -------------------------------------------------
+# The bordered Newton system [[S, G^T], [G, 0]] of the NumPy engine's ConstrainedEngine,
+# S the banded M + c (K + sum lambda_i H_i), by the Schur complement: W = S^-1 G^T (one
+# banded solve a row, at the factorisation), G W (m x m, LU with partial pivoting).
+
+
+@njit(cache=True)
+def quad_terms(u: np.ndarray, quad: Quadratic, q_p: np.ndarray) -> float:
+    """At free coordinates ``u`` (banded numbering; ``q_p`` the full prescribed part):
+    ``quad.qt`` the touched coordinates, ``quad.value`` every ``g_i``, ``quad.grad`` every
+    ``H_i q + a_i`` on them; returns ``max |g_i| / scale_i`` (``nan`` if not finite)."""
+    tptr, tidx, tw, qt, grad, value = quad.tptr, quad.tidx, quad.tw, quad.qt, quad.grad, quad.value
+    for t in range(qt.size):
+        s = q_p[quad.tdof[t]]
+        for p in range(tptr[t], tptr[t + 1]):
+            s += tw[p] * u[tidx[p]]
+        qt[t] = s
+    error = 0.0
+    for i in range(value.size):
+        for t in range(qt.size):
+            grad[i, t] = 0.0
+        for p in range(quad.hptr[i], quad.hptr[i + 1]):
+            grad[i, quad.hr[p]] += quad.hv[p] * qt[quad.hc[p]]
+        v = 0.0
+        for t in range(qt.size):
+            v += (0.5 * grad[i, t] + quad.a[i, t]) * qt[t]
+            grad[i, t] += quad.a[i, t]
+        value[i] = v - quad.b[i]
+        e = abs(value[i]) / quad.scale[i]
+        if not math.isfinite(e):
+            return math.nan
+        error = max(error, e)
+    return error
+
+
+@njit(cache=True)
+def quad_residual(quad: Quadratic, lam: np.ndarray, r: np.ndarray) -> None:
+    """``r += G^T lambda`` with ``G`` of :func:`quad_terms` (``quad.grad``)."""
+    tptr, tidx, tw, grad = quad.tptr, quad.tidx, quad.tw, quad.grad
+    for t in range(quad.qt.size):
+        s = 0.0
+        for i in range(lam.size):
+            s += lam[i] * grad[i, t]
+        for p in range(tptr[t], tptr[t + 1]):
+            r[tidx[p]] += tw[p] * s
+
+
+@njit(cache=True)
+def quad_hessian(quad: Quadratic, lam: np.ndarray, c: float, band: np.ndarray) -> None:
+    """``band += c sum_i lambda_i Z^T H_i Z`` (lower band; rows with ``lambda_i = 0`` skipped)."""
+    for i in range(lam.size):
+        if lam[i] == 0.0:
+            continue
+        s = c * lam[i]
+        for p in range(quad.uptr[i], quad.uptr[i + 1]):
+            j = quad.uj[p]
+            band[j, quad.ui[p] - j] += s * quad.uv[p]
+
+
+@njit(cache=True)
+def _frozen_product(quad: Quadratic, i: int, x: np.ndarray) -> float:
+    """``G_i x`` with the gradient of the factorisation (``quad.frozen``)."""
+    tptr, tidx, tw = quad.tptr, quad.tidx, quad.tw
+    s = 0.0
+    for t in range(quad.qt.size):
+        z = 0.0
+        for p in range(tptr[t], tptr[t + 1]):
+            z += tw[p] * x[tidx[p]]
+        s += quad.frozen[i, t] * z
+    return s
+
+
+@njit(cache=True)
+def quad_factor(quad: Quadratic, band: np.ndarray) -> bool:
+    """With ``band`` the factors of ``S``: freeze ``G`` (``quad.grad``), ``W = S^-1 G^T``,
+    and the LU factors of ``G W``. ``False`` if that is singular or not finite."""
+    m, nf = quad.W.shape
+    tptr, tidx, tw, work = quad.tptr, quad.tidx, quad.tw, quad.work
+    for i in range(m):
+        for t in range(quad.qt.size):
+            quad.frozen[i, t] = quad.grad[i, t]
+        for k in range(nf):
+            work[k] = 0.0
+        for t in range(quad.qt.size):
+            for p in range(tptr[t], tptr[t + 1]):
+                work[tidx[p]] += tw[p] * quad.grad[i, t]
+        ldl_solve(band, work, quad.W[i])
+    C, piv = quad.schur, quad.piv
+    for i in range(m):
+        for k in range(m):
+            C[i, k] = _frozen_product(quad, i, quad.W[k])
+    for j in range(m):  # LU, partial pivoting
+        best, pj = abs(C[j, j]), j
+        for i in range(j + 1, m):
+            if abs(C[i, j]) > best:
+                best, pj = abs(C[i, j]), i
+        if best == 0.0 or not math.isfinite(best):
+            return False
+        piv[j] = pj
+        if pj != j:
+            for k in range(m):
+                C[j, k], C[pj, k] = C[pj, k], C[j, k]
+        for i in range(j + 1, m):
+            C[i, j] /= C[j, j]
+            for k in range(j + 1, m):
+                C[i, k] -= C[i, j] * C[j, k]
+    return True
+
+
+@njit(cache=True)
+def quad_solve(quad: Quadratic, c: float, z: np.ndarray) -> None:
+    """The bordered solve: with ``z = S^-1 r1`` on entry and ``r2 = g / c``
+    (``quad.value``), ``y = (G W)^-1 (r2 - G z)`` into ``quad.y`` and ``z += W^T y``, so
+    that ``-z, -y`` solve ``[[S, G^T], [G, 0]] x = -[r1, r2]`` (``G`` frozen)."""
+    m = quad.y.size
+    y, C, piv = quad.y, quad.schur, quad.piv
+    for i in range(m):
+        y[i] = quad.value[i] / c - _frozen_product(quad, i, z)
+    for j in range(m):
+        pj = piv[j]
+        if pj != j:
+            y[j], y[pj] = y[pj], y[j]
+    for i in range(m):
+        for k in range(i):
+            y[i] -= C[i, k] * y[k]
+    for i in range(m - 1, -1, -1):
+        for k in range(i + 1, m):
+            y[i] -= C[i, k] * y[k]
+        y[i] /= C[i, i]
+    W = quad.W
+    for i in range(m):
+        yi = y[i]
+        for k in range(z.size):
+            z[k] += W[i, k] * yi
+
+
 # -- point moments ---------------------------------------------------------------------
 # The formula of bezbeam.solver.loads, compiled from the same function (division by a
 # zero director gives inf/nan, which the Newton iteration detects, as in NumPy).
@@ -754,8 +1009,8 @@ converged = njit(cache=True)(ga.converged)
 refactorise = njit(cache=True)(ga.refactorise)
 
 
-def _step_kernel(source_key: str) -> Any:
-    # Inlined into ga_step by numba: a call would pass ~40 arrays and cost 1 µs a step.
+def _step_kernel(source_key: str, bodies: bool) -> Any:
+    # Inlined into ga_run by numba: a call would pass ~40 arrays and cost 1 µs a step.
     @njit(cache=True, inline="always")
     def step(
         state: StepState,
@@ -775,8 +1030,10 @@ def _step_kernel(source_key: str) -> Any:
         factors: Factors,
         work: Work,
         expand: Expansion,
+        quad: Quadratic,
         out: np.ndarray,
         full: np.ndarray,
+        lam_out: np.ndarray,
     ) -> int:
         """One generalized-alpha step (the algorithm of :meth:`bezbeam.solver.dynamics.numpy_step.NumpyEngine.step`).
 
@@ -790,6 +1047,11 @@ def _step_kernel(source_key: str) -> Any:
         map to the control nets; ``factors`` are kept across steps (modified Newton). On
         success ``out`` rows are ``u+, v+, a+, qdd+``, ``full`` rows the full
         ``q+, v+, qdd+``, and the Newton iteration count is returned; ``-1`` on failure.
+        With quadratic constraints (``quad``, rigid bodies) the algorithm is that of
+        :meth:`bezbeam.solver.dynamics.numpy_step.ConstrainedEngine.step`: Newton on
+        ``(qdd+, lambda+)`` from ``quad.lam``, the bordered system by the Schur
+        complement (:func:`quad_factor`, :func:`quad_solve`); on success ``quad.lam`` and
+        ``lam_out`` hold the step's multipliers.
         """
         _ = source_key
         tol, max_iter, modified = newton.tol, newton.max_iter, newton.modified
@@ -819,6 +1081,11 @@ def _step_kernel(source_key: str) -> Any:
         du = np.empty(nf)
         previous = np.inf
         its = -1
+        nq, lam, error = 0, dq, 0.0  # (``bodies`` is a constant: numba prunes its branches)
+        if bodies:
+            nq = quad.lam.size
+            lam = quad.lam.copy()
+            error = quad_terms(u1, quad, expand.q_p)
         for it in range(1, max_iter + 1):
             refactor = factor[0] == 0.0 or not modified
             gather(u1, emap, ev)
@@ -841,13 +1108,29 @@ def _step_kernel(source_key: str) -> Any:
                 r[i] -= g[i]
                 if not math.isfinite(r[i]):
                     finite = False
+            if bodies:
+                quad_residual(quad, lam, r)
+                if refactor:
+                    quad_hessian(quad, lam, c, band)
+                for i in range(nf):
+                    if not math.isfinite(r[i]):
+                        finite = False
+                if not math.isfinite(error):
+                    finite = False
             if not finite:
                 return -1
             if refactor:
                 if not ldl_band(band):
                     return -1
+                if bodies:
+                    if not quad_factor(quad, band):
+                        return -1
                 factor[0], factor[1] = 1.0, h
             ldl_solve(band, r, dq)
+            if bodies:
+                quad_solve(quad, c, dq)
+                for i in range(nq):
+                    lam[i] += quad.y[i]
             for i in range(nf):
                 dq[i] = -dq[i]
                 du[i] = c * dq[i]
@@ -856,14 +1139,24 @@ def _step_kernel(source_key: str) -> Any:
             change = csr_absmax(nets, du)
             if not math.isfinite(change):
                 return -1
-            if converged(change, previous, tol):
+            done = converged(change, previous, tol)
+            if bodies:
+                error = quad_terms(u1, quad, expand.q_p)
+                done = done and error <= quad.limit[0]
+            if done:
                 its = it
                 break
             if refactorise(modified, it, change, previous):
                 factor[0] = 0.0
             previous = change
+            if bodies:
+                previous = max(change, 1e-300)
         if its < 0:
             return -1
+        if bodies:
+            for i in range(nq):
+                quad.lam[i] = lam[i]
+                lam_out[i] = lam[i]
         a1 = algorithmic_acceleration(alpha, a, qdd, qdd1)
         v1 = velocity(alpha, h, v, a, a1)
         if permuted:  # back to the free coordinates' order
@@ -881,15 +1174,16 @@ def _step_kernel(source_key: str) -> Any:
     return step
 
 
-step = _step_kernel(SOURCE_KEY)
+step = _step_kernel(SOURCE_KEY, False)
+step_bodies = _step_kernel(SOURCE_KEY, True)
 
 
-def _entry_kernel(source_key: str) -> Any:
+def _entry_kernel(source_key: str, bodies: bool) -> Any:
     @njit(cache=True)
-    def ga_step(
+    def ga_run(
         state: tuple,
-        qdd_guess: np.ndarray,
-        h: float,
+        guess: np.ndarray,
+        hs: np.ndarray,
         alpha: tuple,
         newton: tuple,
         f_in: np.ndarray,
@@ -906,34 +1200,99 @@ def _entry_kernel(source_key: str) -> Any:
         expand: tuple,
         out: np.ndarray,
         full: np.ndarray,
+        its: np.ndarray,
     ) -> int:
-        """:func:`step`, called from Python with its named tuples as plain ones
-        (:func:`plain`): numba's dispatcher types a plain tuple in C but a named one in
-        Python, which would cost 14 µs a step. The named tuples are rebuilt here, free."""
+        """``hs.size`` steps of :func:`step` in one call, step ``j`` of size ``hs[j]``, from
+        ``state`` (``u, v, a, qdd, t``): the number of steps accepted (``hs.size`` unless
+        Newton failed in step ``j``: then ``j``, the steps before it kept).
+
+        Step ``j`` has the external force ``f_in[j]``, the moments ``torques[j]`` and the
+        pressures ``pvalues[j]`` (the values at its end time), writes ``out[j]`` (``u+,
+        v+, a+, qdd+``), ``full[j]`` (full ``q+, v+, qdd+``) and its iteration count
+        ``its[j]`` (with rigid bodies its multipliers in the row ``j`` of the quadratic
+        rows' ``history``: :func:`pack_quadratic`'s array is ``factors.state[2:]``). Newton starts step 0 from the acceleration ``guess`` and every later
+        step as the integrator does (:func:`bezbeam.solver.dynamics.generalized_alpha`):
+        from the linear extrapolation ``2 qdd - qdd_prev`` when the step size repeats,
+        else from ``qdd``. The arguments are plain tuples (:func:`plain`): numba's
+        dispatcher types a plain tuple in C but a named one in Python, which would cost
+        14 µs a call. The named tuples are rebuilt here, free.
+        """
         _ = source_key
-        return step(
-            StepState(*state),
-            qdd_guess,
-            h,
-            AlphaParameters(*alpha),
-            Newton(*newton),
-            f_in,
-            torques,
-            pvalues,
-            ModelArrays(*model),
-            Moments(*moments),
-            Pressure(Csr(*pressure[0]), pressure[1]),
-            ElementMap(*emap),
-            Mass(Csr(*mass[0]), mass[1]),
-            Csr(*nets),
-            Factors(*factors),
-            Work(*work),
-            Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3]),
-            out,
-            full,
-        )
+        al, nw, ml = AlphaParameters(*alpha), Newton(*newton), ModelArrays(*model)
+        mo, pr = Moments(*moments), Pressure(Csr(*pressure[0]), pressure[1])
+        em, ma, ne = ElementMap(*emap), Mass(Csr(*mass[0]), mass[1]), Csr(*nets)
+        fa, wo = Factors(*factors), Work(*work)
+        ex = Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3])
+        qu = fa.state  # without quadratic rows: unused
+        hist = fa.state
+        if bodies:
+            qu = unpack_quadratic(fa.state[2:].view(np.int64))  # type: ignore[assignment]
+        u, v, a, qdd, t = state
+        qdd_prev = qdd
+        start = guess
+        for j in range(hs.size):
+            h = hs[j]
+            if j > 0:
+                start = 2 * qdd - qdd_prev if h == hs[j - 1] else qdd
+            if bodies:
+                hist = qu.history[j]  # type: ignore[attr-defined]
+                n = step_bodies(
+                    StepState(u, v, a, qdd, t),
+                    start,
+                    h,
+                    al,
+                    nw,
+                    f_in[j],
+                    torques[j],
+                    pvalues[j],
+                    ml,
+                    mo,
+                    pr,
+                    em,
+                    ma,
+                    ne,
+                    fa,
+                    wo,
+                    ex,
+                    qu,
+                    out[j],
+                    full[j],
+                    hist,
+                )
+            else:
+                n = step(
+                    StepState(u, v, a, qdd, t),
+                    start,
+                    h,
+                    al,
+                    nw,
+                    f_in[j],
+                    torques[j],
+                    pvalues[j],
+                    ml,
+                    mo,
+                    pr,
+                    em,
+                    ma,
+                    ne,
+                    fa,
+                    wo,
+                    ex,
+                    qu,
+                    out[j],
+                    full[j],
+                    hist,
+                )
+            if n < 0:
+                return j
+            its[j] = n
+            qdd_prev = qdd
+            u, v, a, qdd, t = out[j, 0], out[j, 1], out[j, 2], out[j, 3], t + h
+        return hs.size
 
-    return ga_step
+    return ga_run
 
 
-ga_step = _entry_kernel(SOURCE_KEY)
+ga_run = _entry_kernel(SOURCE_KEY, False)
+ga_run_bodies = _entry_kernel(SOURCE_KEY, True)
+"""``ga_run`` with quadratic constraints (rigid bodies): :func:`step` compiled with them."""

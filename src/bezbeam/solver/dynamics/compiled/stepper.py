@@ -1,6 +1,8 @@
-"""The compiled engine: generalized-alpha steps of one problem on :func:`.kernels.ga_step`."""
+"""The compiled engine: generalized-alpha steps of one problem on :func:`.kernels.ga_run`."""
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -10,9 +12,15 @@ from ...problem import Problem
 from ..alpha import AlphaParameters, Newton, StepState
 from ..system import drive_inertia
 from . import kernels
-from .kernels import ElementMap, Expansion, Factors, Mass, Moments, Pressure, csr, plain, work
-from .layout import Plan, plan
+from .kernels import ElementMap, Expansion, Factors, Mass, Moments, Pressure, Quadratic, csr, plain, work
+from .layout import Plan, plan, torque_directors
 from .model import CompiledModel
+
+RUN_STEPS = 64
+"""The most steps :meth:`CompiledEngine.run` is asked for at once (the integrator's runs):
+at 8 elements a step costs about 13 µs in the kernel and a call about 8 µs more."""
+RUN_VALUES = 2**18
+"""The most floats of a run's states (2 MB; fewer steps a run on large meshes)."""
 
 
 class CompiledEngine:
@@ -42,7 +50,7 @@ class CompiledEngine:
         self.model, dofs = self.compiled.model, self.compiled.dofs
         mesh, elim = problem.mesh, problem.elimination
         n = mesh.n_elements
-        self.n_free, self.ndof = elim.n_free, mesh.ndof
+        self.n_free, self.ndof = elim.n_free, problem.ndof
         layout = found.layout
         perm, pos, width = layout.perm, layout.pos, layout.width
         # element DOF -> free coordinates in the banded numbering (see kernels: emap)
@@ -77,8 +85,7 @@ class CompiledEngine:
         low = Mc.row >= Mc.col
         np.add.at(band, (Mc.col[low], Mc.row[low] - Mc.col[low]), Mc.data[low])
         self.mass = Mass(csr(M), band)
-        self.nets = csr((mesh.nets_map @ elim.Z).tocsr()[:, perm].tocsr())
-        self.factors = Factors(np.zeros_like(band), np.zeros(2))
+        self.nets = csr((problem.newton_map @ elim.Z).tocsr()[:, perm].tocsr())
         self.work = work(n)
         Zt = elim.Z.T.tocsr()
         self.loads = [(Zt @ vec, time) for vec, time in problem.loads.applied]
@@ -87,9 +94,14 @@ class CompiledEngine:
             (pressure * (Zt @ (P @ elim.q_p)), time) for P, pressure, time in problem.loads.pressures
         ]
         self.pressure = pressure_matrices(problem, perm, width)
+        # the point moments, then the torques on bodies (a moment on the body's (c, s))
+        self._moments = list(problem.loads.moments) + [
+            (L, torque, time)
+            for L, (_, torque, time) in zip(torque_directors(problem), problem.loads.torques)
+        ]
         self._clock = LoadClock(
             [time for _, time in self.loads],
-            [time for _, _, time in problem.loads.moments],
+            [time for _, _, time in self._moments],
             [time for _, _, time in problem.loads.pressures],
         )
         self._load_matrix = (
@@ -98,7 +110,14 @@ class CompiledEngine:
         self._constant: np.ndarray | None = None
         if all(time is constant for _, time in self.loads):
             self._constant = self.external(0.0)
-        self.moments = moment_directors(problem, pos)
+        self.moments = moment_directors(problem, pos, self._moments)
+        # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
+        self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * problem.ndof)))
+        packed = kernels.pack_quadratic(quadratic_arrays(problem, pos, self.run_steps))
+        state = np.zeros(2 + packed.size)
+        state[2:].view(np.int64)[:] = packed
+        self.factors = Factors(np.zeros_like(band), state)
+        self.quad = kernels._unpack_quadratic(state[2:].view(np.int64))  # views: the kernel writes there
         # drives: h(t) into the element map, the expansion and the moments' directors each
         # step; the force -Z^T M h'' with the external one (see bezbeam.solver.drives)
         # (small dense blocks of P: a drive moves a few coordinates; their rows of Z^T M P)
@@ -114,16 +133,14 @@ class CompiledEngine:
         ZtMP = drive_inertia(problem).tocsr()
         self._inertia_rows = np.unique(ZtMP.nonzero()[0])
         self._inertia = ZtMP[self._inertia_rows].toarray()
-        self._moment_rows = (
-            sp.vstack([L for L, _, _ in problem.loads.moments]).tocsr() if problem.loads.moments else None
-        )
+        self._moment_rows = sp.vstack([L for L, _, _ in self._moments]).tocsr() if self._moments else None
         self._rates: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._torques = np.array([moment for _, moment, _ in problem.loads.moments], dtype=float)
+        self._torques = np.array([moment for _, moment, _ in self._moments], dtype=float)
         self._pressure_values = np.array(
             [pressure for _, pressure, _ in problem.loads.pressures], dtype=float
         )
         self.bandwidth = width
-        # ga_step's arguments that do not change, as plain tuples (see kernels.plain)
+        # ga_run's arguments that do not change, as plain tuples (see kernels.plain)
         self._fixed = plain(
             (
                 self.alpha,
@@ -139,10 +156,22 @@ class CompiledEngine:
         )
         self._expansion = plain(self.expansion)
         self._newton: tuple[Newton | None, tuple[float, int, bool]] = (None, (0.0, 0, False))
+        # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
+        self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * self.ndof)))
 
     def invalidate(self) -> None:
         """Drop the factors (the next step refactorises)."""
         self.factors.state[0] = 0.0
+
+    @property
+    def multipliers(self) -> np.ndarray:
+        """The multipliers of the quadratic rows after the last step (a copy; the next
+        step's Newton starts from them); set by the integrator's consistent start."""
+        return self.quad.lam.copy()
+
+    @multipliers.setter
+    def multipliers(self, lam: np.ndarray) -> None:
+        self.quad.lam[:] = lam
 
     def strain_energy(self, q: np.ndarray) -> float:
         """Strain energy at the full coordinates ``q`` (on the kernel)."""
@@ -191,48 +220,103 @@ class CompiledEngine:
         self, state: StepState, h: float, newton: Newton, guess: np.ndarray | None
     ) -> tuple[StepState, int] | None:
         """One step from ``state`` (time ``t``) to ``t + h``: ``(state, iterations)`` or ``None``."""
-        u, v, a, qdd, t = state
+        done = self.run(state, np.array([float(h)]), [state.t + h], newton, guess)
+        if done.accepted == 0:
+            return None
+        u1, v1, a1, qdd1 = done.out[0]
+        self._full = (u1, done.full[0])
+        return StepState(u1, v1, a1, qdd1, state.t + h), int(done.its[0])
+
+    def run(
+        self, state: StepState, hs: np.ndarray, ts: list[float], newton: Newton, guess: np.ndarray | None
+    ) -> Run:
+        """Steps of sizes ``hs`` from ``state`` in one kernel call (:func:`.kernels.ga_run`),
+        step ``j`` ending at ``ts[j]`` (``ts[j] = ts[j - 1] + hs[j]``, computed by the
+        caller as the states' times), Newton starting the first from ``guess`` (``None``:
+        ``state.qdd``) and the others as the integrator would: the :class:`Run`, whose
+        first ``accepted`` steps converged. With drives, one call a step (``h(t)`` is set
+        between them)."""
         if newton is not self._newton[0]:  # the settings as the kernel's types: one signature
             self._newton = (newton, (float(newton.tol), int(newton.max_iter), bool(newton.modified)))
-        out = np.empty((4, self.n_free))
-        full = np.empty((3, self.ndof))
+        f_ext, torques, pressures = self._values(ts)
+        m = len(f_ext)  # fewer than asked if a time function raises at a later time
+        hs = hs[:m]
+        out = np.empty((m, 4, self.n_free))
+        full = np.empty((m, 3, self.ndof))
+        its = np.zeros(m, dtype=np.int64)
+        start = (state.u, state.v, state.a, state.qdd, float(state.t))
+        first = state.qdd if guess is None else guess
+        if not self.drive.active:
+            accepted = self._kernel(start, first, hs, f_ext, torques, pressures, out, full, its)
+            return Run(accepted, out, full, its, self.quad.history[:accepted, : self.quad.lam.size].copy())
+        accepted = 0
+        lams = np.empty((m, self.quad.lam.size))
+        for j in range(m):
+            self.set_drive(ts[j])
+            assert self._rates is not None
+            f_ext[j, self._inertia_rows] -= self._inertia @ self._rates[2]
+            done = self._kernel(
+                start,
+                first,
+                hs[j : j + 1],
+                f_ext[j : j + 1],
+                torques[j : j + 1],
+                pressures[j : j + 1],
+                out[j : j + 1],
+                full[j : j + 1],
+                its[j : j + 1],
+            )
+            if done == 0:
+                break
+            lams[j] = self.quad.history[0, : self.quad.lam.size]
+            full[j, 1, self._moved] += self._rates[0]
+            full[j, 2, self._moved] += self._rates[1]
+            accepted += 1
+            u, v, a, qdd = out[j]
+            first = 2 * qdd - state.qdd if j + 1 < m and hs[j + 1] == hs[j] else qdd
+            state = StepState(u, v, a, qdd, ts[j])
+            start = (u, v, a, qdd, float(ts[j]))
+        return Run(accepted, out, full, its, lams[:accepted])
+
+    def _kernel(self, start, guess, hs, f_ext, torques, pressures, out, full, its) -> int:  # type: ignore[no-untyped-def]
+        """:func:`.kernels.ga_run` on the engine's arrays."""
         alpha, model, moments, pressure, emap, mass, nets, factors, work = self._fixed
-        f_ext = self.external(t + h)
-        if self.drive.active:
-            self.set_drive(t + h)
-            assert self._rates is not None
-            f_ext = f_ext.copy()
-            f_ext[self._inertia_rows] -= self._inertia @ self._rates[2]
-        its = kernels.ga_step(
-            (u, v, a, qdd, t),
-            qdd if guess is None else guess,
-            float(h),
-            alpha,
-            self._newton[1],
-            f_ext,
-            self.torques(t + h),
-            self.pressures(t + h),
-            model,
-            moments,
-            pressure,
-            emap,
-            mass,
-            nets,
-            factors,
-            work,
-            self._expansion,
-            out,
-            full,
+        run = kernels.ga_run_bodies if self.quad.lam.size else kernels.ga_run
+        return int(
+            run(
+                start,
+                guess,
+                hs,
+                alpha,
+                self._newton[1],
+                f_ext,
+                torques,
+                pressures,
+                model,
+                moments,
+                pressure,
+                emap,
+                mass,
+                nets,
+                factors,
+                work,
+                self._expansion,
+                out,
+                full,
+                its,
+            )
         )
-        if its < 0:
-            return None
-        u1, v1, a1, qdd1 = out
-        if self.drive.active:
-            assert self._rates is not None
-            full[1, self._moved] += self._rates[0]
-            full[2, self._moved] += self._rates[1]
-        self._full = (u1, full)
-        return StepState(u1, v1, a1, qdd1, t + h), int(its)
+
+    def _values(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The external forces, moments and pressures at the times ``ts``: ``(m, n)``
+        arrays, ``m`` the rows of :meth:`LoadClock.table`."""
+        loads, moments, pressures = self._clock.table(ts)
+        if self._constant is not None:
+            f_ext = np.empty((len(loads), self.n_free))
+            f_ext[:] = self._constant
+        else:
+            f_ext = loads @ self._load_matrix.T
+        return f_ext, moments * self._torques, pressures * self._pressure_values
 
     def full(
         self, u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float = 0.0
@@ -244,6 +328,20 @@ class CompiledEngine:
         Z = self.problem.elimination.Z.tocsr()
         h, hd, hdd = self.drive.rates(t)
         return h + Z @ u, Z @ v + hd, Z @ qdd + hdd
+
+
+class Run(NamedTuple):
+    """Steps of :meth:`CompiledEngine.run`: ``len(its)`` steps taken (those asked for, or
+    fewer: up to a time at which a load's time function raises), the first ``accepted``
+    converged; step ``j`` has ``out[j]`` (free ``u, v, a, qdd``), ``full[j]`` (full ``q,
+    v, qdd``) and ``its[j]`` Newton iterations; ``multipliers[j]`` those of the
+    quadratic rows (``(accepted, 0)`` without rigid bodies)."""
+
+    accepted: int
+    out: np.ndarray
+    full: np.ndarray
+    its: np.ndarray
+    multipliers: np.ndarray
 
 
 class LoadClock:
@@ -276,6 +374,22 @@ class LoadClock:
     def loads(self, t: float) -> np.ndarray:
         return self._at(t, 0)
 
+    def table(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The three groups' values at the times ``ts``: ``(rows, group size)``, a row a
+        time up to the first time at which a function raises (a formula undefined there):
+        at the first time the error is raised, at a later one the table stops before it
+        (the step that needs that time raises it when it comes first)."""
+        rows = []
+        for i, t in enumerate(ts):
+            try:
+                rows.append([float(time(t)) for time in self._functions])
+            except Exception:
+                if i == 0:
+                    raise
+                break
+        values = np.array(rows, dtype=float).reshape(len(rows), len(self._functions))
+        return values[:, self._groups[0]], values[:, self._groups[1]], values[:, self._groups[2]]
+
     def moments(self, t: float) -> np.ndarray:
         return self._at(t, 1)
 
@@ -283,13 +397,14 @@ class LoadClock:
         return self._at(t, 2)
 
 
-def moment_directors(problem: Problem, pos: np.ndarray) -> Moments:
-    """:class:`.kernels.Moments` of the problem's point moments: the rows of ``L Z`` (``L``
-    the map from DOFs to the director at the moment's node) in the banded numbering
-    (``pos``: free coordinate -> row) and ``L q_p``."""
+def moment_directors(problem: Problem, pos: np.ndarray, moments: list | None = None) -> Moments:
+    """:class:`.kernels.Moments` of the point moments ``moments`` (default the problem's:
+    ``(L, moment, time)``): the rows of ``L Z`` (``L`` the map from DOFs to the director at
+    the moment's node, or to a body's ``(c, s)``) in the banded numbering (``pos``: free
+    coordinate -> row) and ``L q_p``."""
     elim = problem.elimination
     Z = elim.Z.tocsr()
-    rows = [L for L, _, _ in problem.loads.moments]
+    rows = [L for L, _, _ in (problem.loads.moments if moments is None else moments)]
     if not rows:
         return Moments(np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
     L = sp.vstack(rows).tocsr()
@@ -319,3 +434,78 @@ def pressure_matrices(problem: Problem, perm: np.ndarray, width: int) -> Pressur
     if not blocks:
         return Pressure(csr(sp.csr_matrix((0, elim.n_free))), np.zeros((0, elim.n_free, width + 1)))
     return Pressure(csr(sp.vstack(blocks).tocsr()), np.stack(bands))
+
+
+def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic:
+    """:class:`.kernels.Quadratic` of the problem's quadratic rows (rigid bodies) on the
+    free coordinates in the banded numbering (``pos``: free coordinate -> row), with a
+    history of ``steps`` rows; empty arrays without rows."""
+    from ....vocabulary import CONSTRAINT_TOL
+
+    quad, elim = problem.quadratic, problem.elimination
+    m, nf = quad.count, elim.n_free
+    Z = elim.Z.tocsr()
+    rows = quad.rows
+    touched = np.unique(
+        np.concatenate(
+            [np.zeros(0, dtype=np.int64)]
+            + [
+                np.concatenate([sp.coo_matrix(r.H).row, sp.coo_matrix(r.H).col, np.nonzero(r.a)[0]])
+                for r in rows
+            ]
+        ).astype(np.int64)
+    )
+    local = {int(d): k for k, d in enumerate(touched)}
+    Zt = Z[touched].tocsr()
+    Zt.eliminate_zeros()
+    hptr, hr, hc, hv = [0], [], [], []
+    uptr, ui, uj, uv = [0], [], [], []
+    a = np.zeros((m, touched.size))
+    for i, r in enumerate(rows):
+        H = sp.coo_matrix(r.H)
+        keep = H.data != 0
+        hr += [local[int(x)] for x in H.row[keep]]
+        hc += [local[int(x)] for x in H.col[keep]]
+        hv += list(H.data[keep])
+        hptr.append(len(hv))
+        a[i] = np.asarray(r.a, float)[touched]
+        Hu = sp.coo_matrix(quad.Hu[i])
+        row, col = pos[Hu.row], pos[Hu.col]
+        low = (row >= col) & (Hu.data != 0)
+        ui += list(row[low])
+        uj += list(col[low])
+        uv += list(Hu.data[low])
+        uptr.append(len(uv))
+
+    def ints(x: list) -> np.ndarray:
+        return np.array(x, dtype=np.int64)
+
+    return Quadratic(
+        Zt.indptr.astype(np.int64),
+        pos[Zt.indices].astype(np.int64),
+        Zt.data.astype(float),
+        touched,
+        ints(hptr),
+        ints(hr),
+        ints(hc),
+        np.array(hv, dtype=float),
+        a,
+        quad.b.astype(float).copy(),
+        quad.scale.astype(float).copy(),
+        ints(uptr),
+        ints(ui),
+        ints(uj),
+        np.array(uv, dtype=float),
+        np.zeros(m),
+        np.zeros((m, touched.size)),
+        np.zeros((m, nf)),
+        np.zeros((m, m)),
+        np.zeros(m, dtype=np.int64),
+        np.zeros(touched.size),
+        np.zeros((m, touched.size)),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(nf),
+        np.array([CONSTRAINT_TOL], dtype=float),
+        np.zeros((steps, max(m, 1))),
+    )

@@ -13,9 +13,12 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 RUN = """
 import bezbeam
 from bezbeam.solver.dynamics.compiled import kernels
-solution = bezbeam.simulate(bezbeam.study.warm.scenario("bezier").with_overrides(elements=5, t_end=3e-3))
-assert solution.ok and solution.engine == "compiled", solution.message
-misses = {k.__name__: dict(k.stats.cache_misses) for k in (kernels.ga_run, kernels._structural_forces)}
+for mechanism in (False, True):
+    scenario = bezbeam.study.warm.scenario("bezier", mechanism).with_overrides(elements=5, t_end=3e-3)
+    solution = bezbeam.simulate(scenario)
+    assert solution.ok and solution.engine == "compiled", solution.message
+kinds = (kernels.ga_run, kernels.ga_run_bodies, kernels._structural_forces)
+misses = {k.__name__: dict(k.stats.cache_misses) for k in kinds}
 print(sum(len(m) for m in misses.values()), misses)
 """
 
@@ -26,7 +29,9 @@ def test_warm_runs_both_elements_on_the_compiled_engine(tmp_path, monkeypatch):
         solution = bezbeam_simulate(warm.scenario(element))
         assert solution.ok and solution.engine == "compiled" and solution.steps == 2
         assert set(solution.energies) == {"kinetic", "gravitational", "strain", "total"}
-    assert set(warm.warm()) == set(warm.ELEMENTS)
+    mechanism = bezbeam_simulate(warm.scenario("bezier", mechanism=True))
+    assert mechanism.ok and mechanism.engine == "compiled" and mechanism.steps == 2
+    assert set(warm.warm()) == {*warm.ELEMENTS, warm.MECHANISM}
     assert not list(tmp_path.iterdir())  # nothing written but the cache
 
 

@@ -7,8 +7,9 @@ code in its cache (:func:`bezbeam.solver.dynamics.compiled.cache_dir`); the firs
 after an installation would otherwise spend that compile (seconds to a minute) before
 its first step. :func:`warm` runs a two-element pendulum for two steps with each element
 (Bézier and ANCF) through :func:`bezbeam.study.simulate.simulate`, i.e. the calls and
-argument types of a real run, so every kernel a dynamic run dispatches from Python
-(the step and the strain energy) is compiled. Nothing is written but the cache.
+argument types of a real run, and a pendulum hung from a rigid link (the step of problems with rigid bodies and
+joints), so every kernel a dynamic run dispatches from Python (the steps and the strain
+energy) is compiled. Nothing is written but the cache.
 """
 
 from __future__ import annotations
@@ -20,11 +21,14 @@ from ..io.scenario import Scenario, parse_scenario
 from .simulate import simulate
 
 ELEMENTS = ("bezier", "ancf")
+MECHANISM = "mechanism"
+"""The warm-up of the kernel of problems with rigid bodies (a step with multipliers)."""
 
 
-def scenario(element: str) -> Scenario:
-    """A two-element pendulum, two steps, on the compiled engine."""
-    document = {
+def scenario(element: str, mechanism: bool = False) -> Scenario:
+    """A two-element pendulum, two steps, on the compiled engine; with ``mechanism`` hung
+    from a rigid link on a revolute joint (the kernel of rigid bodies and joints)."""
+    document: dict = {
         "title": "bezbeam kernel warm-up",
         "geometry": {"line": {"start": [0.0, 0.0], "end": [1.2, 0.0]}},
         "section": {"height": 0.009, "width": 0.2},
@@ -35,6 +39,15 @@ def scenario(element: str) -> Scenario:
         "analysis": {"type": "dynamic", "t_end": 2e-3, "dt": 1e-3, "engine": "compiled"},
         "output": {"vtk": False, "plot": False, "energies": True},
     }
+    if mechanism:
+        document["support"] = []
+        document["body"] = [
+            {"name": "link", "mass": 1.0, "inertia": 0.01, "center": [-0.1, 0.0], "radius": 0.02}
+        ]
+        document["joint"] = [
+            {"type": "revolute", "connects": ["ground", "link"], "at": [-0.2, 0.0]},
+            {"type": "revolute", "connects": ["link", "beam"], "at": [0.0, 0.0]},
+        ]
     return parse_scenario("<warm-up>", document)
 
 
@@ -42,12 +55,12 @@ def warm() -> dict[str, float]:
     """Run :func:`scenario` of each element; the seconds each took (the first includes
     the compile when the cache is cold, about a second when it is warm)."""
     seconds = {}
-    for element in ELEMENTS:
+    for name in (*ELEMENTS, MECHANISM):
         start = time.perf_counter()
-        solution = simulate(scenario(element))
+        solution = simulate(scenario(ELEMENTS[0], True) if name == MECHANISM else scenario(name))
         if not solution.ok:  # pragma: no cover - the pendulum's two steps converge
             raise RuntimeError(f"warm-up run failed: {solution.message}")
-        seconds[element] = time.perf_counter() - start
+        seconds[name] = time.perf_counter() - start
     return seconds
 
 

@@ -79,9 +79,7 @@ def test_four_bar_runs_end_to_end(tmp_path):
     assert main(["run", str(FOUR_BAR), "--t-end", "0.05", "-q", "-o", str(out)]) == 0
     scenario = read_scenario(FOUR_BAR)
     rows, summary = check_run(out, scenario, {"crank": (0.0, 0.0), "rocker": (0.4, 0.0)})
-    assert (
-        summary["t"] == pytest.approx(0.05) and summary["engine"] == "numpy"
-    )  # auto: compiled declines bodies
+    assert summary["t"] == pytest.approx(0.05) and summary["engine"] == "compiled"  # auto
     assert len(rows["t"]) == 51
     # the coupler's ends (sensors start, end) stay on the crank's B and the rocker's C
     crank, rocker = scenario.bodies

@@ -176,8 +176,8 @@ def test_slider_crank_torque_reference_follows_the_rigid_mechanism():
 
 # -- bezbeam against the references --------------------------------------------------
 
-# Largest error of bezbeam (Bezier C1, structural model, the NumPy engine: the compiled
-# one declines bodies) against Exudyn's 1024 elements over the whole run, at the same dt
+# Largest error of bezbeam (Bezier C1, structural model; measured on the NumPy engine,
+# the compiled one gives the same signals within 2e-12) against Exudyn's 1024 elements over the whole run, at the same dt
 # and rho_inf, per N: measured by this test (``-s``), asserted with a margin of 1.5.
 # Exudyn's own errors at the same N (stored) are printed beside them.
 MEASURED = {

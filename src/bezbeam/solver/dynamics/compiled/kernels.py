@@ -144,6 +144,26 @@ class Work(NamedTuple):
     evd: np.ndarray
 
 
+class Springs(NamedTuple):
+    """The spring-dampers (:class:`bezbeam.solver.springs.SpringForces`) on the free
+    coordinates (banded numbering): ``count[0]`` translational ones, then the rotational
+    ones; ``count[1]`` is 1 if any spring damps. Translational spring ``s`` has the
+    attachment difference ``r_c = off[r] + sum_p w[p] u[idx[p]]`` over ``p`` in
+    ``ptr[r]:ptr[r + 1]``, ``r = 2 s + c`` (the rows of ``R Z``, CSR; ``off = R q_p + r0``)
+    and its rate ``rate[r] + sum_p w[p] v[idx[p]]`` (``rate = R h'``, zero but under
+    drives); ``par[s] = k, c, l0``. Rotational spring ``m`` has the two rotation vectors
+    on the rows ``2 count[0] + 4 m + 0..3`` (of ``W Z``) and ``par[count[0] + m] = k, c, 0``.
+    Without springs every array but ``count`` and ``ptr`` (``[0]``) is empty."""
+
+    ptr: np.ndarray
+    idx: np.ndarray
+    w: np.ndarray
+    off: np.ndarray
+    rate: np.ndarray
+    par: np.ndarray
+    count: np.ndarray
+
+
 class Pressure(NamedTuple):
     """The follower pressures on the free coordinates (banded numbering): pressure ``k``
     adds ``p_k (P_k u)`` to the force, ``P_k = Z^T P Z`` the rows ``k nf .. (k + 1) nf``
@@ -936,6 +956,160 @@ def quad_solve(quad: Quadratic, c: float, z: np.ndarray) -> None:
             z[k] += W[i, k] * yi
 
 
+# -- spring-dampers ----------------------------------------------------------------------
+# The formulas of bezbeam.solver.springs.SpringForces, spring by spring.
+
+
+@njit(cache=True, inline="always")
+def _rows(x: np.ndarray, springs: Springs, base: np.ndarray, r0: int, m: int, out: np.ndarray) -> None:
+    """``out[i] = base[r0 + i] + sum_p w[p] x[idx[p]]`` over the rows ``r0 .. r0 + m - 1``."""
+    ptr, idx, w = springs.ptr, springs.idx, springs.w
+    for i in range(m):
+        r = r0 + i
+        s = base[r]
+        for p in range(ptr[r], ptr[r + 1]):
+            s += w[p] * x[idx[p]]
+        out[i] = s
+
+
+@njit(cache=True, inline="always")
+def _block(
+    springs: Springs,
+    r0: int,
+    m: int,
+    B: np.ndarray,
+    f: np.ndarray,
+    c: float,
+    tangent: bool,
+    g: np.ndarray,
+    band: np.ndarray,
+) -> None:
+    """``g -= (S Z)^T f`` on the rows ``r0 .. r0 + m - 1`` and, with ``tangent``,
+    ``band += c (S Z)^T sym(B) (S Z)`` (lower band)."""
+    ptr, idx, w = springs.ptr, springs.idx, springs.w
+    for a in range(m):
+        for p in range(ptr[r0 + a], ptr[r0 + a + 1]):
+            g[idx[p]] -= w[p] * f[a]
+    if not tangent:
+        return
+    for a in range(m):
+        for pa in range(ptr[r0 + a], ptr[r0 + a + 1]):
+            i = idx[pa]
+            for b in range(m):
+                s = c * w[pa] * 0.5 * (B[a, b] + B[b, a])
+                for pb in range(ptr[r0 + b], ptr[r0 + b + 1]):
+                    j = idx[pb]
+                    if j <= i:
+                        band[j, i - j] += s * w[pb]
+
+
+@njit(cache=True, error_model="numpy")
+def spring_loads(
+    u: np.ndarray,
+    v: np.ndarray,
+    damped: bool,
+    springs: Springs,
+    tangent: bool,
+    c: float,
+    rate_scale: float,
+    g: np.ndarray,
+    band: np.ndarray,
+) -> float:
+    """Energy of the spring-dampers (:class:`Springs`) at ``u`` (velocities ``v``, read
+    with ``damped``); ``g -= (S Z)^T`` their force and, with ``tangent``, ``band += c
+    (S Z)^T sym(B) (S Z)`` with ``B`` the tangent blocks of
+    :meth:`bezbeam.solver.springs.SpringForces.__call__` (the damping's with
+    ``rate_scale``). The banded factorisation is symmetric: the blocks enter by their
+    symmetric parts (the damping's turning terms ``c n (r'^T (I - n n^T)) / l`` and ``c
+    grad (H r')^T`` are not symmetric; the NumPy engine's LU has them whole). A spring
+    of zero length, or a rotation vector of zero length, gives inf or nan: the step
+    fails (the NumPy engine raises)."""
+    nt = springs.count[0]
+    ns = springs.par.shape[0]
+    par = springs.par
+    x = np.empty(4)
+    xd = np.zeros(4)
+    f = np.empty(4)
+    B = np.zeros((4, 4))
+    grad = np.empty(4)
+    Hr = np.empty(4)
+    H = np.zeros((4, 4))
+    energy = 0.0
+    for s in range(nt):
+        k, cs, l0 = par[s, 0], par[s, 1], par[s, 2]
+        _rows(u, springs, springs.off, 2 * s, 2, x)
+        length = math.sqrt(x[0] * x[0] + x[1] * x[1])
+        safe = length if length > 0.0 else 1.0
+        n0, n1 = x[0] / safe, x[1] / safe
+        stretch = length - l0
+        energy += 0.5 * k * stretch * stretch
+        ratio = l0 / safe if length > 0.0 else 0.0
+        f[0], f[1] = k * (1.0 - ratio) * x[0], k * (1.0 - ratio) * x[1]
+        ldot = 0.0
+        if damped:
+            _rows(v, springs, springs.rate, 2 * s, 2, xd)
+            ldot = n0 * xd[0] + n1 * xd[1]
+            f[0] += cs * ldot * n0
+            f[1] += cs * ldot * n1
+        if tangent:
+            nn00, nn01, nn11 = n0 * n0, n0 * n1, n1 * n1
+            B[0, 0] = k * (ratio * nn00 + (1.0 - ratio))
+            B[0, 1] = k * ratio * nn01
+            B[1, 0] = k * ratio * nn01
+            B[1, 1] = k * (ratio * nn11 + (1.0 - ratio))
+            if damped:
+                inv = 1.0 / safe if length > 0.0 else 0.0
+                P00, P01, P11 = 1.0 - nn00, -nn01, 1.0 - nn11
+                pr0 = P00 * xd[0] + P01 * xd[1]
+                pr1 = P01 * xd[0] + P11 * xd[1]
+                d = cs * ldot * inv
+                B[0, 0] += d * P00 + cs * inv * n0 * pr0
+                B[0, 1] += d * P01 + cs * inv * n0 * pr1
+                B[1, 0] += d * P01 + cs * inv * n1 * pr0
+                B[1, 1] += d * P11 + cs * inv * n1 * pr1
+                B[0, 0] += rate_scale * cs * nn00
+                B[0, 1] += rate_scale * cs * nn01
+                B[1, 0] += rate_scale * cs * nn01
+                B[1, 1] += rate_scale * cs * nn11
+        _block(springs, 2 * s, 2, B, f, c, tangent, g, band)
+    for m in range(ns - nt):
+        k, cs = par[nt + m, 0], par[nt + m, 1]
+        r0 = 2 * nt + 4 * m
+        _rows(u, springs, springs.off, r0, 4, x)
+        phi = math.atan2(x[0] * x[3] - x[1] * x[2], x[0] * x[2] + x[1] * x[3])
+        for side in range(2):  # the angle's gradient and Hessian of each rotation vector
+            e0, e1 = x[2 * side], x[2 * side + 1]
+            ee = e0 * e0 + e1 * e1
+            sign = -1.0 if side == 0 else 1.0
+            grad[2 * side], grad[2 * side + 1] = sign * (-e1 / ee), sign * (e0 / ee)
+            o = 2 * side
+            H[o, o] = sign * (2.0 * e0 * e1 / (ee * ee))
+            H[o, o + 1] = sign * ((e1 * e1 - e0 * e0) / (ee * ee))
+            H[o + 1, o] = H[o, o + 1]
+            H[o + 1, o + 1] = -H[o, o]
+        energy += 0.5 * k * phi * phi
+        phidot = 0.0
+        if damped:
+            _rows(v, springs, springs.rate, r0, 4, xd)
+            for i in range(4):
+                phidot += grad[i] * xd[i]
+        moment = k * phi + cs * phidot
+        for i in range(4):
+            f[i] = moment * grad[i]
+        if tangent:
+            for i in range(4):
+                Hr[i] = 0.0
+                for j in range(4):
+                    Hr[i] += H[i, j] * xd[j]
+            for i in range(4):
+                for j in range(4):
+                    B[i, j] = moment * H[i, j] + k * grad[i] * grad[j]
+                    if damped:
+                        B[i, j] += cs * grad[i] * Hr[j] + rate_scale * cs * grad[i] * grad[j]
+        _block(springs, r0, 4, B, f, c, tangent, g, band)
+    return energy
+
+
 # -- point moments ---------------------------------------------------------------------
 # The formula of bezbeam.solver.loads, compiled from the same function (division by a
 # zero director gives inf/nan, which the Newton iteration detects, as in NumPy).
@@ -1024,6 +1198,7 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         model: ModelArrays,
         moments: Moments,
         pressure: Pressure,
+        springs: Springs,
         emap: ElementMap,
         mass: Mass,
         nets: Csr,
@@ -1073,6 +1248,10 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         c = iteration_scale(alpha, h)
         damped = model.stiff[4] > 0.0
         kmat = 1.0 + model.stiff[4] * alpha.gamma / (alpha.beta * h)  # d v+/d u+ = gamma/(beta h)
+        spring = springs.par.shape[0] > 0
+        spring_damped = springs.count[1] > 0
+        rate_scale = alpha.gamma / (alpha.beta * h)
+        vel = u1  # the velocities v+ where something damps
         if factor[1] != h:
             factor[0] = 0.0
         g = np.empty(nf)
@@ -1089,10 +1268,10 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         for it in range(1, max_iter + 1):
             refactor = factor[0] == 0.0 or not modified
             gather(u1, emap, ev)
-            if damped:
-                gather_rate(
-                    velocity(alpha, h, v, a, algorithmic_acceleration(alpha, a, qdd, qdd1)), emap, evd
-                )
+            if damped or spring_damped:
+                vel = velocity(alpha, h, v, a, algorithmic_acceleration(alpha, a, qdd, qdd1))
+                if damped:
+                    gather_rate(vel, emap, evd)
             structural_forces(ev, evd, model, refactor, kmat, fe, Ke)
             g[:] = f_ext
             scatter_force(fe, emap, g)
@@ -1102,6 +1281,8 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
                 scatter_band(Ke, emap, c, band)
             moment_loads(u1, moments, torques, refactor, c, g, band)
             pressure_loads(u1, pressure, pvalues, refactor, c, g, band)
+            if spring:
+                spring_loads(u1, vel, spring_damped, springs, refactor, c, rate_scale, g, band)
             csr_matvec(mass.M, qdd1, r)
             finite = True
             for i in range(nf):
@@ -1192,6 +1373,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         model: tuple,
         moments: tuple,
         pressure: tuple,
+        springs: tuple,
         emap: tuple,
         mass: tuple,
         nets: tuple,
@@ -1220,6 +1402,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         _ = source_key
         al, nw, ml = AlphaParameters(*alpha), Newton(*newton), ModelArrays(*model)
         mo, pr = Moments(*moments), Pressure(Csr(*pressure[0]), pressure[1])
+        sg = Springs(*springs)
         em, ma, ne = ElementMap(*emap), Mass(Csr(*mass[0]), mass[1]), Csr(*nets)
         fa, wo = Factors(*factors), Work(*work)
         ex = Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3])
@@ -1248,6 +1431,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
                     ml,
                     mo,
                     pr,
+                    sg,
                     em,
                     ma,
                     ne,
@@ -1272,6 +1456,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
                     ml,
                     mo,
                     pr,
+                    sg,
                     em,
                     ma,
                     ne,

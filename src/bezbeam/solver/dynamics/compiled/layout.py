@@ -7,7 +7,7 @@ coordinates, or why the engine cannot run the problem. NumPy and SciPy only.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -49,8 +49,6 @@ def model_unsupported(model: object) -> str | None:
 
 def plan(problem: Problem) -> Plan | str:
     """The compiled engine's :class:`Plan` of ``problem``, or why it cannot run it."""
-    if problem.spring_dampers:
-        return "springs run on the NumPy engine"
     if problem.elimination.n_free == 0:
         return "no free coordinate (everything is held or driven): the NumPy engine steps it"
     reason = model_unsupported(problem.model)
@@ -124,7 +122,31 @@ def body_couplings(problem: Problem) -> list[sp.csr_matrix]:
     for L in torque_directors(problem):
         LZ = abs(L @ Z)
         out.append((LZ.T @ LZ).tocsr())
+    found = spring_rows(problem)
+    if found is not None:  # a spring couples the coordinates of its two (or four) rows
+        forces, S, _ = found
+        owner = np.concatenate(
+            [np.repeat(np.arange(len(forces.k)), 2), len(forces.k) + np.repeat(np.arange(len(forces.kr)), 4)]
+        )
+        O = sp.csr_matrix(
+            (np.ones(owner.size), (owner, np.arange(owner.size))), shape=(owner.max() + 1, owner.size)
+        )
+        SZ = O @ abs(S @ Z)
+        out.append((SZ.T @ SZ).tocsr())
     return out
+
+
+def spring_rows(problem: Problem) -> tuple[Any, sp.csr_matrix, np.ndarray] | None:
+    """The problem's :class:`bezbeam.solver.springs.SpringForces`, its rows ``S = [R; W]``
+    (two per translational spring, then four per rotational one) and their offsets
+    ``[r0; w0]``; ``None`` without spring-dampers."""
+    if not problem.spring_dampers:
+        return None
+    forces = problem._spring_forces
+    S = sp.vstack([forces.R, forces.W], format="csr") if forces.rotary else forces.R.tocsr()
+    if not forces.springs:
+        S = forces.W.tocsr()
+    return forces, S, np.concatenate([forces.r0, forces.w0])
 
 
 def element_dofs(index: np.ndarray) -> np.ndarray:

@@ -12,8 +12,20 @@ from ...problem import Problem
 from ..alpha import AlphaParameters, Newton, StepState
 from ..system import drive_inertia
 from . import kernels
-from .kernels import ElementMap, Expansion, Factors, Mass, Moments, Pressure, Quadratic, csr, plain, work
-from .layout import Plan, plan, torque_directors
+from .kernels import (
+    ElementMap,
+    Expansion,
+    Factors,
+    Mass,
+    Moments,
+    Pressure,
+    Quadratic,
+    Springs,
+    csr,
+    plain,
+    work,
+)
+from .layout import Plan, plan, spring_rows, torque_directors
 from .model import CompiledModel
 
 RUN_STEPS = 64
@@ -111,6 +123,7 @@ class CompiledEngine:
         if all(time is constant for _, time in self.loads):
             self._constant = self.external(0.0)
         self.moments = moment_directors(problem, pos, self._moments)
+        self.springs, self._spring_rows, self._spring_off = spring_arrays(problem, pos)
         # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
         self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * problem.ndof)))
         packed = kernels.pack_quadratic(quadratic_arrays(problem, pos, self.run_steps))
@@ -147,6 +160,7 @@ class CompiledEngine:
                 self.model,
                 self.moments,
                 self.pressure,
+                self.springs,
                 self.map,
                 self.mass,
                 self.nets,
@@ -174,8 +188,12 @@ class CompiledEngine:
         self.quad.lam[:] = lam
 
     def strain_energy(self, q: np.ndarray) -> float:
-        """Strain energy at the full coordinates ``q`` (on the kernel)."""
-        return self.compiled.energy(q)
+        """Strain energy at the full coordinates ``q`` (the beams' on the kernel), the
+        springs' included."""
+        energy = self.compiled.energy(q)
+        if self._spring_rows is not None:
+            energy += float(self.problem._spring_forces(q, None, tangent=False)[0])
+        return energy
 
     def external(self, t: float) -> np.ndarray:
         """Reduced external force at ``t`` (computed once when no load varies in time)."""
@@ -193,6 +211,9 @@ class CompiledEngine:
         self.expansion.q_p[moved] = self._q_moved + m[:, 0]
         if self._moment_rows is not None:
             self.moments.off[:] = self._moment_rows @ self.expansion.q_p
+        if self._spring_rows is not None:
+            self.springs.off[:] = self._spring_rows @ self.expansion.q_p + self._spring_off
+            self.springs.rate[:] = self._spring_rows[:, moved] @ m[:, 1]
         self._rates = (m[:, 1], m[:, 2], bdd)
 
     def torques(self, t: float) -> np.ndarray:
@@ -280,7 +301,7 @@ class CompiledEngine:
 
     def _kernel(self, start, guess, hs, f_ext, torques, pressures, out, full, its) -> int:  # type: ignore[no-untyped-def]
         """:func:`.kernels.ga_run` on the engine's arrays."""
-        alpha, model, moments, pressure, emap, mass, nets, factors, work = self._fixed
+        alpha, model, moments, pressure, springs, emap, mass, nets, factors, work = self._fixed
         run = kernels.ga_run_bodies if self.quad.lam.size else kernels.ga_run
         return int(
             run(
@@ -295,6 +316,7 @@ class CompiledEngine:
                 model,
                 moments,
                 pressure,
+                springs,
                 emap,
                 mass,
                 nets,
@@ -509,3 +531,45 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
         np.array([CONSTRAINT_TOL], dtype=float),
         np.zeros((steps, max(m, 1))),
     )
+
+
+def spring_arrays(problem: Problem, pos: np.ndarray) -> tuple[Springs, sp.csr_matrix | None, np.ndarray]:
+    """:class:`.kernels.Springs` of the problem's spring-dampers (the operators of its
+    :class:`bezbeam.solver.springs.SpringForces`: the rows ``S = [R; W]`` times ``Z`` in
+    the banded numbering, ``pos``: free coordinate -> row), with ``S`` and its offsets
+    ``[r0; w0]`` (for the drives: ``off = S q_p + [r0; w0]``, ``rate = S h'``); empty
+    arrays and ``None`` without springs."""
+    found = spring_rows(problem)
+    if found is None:
+        none = np.zeros(0)
+        return (
+            Springs(
+                np.zeros(1, dtype=np.int64),
+                np.zeros(0, dtype=np.int64),
+                none,
+                none,
+                none,
+                np.zeros((0, 3)),
+                np.zeros(2, dtype=np.int64),
+            ),
+            None,
+            none,
+        )
+    forces, S, s0 = found
+    elim = problem.elimination
+    SZ = (S @ elim.Z.tocsr()).tocsr()
+    SZ.eliminate_zeros()
+    par = np.zeros((len(forces.k) + len(forces.kr), 3))
+    par[: len(forces.k), 0], par[: len(forces.k), 1], par[: len(forces.k), 2] = forces.k, forces.c, forces.l0
+    par[len(forces.k) :, 0], par[len(forces.k) :, 1] = forces.kr, forces.cr
+    damped = int(bool(np.any(forces.c != 0.0) or np.any(forces.cr != 0.0)))
+    springs = Springs(
+        SZ.indptr.astype(np.int64),
+        pos[SZ.indices].astype(np.int64),
+        SZ.data.astype(float),
+        S @ elim.q_p + s0,
+        np.zeros(S.shape[0]),
+        par,
+        np.array([len(forces.k), damped], dtype=np.int64),
+    )
+    return springs, S, s0

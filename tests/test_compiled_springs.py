@@ -7,8 +7,9 @@ iterations every step, states equal to round-off, on a body on a spring, a dampe
 oscillator, a torsional pendulum, a rotational damper, a beam with a tip spring, and
 rotational spring-dampers at a mechanism's joints (both elements; one under a drive).
 The damping's turning terms are not symmetric; the banded factors take their symmetric
-part: a damper whose line turns converges to the same states within the Newton
-tolerance."""
+part: there the iteration matrices differ and the states agree within the Newton
+tolerance (the rotational damper: 6.5e-12 of the bound 1e-11; a body swinging on a damped
+spring 1.8e-15). Run with ``-s`` for the differences."""
 
 import dataclasses
 
@@ -40,6 +41,8 @@ def both(problem, t_end, dt, rho_inf=1.0, same_path=True):
 
 
 def agree(a, b, size, tol=0.1 * NEWTON_TOL):
+    dq = max(np.abs(x.q - y.q).max() for x, y in zip(a, b))
+    print(f"  max |q_compiled - q_numpy| = {dq:.1e} (bound {tol * max(size, 1.0):.1e})")
     for x, y in zip(a, b):
         assert np.abs(x.q - y.q).max() <= tol * max(size, 1.0)
         assert np.abs(x.v - y.v).max() <= 1e-9 * max(1.0, np.abs(x.v).max())
@@ -163,7 +166,8 @@ def test_a_turning_damper_agrees_within_the_newton_tolerance():
         [body], springs=[Spring("s", ground((0.0, 0.0)), at_body(0, (1.0, -1.0)), 300.0, 2.0)], gravity=True
     )
     a, b = both(p, 0.3, 1e-3, same_path=False)
-    agree(a, b, 2.0, tol=10 * NEWTON_TOL)
+    agree(a, b, 2.0)
+    assert max(abs(s.q[p.mesh.ndof] - 1.0) for s in b) > 0.2  # it swings: the line turns
 
 
 def test_spring_kernel_equals_the_numpy_forces(rng):

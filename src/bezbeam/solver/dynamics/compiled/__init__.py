@@ -21,7 +21,11 @@ expansion and the moments' directors before each step, with ``-Z^T M h''`` added
 the external force: :mod:`bezbeam.solver.drives`), and gravity, point
 forces and point moments with any time function (a moment's force depends on the
 configuration: the kernel evaluates it and its load stiffness in the Newton iteration,
-with :func:`bezbeam.solver.loads.moment_terms`, the NumPy engine's formula). The
+with :func:`bezbeam.solver.loads.moment_terms`, the NumPy engine's formula), rigid
+bodies with their joints, drives and torques, and spring-dampers (translational, and
+rotational at revolute joints: :func:`.kernels.spring_loads`, the formulas of
+:class:`bezbeam.solver.springs.SpringForces`, their blocks entering the symmetric
+banded matrix by their symmetric parts). The
 continuum model, ``curvature = "gauss"``, ``axial_stabilization`` and matrices whose
 band stays wider than :data:`.layout.MAX_BANDWIDTH` run on the NumPy engine:
 :func:`.layout.plan` says why.

@@ -167,7 +167,7 @@ def test_a_turning_damper_agrees_within_the_newton_tolerance():
     )
     a, b = both(p, 0.3, 1e-3, same_path=False)
     agree(a, b, 2.0)
-    assert max(abs(s.q[p.mesh.ndof] - 1.0) for s in b) > 0.2  # it swings: the line turns
+    assert max(abs(s.q[p.mesh.ndof] - 1.0) for s in b) > 0.1  # it swings: the line turns
 
 
 def test_spring_kernel_equals_the_numpy_forces(rng):

@@ -108,11 +108,12 @@ def test_rigid_pendulum_compiled_equals_numpy():
     agree(a, b, p.size)
 
 
-def test_spring_dampers_still_decline():
+def test_spring_dampers_run_compiled():
+    """(test_compiled_springs.py holds them to the NumPy engine.)"""
     bar = RigidBody("bar", 1.0, 0.5**2 / 12, (0.25, 0.0))
     p = bodies_only([bar], [pivot(stiffness=3.0)])
-    assert unsupported(p) == "springs run on the NumPy engine"
-    assert make_engine(p, "auto").name == "numpy"
+    assert unsupported(p) is None
+    assert make_engine(p, "auto").name == "compiled"
 
 
 def test_halved_steps_with_bodies_take_the_same_path():

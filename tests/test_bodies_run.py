@@ -80,8 +80,8 @@ def test_four_bar_runs_end_to_end(tmp_path):
     scenario = read_scenario(FOUR_BAR)
     rows, summary = check_run(out, scenario, {"crank": (0.0, 0.0), "rocker": (0.4, 0.0)})
     assert (
-        summary["t"] == pytest.approx(0.05) and summary["engine"] == "numpy"
-    )  # auto: compiled declines bodies
+        summary["t"] == pytest.approx(0.05) and summary["engine"] == "compiled"
+    )  # auto: the compiled engine covers the mechanism (it did before the springs too)
     assert len(rows["t"]) == 51
     # the coupler's ends (sensors start, end) stay on the crank's B and the rocker's C
     crank, rocker = scenario.bodies

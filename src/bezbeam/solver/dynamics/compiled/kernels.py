@@ -146,14 +146,14 @@ class Work(NamedTuple):
 
 class Springs(NamedTuple):
     """The spring-dampers (:class:`bezbeam.solver.springs.SpringForces`) on the free
-    coordinates (banded numbering): ``count[0]`` translational ones, then the rotational
-    ones; ``count[1]`` is 1 if any spring damps. Translational spring ``s`` has the
+    coordinates (banded numbering): ``sizes[0]`` translational ones, then the rotational
+    ones; ``sizes[1]`` is 1 if any spring damps. Translational spring ``s`` has the
     attachment difference ``r_c = off[r] + sum_p w[p] u[idx[p]]`` over ``p`` in
     ``ptr[r]:ptr[r + 1]``, ``r = 2 s + c`` (the rows of ``R Z``, CSR; ``off = R q_p + r0``)
     and its rate ``rate[r] + sum_p w[p] v[idx[p]]`` (``rate = R h'``, zero but under
     drives); ``par[s] = k, c, l0``. Rotational spring ``m`` has the two rotation vectors
     on the rows ``2 count[0] + 4 m + 0..3`` (of ``W Z``) and ``par[count[0] + m] = k, c, 0``.
-    Without springs every array but ``count`` and ``ptr`` (``[0]``) is empty."""
+    Without springs every array but ``sizes`` and ``ptr`` (``[0]``) is empty."""
 
     ptr: np.ndarray
     idx: np.ndarray
@@ -161,7 +161,7 @@ class Springs(NamedTuple):
     off: np.ndarray
     rate: np.ndarray
     par: np.ndarray
-    count: np.ndarray
+    sizes: np.ndarray
 
 
 class Pressure(NamedTuple):
@@ -1024,7 +1024,7 @@ def spring_loads(
     grad (H r')^T`` are not symmetric; the NumPy engine's LU has them whole). A spring
     of zero length, or a rotation vector of zero length, gives inf or nan: the step
     fails (the NumPy engine raises)."""
-    nt = springs.count[0]
+    nt = springs.sizes[0]
     ns = springs.par.shape[0]
     par = springs.par
     x = np.empty(4)
@@ -1249,7 +1249,7 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         damped = model.stiff[4] > 0.0
         kmat = 1.0 + model.stiff[4] * alpha.gamma / (alpha.beta * h)  # d v+/d u+ = gamma/(beta h)
         spring = springs.par.shape[0] > 0
-        spring_damped = springs.count[1] > 0
+        spring_damped = springs.sizes[1] > 0
         rate_scale = alpha.gamma / (alpha.beta * h)
         vel = u1  # the velocities v+ where something damps
         if factor[1] != h:

@@ -252,7 +252,10 @@ def mean_axial_term(
     if not tangent:
         return ElementForces(energy, force, None)
     assert hess is not None, "the tangent needs the strain Hessian"
-    geometric = np.einsum("eqki,eq,eqkl,eqlj->eij", N, dv, hess[..., 0, :, :], N)
+    # sum_q dv N^T H N as two matrix products (one 4-operand einsum was ~85 % of a solve)
+    n, q, k = N.shape[:3]
+    hn = (hess[..., 0, :, :] * dv[..., None, None]) @ N  # (n, q, k, 12)
+    geometric = np.swapaxes(N.reshape(n, q * k, 12), 1, 2) @ hn.reshape(n, q * k, 12)
     stiffness = (material * weight / L0)[:, None, None] * b[:, :, None] * b[:, None, :]
     stiffness = stiffness + s[:, None, None] * geometric
     return ElementForces(energy, force, stiffness)

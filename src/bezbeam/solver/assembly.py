@@ -75,3 +75,10 @@ class Assembler:
         would corrupt every later assembly."""
         data = self._map @ np.asarray(blocks).reshape(-1)
         return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.ndof, self.ndof), copy=False)
+
+    def matrix_csc(self, blocks: np.ndarray) -> sp.csc_matrix:
+        """The same matrix as :meth:`matrix`, in CSC form: the CSR data of the transpose
+        (``E^T blockdiag(K_e^T) E``) read as CSC, no conversion. Shares the index arrays as
+        :meth:`matrix` does."""
+        data = self._map @ np.swapaxes(np.asarray(blocks), -1, -2).reshape(-1)
+        return sp.csc_matrix((data, self._indices, self._indptr), shape=(self.ndof, self.ndof), copy=False)

@@ -10,6 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..isogeo import ReferenceMesh, closest_point
+from .assembly import Assembler
 from .bodies import Attachment, BodyJoint, BodyTorque, RigidBody, Spring
 from .constraints import SUPPORTS, Elimination, LinearConstraint, eliminate, support_constraints
 from .drives import Drive, Motion, driven_support, slider_constraint
@@ -297,6 +298,12 @@ class Problem:
         Z = self.elimination.Z
         return (Z.T @ self.M @ Z).tocsc()
 
+    @cached_property
+    def _free_assembler(self) -> Assembler:
+        """Assembly of element forces and tangents into the free coordinates: the element
+        map ``E Z`` (:meth:`static_residual`)."""
+        return Assembler(self.mesh.assembler.E @ self.elimination.Z)
+
     @property
     def retardation(self) -> float:
         """The elastic model's Kelvin-Voigt retardation time (0: undamped)."""
@@ -335,9 +342,25 @@ class Problem:
     def static_residual(
         self, u: np.ndarray, scale: float, t: float = 0.0, tangent: bool = True
     ) -> tuple[np.ndarray, sp.csc_matrix | None, float]:
-        """Reduced residual ``Z^T (Q_int - f_ext)`` and tangent at free coordinates ``u``."""
+        """Reduced residual ``Z^T (Q_int - f_ext)`` and tangent at free coordinates ``u``.
+
+        A beam without bodies and spring-dampers is assembled straight into the free
+        coordinates (:attr:`_free_assembler`): the same sums, without forming the full
+        tangent and the products ``Z^T K Z``."""
         Z = self.elimination.Z
         q = self.expand(u, t, scale)
+        if not self.bodies and not self.spring_dampers:
+            out = self.model.element_forces(self.mesh.element_dofs(q), tangent)
+            f, Kf = self.loads.force(q, t, scale, tangent)
+            zf = Z.T @ f
+            free = self._free_assembler
+            r = free.vector(out.force) - zf
+            if out.tangent is None:
+                return r, None, float(np.linalg.norm(zf))
+            K_free = free.matrix_csc(out.tangent)
+            if Kf is not None:
+                K_free = (K_free - Z.T @ Kf @ Z).tocsc()
+            return r, K_free, float(np.linalg.norm(zf))
         _, Q, K = self.internal(q, tangent)
         f, Kf = self.loads.force(q, t, scale, tangent)
         r = Z.T @ (Q - f)

@@ -4,9 +4,9 @@
     bezbeam run samples/pendulum.toml     # now runs in a fork of the warm server
     bezbeam serve --status | --stop
 
-The server imports numpy, SciPy, numba, matplotlib, meshio and bezbeam once, runs the
-kernel warm-up (:mod:`bezbeam.study.warm`, which loads the compiled kernels from numba's
-cache) and draws one throw-away plot; then it waits on a Unix socket
+The server imports numpy, SciPy, numba, matplotlib, meshio, ezdxf, svgelements and
+bezbeam once, runs the kernel warm-up (:mod:`bezbeam.study.warm`, which loads the
+compiled kernels from numba's cache) and draws one throw-away plot; then it waits on a Unix socket
 (:func:`bezbeam.cli.client.socket_path`). For each command a client sends
 (:func:`bezbeam.cli.client.delegate`), it forks a worker: the worker takes the client's
 stdin, stdout and stderr, working folder, environment, umask and resource limits, and
@@ -166,10 +166,13 @@ def _preload() -> None:
         plots.warm()
     except ImportError:  # pragma: no cover - matplotlib is a dependency
         pass
-    try:
-        import meshio  # noqa: F401
-    except ImportError:  # pragma: no cover - meshio is a dependency
-        pass
+    import importlib
+
+    for name in ("meshio", "ezdxf", "svgelements"):  # the VTK writer, the DXF and SVG readers
+        try:
+            importlib.import_module(name)
+        except ImportError:  # pragma: no cover - dependencies
+            pass
 
 
 def _sources() -> dict[str, int]:

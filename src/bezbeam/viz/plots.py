@@ -1,7 +1,11 @@
-"""Matplotlib plots (Agg, no display): sensor histories, energies, comparisons.
+"""Plots: sensor histories, energies and load paths of runs; comparisons, convergence
+and curves.
 
-The plots of runs are drawn on a bare :class:`matplotlib.figure.Figure` (no pyplot) with
-fixed margins: a run waits for them."""
+The pictures of every run (``sensors.png``, ``load_path.png``: :func:`plot_sensors`,
+:func:`plot_load_path`) are drawn by :mod:`.chart` with Pillow: a run waits for them, and
+matplotlib's import alone took longer than the solve of most static samples. The others
+use matplotlib on a bare :class:`matplotlib.figure.Figure` (Agg, no pyplot) with fixed
+margins."""
 
 from __future__ import annotations
 
@@ -79,52 +83,47 @@ def _margins(fig: Figure, title: bool) -> None:
 def plot_sensors(
     columns: dict[str, np.ndarray], path: str | os.PathLike[str], static: bool = False, title: str = ""
 ) -> None:
-    """Displacements of every sensor against time (or load factor): ``OUT/sensors.png``.
+    """Displacements of every sensor against time (or load factor), and the energies
+    below when the columns have them: ``OUT/sensors.png``.
 
-    The picture of every run, so drawn cheaply: no pyplot, fixed margins (:func:`_margins`)."""
+    The picture of every run, so drawn by :mod:`.chart` (Pillow) instead of matplotlib."""
+    from . import chart
+
     names = [c[:-3] for c in columns if c.endswith("_ux")]
     energies = [k for k in ("kinetic", "gravitational", "strain", "total") if k in columns]
-    rows = 2 if energies else 1
-    height = 3.2 * rows
-    fig = _figure(7, height)
-    axes = fig.subplots(rows, 1, sharex=True, squeeze=False)
-    ax = axes[0, 0]
-    for name in names:
-        ax.plot(columns["t"], columns[f"{name}_ux"], label=f"{name} u_x")
-        ax.plot(columns["t"], columns[f"{name}_uy"], label=f"{name} u_y")
-    ax.set_ylabel("displacement [m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    if title:
-        ax.set_title(title)
+    top = chart.Panel("displacement [m]", legend_size=8)
+    for i, name in enumerate(names):
+        top.plot(columns["t"], columns[f"{name}_ux"], chart.colour(2 * i), label=f"{name} u_x")
+        top.plot(columns["t"], columns[f"{name}_uy"], chart.colour(2 * i + 1), label=f"{name} u_y")
+    panels = [top]
     if energies:
-        ax = axes[1, 0]
-        for k in energies:
-            ax.plot(columns["t"], columns[k], label=k)
-        ax.set_ylabel("energy [J]")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[-1, 0].set_xlabel("load factor" if static else "t [s]")
-    _margins(fig, bool(title))
-    _save(fig, path)
+        below = chart.Panel("energy [J]", legend_size=8)
+        for i, k in enumerate(energies):
+            below.plot(columns["t"], columns[k], chart.colour(i), label=k)
+        panels.append(below)
+    image = chart.render(panels, 7, 3.2 * len(panels), "load factor" if static else "t [s]", title)
+    chart.save(image, path)
 
 
 def warm() -> None:
-    """Draw a sensors plot into memory: loads matplotlib, its fonts and the Agg canvas
-    (the warm server, :mod:`bezbeam.cli.serve`, does it once for every later run)."""
+    """Draw the run's chart and a matplotlib figure into memory: loads Pillow, the font,
+    the drawing code and matplotlib (its Figure and Agg canvas, for the comparison,
+    convergence and curve plots); the warm server, :mod:`bezbeam.cli.serve`, does it once
+    for every later command."""
     import io
 
+    from . import chart
+
     t = np.linspace(0.0, 1.0, 11)
-    fig = _figure(7, 6.4)
-    axes = fig.subplots(2, 1, sharex=True, squeeze=False)
-    for ax in axes[:, 0]:
-        ax.plot(t, t, label="warm-up")
-        ax.set_ylabel("warm-up [1]")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[0, 0].set_title("warm-up")
-    axes[-1, 0].set_xlabel("t [s]")
-    _margins(fig, True)
+    panels = [chart.Panel("warm-up [1]", legend_size=8), chart.Panel("warm-up [1]", legend_size=8)]
+    for panel in panels:
+        panel.plot(t, t, chart.colour(0), label="warm-up", dashed=True)
+        panel.plot(t, t, chart.colour(1), marker="^", label="warm-up")
+    chart.render(panels, 7, 6.4, "t [s]", "warm-up").save(io.BytesIO(), format="PNG", compress_level=1)
+    fig = _figure(6, 4)
+    ax = fig.subplots()
+    ax.plot(t, t, label="warm-up")
+    ax.legend()
     fig.savefig(io.BytesIO(), dpi=110, format="png")
 
 
@@ -139,23 +138,27 @@ def plot_load_path(
 ) -> None:
     """The load factor against each sensor's displacement (the component that moves
     more): ``OUT/load_path.png``. States with a negative eigenvalue of the tangent
-    (unstable) are drawn dashed; limit points are triangles, bifurcation points diamonds."""
-    fig = _figure(6.4, 4.4)
-    ax = fig.subplots()
+    (unstable) are drawn dashed; limit points are triangles, bifurcation points diamonds.
+    Drawn by :mod:`.chart` (Pillow), as :func:`plot_sensors`."""
+    from . import chart
+
+    panel = chart.Panel("load factor", hlines=[0.0])
     lam = np.asarray(load_factor, dtype=float)
     stable = np.ones(len(lam), bool) if stability is None or len(stability) != len(lam) else stability == 0
+    marks: list[tuple[np.ndarray, np.ndarray, str, str | None]] = []
     for i, (name, d) in enumerate(displacements.items()):
         d = np.asarray(d, dtype=float)
         k = int(np.argmax(np.abs(d).max(axis=0, initial=0.0)))
         x = d[:, k]
-        color = f"C{i % 10}"
-        ax.plot(x, lam, "--", color=color, lw=1.2)
-        ax.plot(np.where(stable, x, np.nan), lam, "-", color=color, lw=1.8, label=f"{name} u_{'xy'[k]}")
+        c = chart.colour(i)
+        panel.plot(x, lam, c, width=1.2, dashed=True)
+        panel.plot(np.where(stable, x, np.nan), lam, c, width=1.8, label=f"{name} u_{'xy'[k]}")
         for rows, marker, what in ((limit_rows, "^", "limit point"), (bifurcation_rows, "D", "bifurcation")):
             if rows is not None and len(rows):
-                ax.plot(x[rows], lam[rows], marker, color="k", ms=6, label=what if i == 0 else None)
-    ax.axhline(0.0, color="0.6", lw=0.8)
-    _finish(fig, ax, path, "displacement [m]", "load factor", title)
+                marks.append((x[rows], lam[rows], marker, what if i == 0 else None))
+    for x, y, marker, label in marks:  # markers over every line, as matplotlib's later artists
+        panel.plot(x, y, (0, 0, 0), marker=marker, label=label)
+    chart.save(chart.render([panel], 6.4, 4.4, "displacement [m]", title), path)
 
 
 def plot_compare(

@@ -1,0 +1,465 @@
+"""Line charts drawn straight with Pillow: the pictures every run writes.
+
+``sensors.png`` and ``load_path.png`` come with every run, so a run waits for them. With
+matplotlib a fresh process spends about 0.3 s importing it before the first line
+(``matplotlib.figure`` builds the property docs of every artist class; pyparsing, the
+font manager, mplot3d's registration) and 50-60 ms per figure drawing it; these charts
+need only lines, dashes, markers, ticks, a grid, a legend and labels, which Pillow
+(matplotlib's own image library) draws in a few milliseconds. The look follows
+matplotlib's defaults (its tab10 colours, its DejaVu Sans font, 5 % data margins,
+"nice" ticks with steps 1, 2, 2.5, 5, 10, the legend where it covers the fewest data
+points); lines are drawn at three times the resolution and reduced, so they are
+antialiased. The other plots (comparisons, convergence, curves) stay on matplotlib.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RGB = tuple[int, int, int]
+COLOURS: tuple[RGB, ...] = (
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+)  # matplotlib's default cycle (tab10)
+DPI = 110
+SCALE = 3  # drawn at SCALE times the resolution, then reduced: antialiased lines
+GRID = (231, 231, 231)  # matplotlib's grid colour #b0b0b0 at alpha 0.3 on white
+LOCATIONS = (  # matplotlib's order of legend places for loc="best"
+    "upper right",
+    "upper left",
+    "lower left",
+    "lower right",
+    "right",
+    "center left",
+    "center right",
+    "lower center",
+    "upper center",
+    "center",
+)
+MINUS = "\u2212"
+
+
+def colour(i: int) -> RGB:
+    """The ``i``-th colour of the cycle (matplotlib's ``C{i}``)."""
+    return COLOURS[i % len(COLOURS)]
+
+
+@dataclass
+class Line:
+    """A polyline (``marker`` None) or markers only (``"^"`` triangle, ``"D"`` diamond);
+    NaN breaks a line. Widths and sizes in points."""
+
+    x: np.ndarray
+    y: np.ndarray
+    colour: RGB
+    width: float = 1.5
+    dashed: bool = False
+    marker: str | None = None
+    size: float = 6.0
+    label: str | None = None
+
+
+@dataclass
+class Panel:
+    """One axes: its lines, horizontal reference lines, y label and legend font size."""
+
+    ylabel: str = ""
+    lines: list[Line] = field(default_factory=list)
+    hlines: list[float] = field(default_factory=list)
+    legend_size: float = 10.0
+
+    def plot(self, x: Any, y: Any, colour: RGB, **kw: Any) -> None:
+        self.lines.append(Line(np.asarray(x, dtype=float), np.asarray(y, dtype=float), colour, **kw))
+
+
+def nice_ticks(lo: float, hi: float, bins: int) -> np.ndarray:
+    """Ticks inside ``[lo, hi]``: the smallest step of 1, 2, 2.5, 5, 10 times a power of
+    ten that gives at most ``bins`` intervals, or a smaller one until two ticks show
+    (matplotlib's ``MaxNLocator`` with ``min_n_ticks = 2``)."""
+    span = hi - lo
+    if not (math.isfinite(span) and span > 0):
+        return np.array([lo])
+    raw = span / max(bins, 1)
+    magnitude = 10.0 ** math.floor(math.log10(raw))
+    steps = magnitude * np.array([0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 2.5, 5.0, 10.0, 20.0])
+    large = np.flatnonzero(steps >= raw * (1 - 1e-12))
+    first = int(large[0]) if len(large) else len(steps) - 1
+    ticks = np.array([lo])
+    for step in steps[: first + 1][::-1]:
+        k0, k1 = math.ceil(lo / step - 1e-9), math.floor(hi / step + 1e-9)
+        ticks = np.arange(k0, k1 + 1) * step
+        if len(ticks) >= 2:
+            break
+    ticks[np.abs(ticks) < float(step) * 1e-9] = 0.0
+    return ticks
+
+
+def tick_labels(ticks: np.ndarray, view: tuple[float, float] | None = None) -> tuple[list[str], str]:
+    """The labels of ``ticks`` and the note at the axis' end, as matplotlib's
+    ``ScalarFormatter``: an offset (``+1e3``) when every tick shares four or more leading
+    digits, a power of ten (``1e−5``) when the largest tick (with an offset: the span of
+    the ``view``) is below 1e-4 or from 1e6 on (``axes.formatter.limits``), and the fewest
+    decimals that show every tick exactly."""
+    locs = np.asarray(ticks, dtype=float)
+    if not len(locs):
+        return [], ""
+    offset = _offset(locs)
+    lo, hi = view if view is not None else (float(locs.min()), float(locs.max()))
+    big = (hi - lo) if offset else float(np.abs(locs).max())
+    order = math.floor(math.log10(big)) if big > 0 else 0
+    order = order if order <= -5 or order >= 6 else 0
+    values = (locs - offset) / 10.0**order
+    span = float(np.ptp(values)) or float(np.max(np.abs(values))) or 1.0
+    span_order = math.floor(math.log10(span))
+    decimals = max(0, 3 - span_order)
+    while decimals >= 0 and np.abs(values - np.round(values, decimals)).max() < 1e-3 * 10.0**span_order:
+        decimals -= 1
+    decimals += 1
+    note = (f"1e{order}" if order else "") + (("+" if offset > 0 else "") + _short(offset) if offset else "")
+    return [_number(float(v), decimals) for v in values], note.replace("-", MINUS)
+
+
+def _offset(locs: np.ndarray) -> float:
+    """matplotlib's ``ScalarFormatter`` offset: the leading digits every tick shares,
+    when there are at least four of them (``axes.formatter.offset_threshold``)."""
+    lmin, lmax = float(locs.min()), float(locs.max())
+    if lmin == lmax or lmin <= 0 <= lmax:
+        return 0.0
+    small, large = sorted([abs(lmin), abs(lmax)])
+    top = math.ceil(math.log10(large))
+    order = top
+    while small // 10.0**order == large // 10.0**order:
+        order -= 1
+    order += 1
+    if (large - small) / 10.0**order <= 1e-2:
+        order = top
+        while large // 10.0**order - small // 10.0**order <= 1:
+            order -= 1
+        order += 1
+    return (
+        math.copysign(1, lmin) * (large // 10.0**order) * 10.0**order if large // 10.0**order >= 1e3 else 0.0
+    )
+
+
+def _short(value: float) -> str:
+    """``value`` as matplotlib writes an offset: ``5``, ``1.5e3``."""
+    e = math.floor(math.log10(abs(value)))
+    m = round(value / 10.0**e, 10)
+    significand = f"{m:.0f}" if m % 1 == 0 else f"{m:1.10g}"
+    return significand if e == 0 else f"{significand}e{e}"
+
+
+def _number(value: float, decimals: int) -> str:
+    text = f"{value:.{decimals}f}"
+    if float(text) == 0.0:
+        text = text.lstrip("-")
+    return text.replace("-", MINUS)
+
+
+def data_limits(values: list[np.ndarray]) -> tuple[float, float]:
+    """The finite range of ``values`` widened by 5 % each side (1 each side when empty
+    or flat at zero, 5 % of the value when flat elsewhere)."""
+    finite = [v[np.isfinite(v)] for v in values]
+    finite = [v for v in finite if v.size]
+    if not finite:
+        return -1.0, 1.0
+    lo = min(float(v.min()) for v in finite)
+    hi = max(float(v.max()) for v in finite)
+    if hi - lo <= 1e-12 * max(abs(lo), abs(hi)):
+        pad = 0.05 * abs(lo) if lo else 1.0
+        return lo - pad, hi + pad
+    pad = 0.05 * (hi - lo)
+    return lo - pad, hi + pad
+
+
+@lru_cache(maxsize=16)
+def _font(pixels: int) -> Any:
+    from PIL import ImageFont
+
+    spec = importlib.util.find_spec("matplotlib")  # its DejaVu Sans, without importing it
+    if spec is not None and spec.submodule_search_locations:
+        path = (
+            Path(list(spec.submodule_search_locations)[0]) / "mpl-data" / "fonts" / "ttf" / "DejaVuSans.ttf"
+        )
+        if path.is_file():
+            return ImageFont.truetype(str(path), pixels)
+    return ImageFont.load_default(pixels)  # pragma: no cover - matplotlib is a dependency
+
+
+class _Canvas:
+    """The supersampled image, with sizes in points and inches turned into pixels."""
+
+    def __init__(self, width: float, height: float, dpi: float) -> None:
+        from PIL import Image, ImageDraw
+
+        self.px_per_in = dpi * SCALE
+        self.image = Image.new("RGB", (round(width * dpi) * SCALE, round(height * dpi) * SCALE), "white")
+        self.draw = ImageDraw.Draw(self.image)
+
+    def pt(self, points: float) -> float:
+        return points * self.px_per_in / 72.0
+
+    def font(self, points: float) -> Any:
+        return _font(round(self.pt(points)))
+
+    def text(
+        self, xy: tuple[float, float], text: str, points: float, anchor: str, fill: RGB = (0, 0, 0)
+    ) -> None:
+        self.draw.text(xy, text, font=self.font(points), anchor=anchor, fill=fill)
+
+    def vertical_text(self, right: float, middle: float, text: str, points: float) -> None:
+        """Text turned by 90° (reading upwards), its right edge at ``right``."""
+        from PIL import Image, ImageDraw
+
+        font = self.font(points)
+        left, top, x1, y1 = font.getbbox(text)
+        mask = Image.new("L", (int(x1 - left) + 2, int(y1 - top) + 2), 0)
+        ImageDraw.Draw(mask).text((-left + 1, -top + 1), text, font=font, fill=255)
+        mask = mask.rotate(90, expand=True)
+        box = (int(right - mask.width), int(middle - mask.height / 2))
+        self.image.paste((0, 0, 0), (*box, box[0] + mask.width, box[1] + mask.height), mask)
+
+
+def _pieces(points: np.ndarray) -> list[np.ndarray]:
+    """The runs of finite points of a polyline."""
+    good = np.isfinite(points).all(axis=1)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], good.astype(np.int8), [0]])))
+    return [points[a:b] for a, b in zip(edges[::2], edges[1::2]) if b - a >= 1]
+
+
+def _dashes(points: np.ndarray, on: float, off: float) -> list[np.ndarray]:
+    """The dashes (``on`` long, ``off`` apart, pixels) along a polyline."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    starts = np.arange(0.0, s[-1], on + off)
+    out = []
+    for a in starts:
+        b = min(a + on, s[-1])
+        inside = (s > a) & (s < b)
+        ends = (
+            [np.interp(a, s, points[:, k]) for k in (0, 1)],
+            [np.interp(b, s, points[:, k]) for k in (0, 1)],
+        )
+        out.append(np.vstack([ends[0], points[inside], ends[1]]))
+    return out
+
+
+def _dense(points: np.ndarray, spacing: float) -> np.ndarray:
+    """Points along a polyline every ``spacing`` pixels or closer (for the legend's place)."""
+    if len(points) < 2:
+        return points
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    grid = np.union1d(s, np.arange(0.0, s[-1], spacing))
+    return np.column_stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])])
+
+
+def _marker(draw: Any, x: float, y: float, kind: str, size: float, fill: RGB) -> None:
+    r = size / 2.0
+    if kind == "D":
+        r *= 0.75
+        draw.polygon([(x, y - r), (x + r, y), (x, y + r), (x - r, y)], fill=fill)
+    else:  # "^"
+        draw.polygon([(x, y - r), (x + r, y + r), (x - r, y + r)], fill=fill)
+
+
+class _Axes:
+    """A panel placed on the canvas: pixel box ``(x0, y0, x1, y1)`` and data limits."""
+
+    def __init__(
+        self,
+        canvas: _Canvas,
+        box: tuple[float, float, float, float],
+        xlim: tuple[float, float],
+        ylim: tuple[float, float],
+    ) -> None:
+        self.canvas, self.box, self.xlim, self.ylim = canvas, box, xlim, ylim
+
+    def to_px(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        x0, y0, x1, y1 = self.box
+        px = x0 + (x - self.xlim[0]) / (self.xlim[1] - self.xlim[0]) * (x1 - x0)
+        py = y1 - (y - self.ylim[0]) / (self.ylim[1] - self.ylim[0]) * (y1 - y0)
+        return np.column_stack([px, py])
+
+    def draw(self, panel: Panel, xticks: np.ndarray, yticks: np.ndarray) -> list[np.ndarray]:
+        """Grid, reference lines and data, clipped to the box; the data's pixel points."""
+        from PIL import Image, ImageDraw
+
+        c = self.canvas
+        x0, y0, x1, y1 = (int(round(v)) for v in self.box)
+        layer = Image.new("RGB", (x1 - x0, y1 - y0), "white")
+        draw = ImageDraw.Draw(layer)
+        shift = np.array([x0, y0], dtype=float)
+        thin = max(1, round(c.pt(0.8)))
+        for t in xticks:
+            px = self.to_px(np.array([t]), np.array([0.0]))[0, 0] - x0
+            draw.line([(px, 0), (px, y1 - y0)], fill=GRID, width=thin)
+        for t in yticks:
+            py = self.to_px(np.array([0.0]), np.array([t]))[0, 1] - y0
+            draw.line([(0, py), (x1 - x0, py)], fill=GRID, width=thin)
+        for h in panel.hlines:
+            py = self.to_px(np.array([0.0]), np.array([h]))[0, 1] - y0
+            draw.line([(0, py), (x1 - x0, py)], fill=(153, 153, 153), width=thin)
+        seen = []
+        for line in panel.lines:
+            pts = self.to_px(line.x, line.y) - shift
+            if line.marker:
+                for x, y in pts[np.isfinite(pts).all(axis=1)]:
+                    _marker(draw, x, y, line.marker, c.pt(line.size), line.colour)
+                seen.append(pts[np.isfinite(pts).all(axis=1)] + shift)
+                continue
+            width = max(1, round(c.pt(line.width)))
+            for piece in _pieces(pts):
+                seen.append(_dense(piece, c.pt(3.0)) + shift)
+                strokes = (
+                    _dashes(piece, c.pt(3.7 * line.width), c.pt(1.6 * line.width)) if line.dashed else [piece]
+                )
+                for stroke in strokes:
+                    if len(stroke) == 1:
+                        stroke = np.vstack([stroke, stroke])
+                    draw.line(
+                        [tuple(p) for p in stroke.tolist()], fill=line.colour, width=width, joint="curve"
+                    )
+        c.image.paste(layer, (x0, y0))
+        return seen
+
+    def frame(self, xticks: np.ndarray, yticks: np.ndarray, xlabels: bool) -> float:
+        """Spines, ticks and tick labels; returns the x of the widest y label's left edge."""
+        c = self.canvas
+        x0, y0, x1, y1 = self.box
+        width = max(1, round(c.pt(0.8)))
+        c.draw.rectangle([x0, y0, x1, y1], outline=(0, 0, 0), width=width)
+        tick, pad = c.pt(3.5), c.pt(3.5)
+        labels, note = tick_labels(xticks, self.xlim)
+        for t, label in zip(xticks, labels):
+            px = self.to_px(np.array([t]), np.array([0.0]))[0, 0]
+            c.draw.line([(px, y1), (px, y1 + tick)], fill=(0, 0, 0), width=width)
+            if xlabels:
+                c.text((px, y1 + tick + pad), label, 10, "ma")
+        if xlabels and note:
+            c.text((x1, y1 + tick + pad + c.pt(12)), note, 10, "ra")
+        labels, note = tick_labels(yticks, self.ylim)
+        left = x0
+        font = c.font(10)
+        for t, label in zip(yticks, labels):
+            py = self.to_px(np.array([0.0]), np.array([t]))[0, 1]
+            c.draw.line([(x0 - tick, py), (x0, py)], fill=(0, 0, 0), width=width)
+            c.text((x0 - tick - pad, py), label, 10, "rm")
+            left = min(left, x0 - tick - pad - font.getlength(label))
+        if note:
+            c.text((x0, y0 - c.pt(2)), note, 10, "ld")
+        return left
+
+    def legend(self, lines: list[Line], points: float, seen: list[np.ndarray]) -> None:
+        """matplotlib's legend: handles and labels in a framed box, at the place of
+        :data:`LOCATIONS` that covers the fewest of the data's points."""
+        entries = [line for line in lines if line.label]
+        if not entries:
+            return
+        c = self.canvas
+        font = c.font(points)
+        em = c.pt(points)
+        handle, gap, border, spacing = 2.0 * em, 0.8 * em, 0.4 * em, 0.5 * em
+        row = font.getbbox("Xg")[3] - font.getbbox("Xg")[1]
+        width = 2 * border + handle + gap + max(font.getlength(e.label or "") for e in entries)
+        height = 2 * border + len(entries) * row + (len(entries) - 1) * spacing
+        x0, y0, x1, y1 = self.box
+        inset = 0.5 * em
+        data = np.vstack(seen) if seen else np.empty((0, 2))
+        best, where = None, (x1 - inset - width, y0 + inset)
+        for loc in LOCATIONS:
+            vertical, _, horizontal = loc.partition(" ") if " " in loc else ("center", "", loc)
+            if loc == "center":
+                vertical = horizontal = "center"
+            left = {"left": x0 + inset, "right": x1 - inset - width}.get(horizontal, (x0 + x1 - width) / 2)
+            top = {"upper": y0 + inset, "lower": y1 - inset - height}.get(vertical, (y0 + y1 - height) / 2)
+            inside = int(
+                np.count_nonzero(
+                    (data[:, 0] >= left)
+                    & (data[:, 0] <= left + width)
+                    & (data[:, 1] >= top)
+                    & (data[:, 1] <= top + height)
+                )
+            )
+            if best is None or inside < best:
+                best, where = inside, (left, top)
+        left, top = where
+        c.draw.rounded_rectangle(
+            [left, top, left + width, top + height],
+            radius=0.2 * em,
+            fill=(255, 255, 255),
+            outline=(204, 204, 204),
+            width=max(1, round(c.pt(0.8))),
+        )
+        for i, e in enumerate(entries):
+            y = top + border + i * (row + spacing) + row / 2
+            hx = left + border
+            if e.marker:
+                _marker(c.draw, hx + handle / 2, y, e.marker, c.pt(e.size), e.colour)
+            else:
+                c.draw.line([(hx, y), (hx + handle, y)], fill=e.colour, width=max(1, round(c.pt(e.width))))
+            c.text((hx + handle + gap, y), e.label or "", points, "lm")
+
+
+def render(
+    panels: list[Panel],
+    width: float,
+    height: float,
+    xlabel: str = "",
+    title: str = "",
+    dpi: float = DPI,
+) -> Any:
+    """The chart as a Pillow image: ``panels`` stacked, sharing the x axis (labelled on the
+    lowest), ``width`` x ``height`` inches, margins fixed in inches (room for tick labels,
+    axis labels and a title)."""
+    c = _Canvas(width, height, dpi)
+    inch = c.px_per_in
+    left, right = 0.95 * inch, c.image.width - 0.2 * inch
+    top, bottom = (0.4 if title else 0.2) * inch, c.image.height - 0.55 * inch
+    n = len(panels)
+    each = (bottom - top) / (n + 0.08 * (n - 1))
+    xlim = data_limits([line.x for p in panels for line in p.lines])
+    xticks = nice_ticks(*xlim, max(1, min(9, int((right - left) / c.pt(30)))))
+    for i, panel in enumerate(panels):
+        y0 = top + i * each * 1.08
+        box = (left, y0, right, y0 + each)
+        ylim = data_limits([line.y for line in panel.lines] + [np.asarray(panel.hlines, float)])
+        yticks = nice_ticks(*ylim, max(1, min(9, int(each / c.pt(20)))))
+        axes = _Axes(c, box, xlim, ylim)
+        seen = axes.draw(panel, xticks, yticks)
+        edge = axes.frame(xticks, yticks, xlabels=i == n - 1)
+        if panel.ylabel:
+            c.vertical_text(edge - c.pt(4), y0 + each / 2, panel.ylabel, 10)
+        axes.legend(panel.lines, panel.legend_size, seen)
+        if i == 0 and title:
+            c.text(((left + right) / 2, y0 - c.pt(6)), title, 12, "md")
+    if xlabel:
+        c.text(((left + right) / 2, bottom + c.pt(3.5 + 3.5 + 10 + 4)), xlabel, 10, "ma")
+    return c.image.reduce(SCALE)
+
+
+def save(image: Any, path: str | os.PathLike[str]) -> None:
+    """Write the PNG atomically (zlib level 1: encodes in about half the time of the
+    default level, files 1.15 times the size)."""
+    path = Path(path)
+    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    try:
+        image.save(temporary, format="PNG", compress_level=1)
+        os.replace(temporary, path)
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise

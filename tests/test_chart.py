@@ -1,0 +1,141 @@
+"""The run's pictures drawn with Pillow (:mod:`bezbeam.viz.chart`): ticks and labels
+against matplotlib's own locator and formatter, lines where the data puts them, dashes,
+gaps at NaN, the legend away from the data, and the files of a run."""
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from bezbeam.viz import chart, plots
+
+ticker = pytest.importorskip("matplotlib.ticker")
+
+
+def _ranges(n, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        e = float(rng.integers(-8, 8))
+        lo = rng.uniform(-1, 1) * 10.0**e
+        hi = lo + 10.0 ** rng.uniform(-5, 0.5) * 10.0**e
+        yield lo, hi, int(rng.integers(2, 10))
+
+
+def test_ticks_are_matplotlibs_maxnlocator():
+    for lo, hi, bins in _ranges(1500, 1):
+        ref = ticker.MaxNLocator(nbins=bins, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+        ref = ref[(ref >= lo) & (ref <= hi)]
+        mine = chart.nice_ticks(lo, hi, bins)
+        assert len(mine) == len(ref) and np.allclose(mine, ref, rtol=1e-9, atol=1e-9 * (hi - lo)), (lo, hi, bins)
+
+
+def test_tick_labels_are_matplotlibs_scalarformatter():
+    """Labels and the axis note (offset, power of ten), unicode minus included."""
+    for lo, hi, bins in _ranges(1500, 2):
+        ticks = ticker.MaxNLocator(nbins=bins, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+        ticks = ticks[(ticks >= lo) & (ticks <= hi)]
+        formatter = ticker.ScalarFormatter()
+        formatter.create_dummy_axis()
+        formatter.axis.set_view_interval(lo, hi)
+        labels = formatter.format_ticks(ticks)
+        assert chart.tick_labels(ticks, (lo, hi)) == (labels, formatter.get_offset()), (lo, hi)
+
+
+def test_tick_labels_examples():
+    assert chart.tick_labels(np.array([-0.1, -0.05, 0.0])) == (["\u22120.10", "\u22120.05", "0.00"], "")
+    assert chart.tick_labels(np.array([0.0, 2e-5, 4e-5])) == (["0", "2", "4"], "1e\u22125")
+
+
+def test_data_limits_widen_by_five_percent_and_survive_flat_or_empty_data():
+    assert chart.data_limits([np.array([0.0, 1.0]), np.array([0.5, np.nan])]) == pytest.approx((-0.05, 1.05))
+    assert chart.data_limits([np.zeros(4)]) == (-1.0, 1.0)
+    assert chart.data_limits([np.full(3, 2.0)]) == pytest.approx((1.9, 2.1))
+    assert chart.data_limits([np.array([np.nan])]) == (-1.0, 1.0)
+
+
+def _box(width, height, title=False):
+    """The axes' pixel box of a one-panel chart (the fixed margins of chart.render)."""
+    dpi = chart.DPI
+    return 0.95 * dpi, (0.4 if title else 0.2) * dpi, width * dpi - 0.2 * dpi, height * dpi - 0.55 * dpi
+
+
+def _pixels(image, colour, tolerance=60):
+    a = np.asarray(image.convert("RGB"), dtype=int)
+    near = np.abs(a - np.array(colour)).sum(axis=2) < tolerance
+    rows, cols = np.nonzero(near)
+    return cols + 0.5, rows + 0.5  # pixel centres
+
+
+def test_a_line_lands_where_its_data_puts_it():
+    """y = x on [0, 1] with limits [-0.05, 1.05] both ways: every pixel of the line's
+    colour lies within its half width (plus the antialiasing pixel) of the image of the
+    diagonal, which it covers end to end."""
+    panel = chart.Panel()
+    panel.plot([0.0, 1.0], [0.0, 1.0], chart.colour(3))
+    image = chart.render([panel], 6, 4)
+    assert image.size == (660, 440)
+    x0, y0, x1, y1 = _box(6, 4)
+    a = np.array([x0 + (x1 - x0) * 0.05 / 1.1, y1 - (y1 - y0) * 0.05 / 1.1])  # (0, 0)
+    b = np.array([x0 + (x1 - x0) * 1.05 / 1.1, y1 - (y1 - y0) * 1.05 / 1.1])  # (1, 1)
+    px, py = _pixels(image, chart.colour(3))
+    d = b - a
+    along = ((px - a[0]) * d[0] + (py - a[1]) * d[1]) / (d @ d)
+    across = np.abs((px - a[0]) * d[1] - (py - a[1]) * d[0]) / np.hypot(*d)
+    half_width = 1.5 * chart.DPI / 72 / 2
+    assert across.max() < half_width + 1.0
+    assert along.min() < 0.01 and along.max() > 0.99
+
+
+def test_dashes_leave_gaps_and_nan_breaks_a_line():
+    panel = chart.Panel()
+    panel.plot([0.0, 1.0], [1.0, 1.0], chart.colour(0), dashed=True)
+    panel.plot([0.0, 0.4, np.nan, 0.6, 1.0], [0.0] * 5, chart.colour(1))
+    image = chart.render([panel], 6, 4)
+    x0, y0, x1, y1 = _box(6, 4)
+    px, _ = _pixels(image, chart.colour(0))
+    covered = np.unique(px.astype(int)).size / (0.909 * (x1 - x0))  # the data spans 1/1.1 of the box
+    assert 0.55 < covered < 0.85  # on 3.7, off 1.6 line widths: 70 %
+    px, _ = _pixels(image, chart.colour(1))
+    u = -0.05 + 1.1 * (px - x0) / (x1 - x0)
+    assert not np.any((u > 0.42) & (u < 0.58))
+    assert u.min() < 0.01 and u.max() > 0.99
+
+
+def _legend_centre(image):
+    px, py = _pixels(image, (204, 204, 204), tolerance=12)  # the legend's frame
+    return px.mean(), py.mean()
+
+
+@pytest.mark.parametrize(
+    ("x", "y", "left", "top"),
+    [([0, 1], [0, 1], True, True), ([0, 1], [1, 0], False, True), ([0, 0.3, 1], [1, 1, 1], False, False)],
+)
+def test_the_legend_goes_where_it_covers_the_least_data(x, y, left, top):
+    panel = chart.Panel()
+    panel.plot(x, y, chart.colour(0), label="a line")
+    panel.plot([0.0], [0.0], chart.colour(1), marker="^", label="a point")
+    image = chart.render([panel], 6, 4)
+    x0, y0, x1, y1 = _box(6, 4)
+    cx, cy = _legend_centre(image)
+    assert (cx < (x0 + x1) / 2) == left and (cy < (y0 + y1) / 2) == top
+
+
+def test_plot_sensors_and_load_path_write_the_run_pictures(tmp_path):
+    t = np.linspace(0.0, 1.0, 41)
+    columns = {"t": t, "tip_ux": -(t**2), "tip_uy": np.sin(3 * t), "kinetic": t, "total": 0 * t}
+    plots.plot_sensors(columns, tmp_path / "sensors.png", title="a title")
+    plots.plot_sensors({k: columns[k] for k in ("t", "tip_ux", "tip_uy")}, tmp_path / "static.png", static=True)
+    unstable = (t > 0.3) & (t < 0.6)
+    plots.plot_load_path(
+        t,
+        {"tip": np.column_stack([columns["tip_ux"], columns["tip_uy"]])},
+        tmp_path / "load_path.png",
+        stability=unstable.astype(int),
+        limit_rows=np.array([12, 24]),
+        bifurcation_rows=np.array([30]),
+        title="a title",
+    )
+    sizes = {name: Image.open(tmp_path / name).size for name in ("sensors.png", "static.png", "load_path.png")}
+    assert sizes == {"sensors.png": (770, 704), "static.png": (770, 352), "load_path.png": (704, 484)}
+    assert not list(tmp_path.glob(".*"))  # written atomically: no temporary left
+    black = _pixels(Image.open(tmp_path / "load_path.png"), (0, 0, 0), tolerance=30)[0].size
+    assert black > 0  # frame, text and markers

@@ -114,7 +114,7 @@ rows = [
     ("first strain energy: load the energy kernel", t7 - t6),
     ("a whole run without the plot (build, engine, 1000 steps, energies, sensors.csv, summary)", t8 - t7),
     ("  of it summary.json's wall_time_s (the solve loop)", result.summary["wall_time_s"]),
-    ("import matplotlib (Figure, Agg), draw and write sensors.png", t10 - t8),
+    ("import Pillow, draw and write sensors.png (viz.chart)", t10 - t8),
 ]
 for label, seconds in rows:
     print(f"| {{label}} | {{seconds:.3f}} s |")
@@ -293,7 +293,7 @@ def sweep(cases: int, work: Path) -> None:
         "run_case, output.plot = false": lambda i: task(quiet, i),
         "run_case (sensors.png)": lambda i: task(scenario, i),
     }
-    for way in ways.values():  # warm the worker: imports, kernels, matplotlib
+    for way in ways.values():  # warm the worker: imports, kernels, Pillow
         way(-1)
     print(f"\n## Sweep: {cases} cases of N = 8, 0.05 s in a warm worker (load {load()})\n")
     print("| | per case | overhead per case |")

@@ -25,7 +25,11 @@ def test_ticks_are_matplotlibs_maxnlocator():
         ref = ticker.MaxNLocator(nbins=bins, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
         ref = ref[(ref >= lo) & (ref <= hi)]
         mine = chart.nice_ticks(lo, hi, bins)
-        assert len(mine) == len(ref) and np.allclose(mine, ref, rtol=1e-9, atol=1e-9 * (hi - lo)), (lo, hi, bins)
+        assert len(mine) == len(ref) and np.allclose(mine, ref, rtol=1e-9, atol=1e-9 * (hi - lo)), (
+            lo,
+            hi,
+            bins,
+        )
 
 
 def test_tick_labels_are_matplotlibs_scalarformatter():
@@ -123,7 +127,9 @@ def test_plot_sensors_and_load_path_write_the_run_pictures(tmp_path):
     t = np.linspace(0.0, 1.0, 41)
     columns = {"t": t, "tip_ux": -(t**2), "tip_uy": np.sin(3 * t), "kinetic": t, "total": 0 * t}
     plots.plot_sensors(columns, tmp_path / "sensors.png", title="a title")
-    plots.plot_sensors({k: columns[k] for k in ("t", "tip_ux", "tip_uy")}, tmp_path / "static.png", static=True)
+    plots.plot_sensors(
+        {k: columns[k] for k in ("t", "tip_ux", "tip_uy")}, tmp_path / "static.png", static=True
+    )
     unstable = (t > 0.3) & (t < 0.6)
     plots.plot_load_path(
         t,
@@ -134,7 +140,9 @@ def test_plot_sensors_and_load_path_write_the_run_pictures(tmp_path):
         bifurcation_rows=np.array([30]),
         title="a title",
     )
-    sizes = {name: Image.open(tmp_path / name).size for name in ("sensors.png", "static.png", "load_path.png")}
+    sizes = {
+        name: Image.open(tmp_path / name).size for name in ("sensors.png", "static.png", "load_path.png")
+    }
     assert sizes == {"sensors.png": (770, 704), "static.png": (770, 352), "load_path.png": (704, 484)}
     assert not list(tmp_path.glob(".*"))  # written atomically: no temporary left
     black = _pixels(Image.open(tmp_path / "load_path.png"), (0, 0, 0), tolerance=30)[0].size

@@ -4,9 +4,9 @@
     bezbeam run samples/pendulum.toml     # now runs in a fork of the warm server
     bezbeam serve --status | --stop
 
-The server imports numpy, SciPy, numba, matplotlib, meshio, ezdxf, svgelements and
+The server imports numpy, SciPy, numba, Pillow, matplotlib, meshio, ezdxf, svgelements and
 bezbeam once, runs the kernel warm-up (:mod:`bezbeam.study.warm`, which loads the
-compiled kernels from numba's cache) and draws one throw-away plot; then it waits on a Unix socket
+compiled kernels from numba's cache) and draws a throw-away chart and plot; then it waits on a Unix socket
 (:func:`bezbeam.cli.client.socket_path`). For each command a client sends
 (:func:`bezbeam.cli.client.delegate`), it forks a worker: the worker takes the client's
 stdin, stdout and stderr, working folder, environment, umask and resource limits, and

@@ -415,9 +415,10 @@ def _columns(solution: Solution) -> dict[str, np.ndarray]:
 
 
 def _plots(scenario: Scenario, solution: Solution, out: Path) -> None:
-    """The run's pictures, with Ctrl-C held until they are written: a signal inside
-    matplotlib's import of its C extensions would leave it half-initialised (an
-    ImportError, a crash at exit) instead of a clean interrupt."""
+    """The run's pictures (:mod:`bezbeam.viz.chart`, Pillow), with Ctrl-C held until
+    they are written: a signal inside the import of an image library's C extensions
+    would leave it half-initialised (an ImportError, a crash at exit) instead of a
+    clean interrupt."""
     with critical():
         from ..viz.plots import plot_sensors
 

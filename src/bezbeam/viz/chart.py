@@ -5,10 +5,10 @@ matplotlib a fresh process spends about 0.3 s importing it before the first line
 (``matplotlib.figure`` builds the property docs of every artist class; pyparsing, the
 font manager, mplot3d's registration) and 50-60 ms per figure drawing it; these charts
 need only lines, dashes, markers, ticks, a grid, a legend and labels, which Pillow
-(matplotlib's own image library) draws in a few milliseconds. The look follows
+(matplotlib's own image library) draws in 15-25 ms a figure, PNG encoding included. The look follows
 matplotlib's defaults (its tab10 colours, its DejaVu Sans font, 5 % data margins,
 "nice" ticks with steps 1, 2, 2.5, 5, 10, the legend where it covers the fewest data
-points); lines are drawn at three times the resolution and reduced, so they are
+points); lines are drawn at twice the resolution and reduced, so they are
 antialiased. The other plots (comparisons, convergence, curves) stay on matplotlib.
 """
 
@@ -38,7 +38,7 @@ COLOURS: tuple[RGB, ...] = (
     (23, 190, 207),
 )  # matplotlib's default cycle (tab10)
 DPI = 110
-SCALE = 3  # drawn at SCALE times the resolution, then reduced: antialiased lines
+SCALE = 2  # drawn at twice the resolution, then reduced: antialiased lines
 GRID = (231, 231, 231)  # matplotlib's grid colour #b0b0b0 at alpha 0.3 on white
 LOCATIONS = (  # matplotlib's order of legend places for loc="best"
     "upper right",

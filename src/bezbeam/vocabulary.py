@@ -150,8 +150,8 @@ VTK = True
 RENDER = False
 ENERGIES = False
 PLOT = True
-"""Write the pictures of a run (``sensors.png``, static runs ``load_path.png``); off saves
-matplotlib's import and drawing, most of a short run's time (benchmarks/time_to_result.py)."""
+"""Write the pictures of a run (``sensors.png``, static runs ``load_path.png``; drawn with
+Pillow, 0.05-0.1 s of a run); off saves that (benchmarks/time_to_result.py)."""
 NEWTON_TOL = 1e-10
 """Newton tolerance relative to the structure's size, measured on the control nets."""
 NEWTON_MAX_ITER = 12

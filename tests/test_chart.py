@@ -147,3 +147,31 @@ def test_plot_sensors_and_load_path_write_the_run_pictures(tmp_path):
     assert not list(tmp_path.glob(".*"))  # written atomically: no temporary left
     black = _pixels(Image.open(tmp_path / "load_path.png"), (0, 0, 0), tolerance=30)[0].size
     assert black > 0  # frame, text and markers
+
+
+@pytest.mark.parametrize(
+    "columns",
+    [
+        {"t": np.array([0.0]), "a_ux": np.array([0.0]), "a_uy": np.array([0.0])},
+        {
+            "t": np.linspace(0, 1, 5),
+            "a_ux": np.array([0, np.nan, np.inf, 1, 2.0]),
+            "a_uy": np.full(5, np.nan),
+        },
+        {
+            "t": np.linspace(0, 1e7, 5),
+            "a_ux": np.linspace(1e9, 1e9 + 1, 5),
+            "a_uy": np.linspace(-5e6, 3e8, 5),
+        },
+        {"t": np.linspace(0, 1, 5)},
+    ],
+    ids=["one state", "nan and inf", "large and offset", "no sensor"],
+)
+def test_degenerate_data_still_gives_a_picture(tmp_path, columns):
+    plots.plot_sensors(columns, tmp_path / "sensors.png", static=True, title="t")
+    sensors = {
+        k[:-3]: np.column_stack([columns[k], columns[k[:-1] + "y"]]) for k in columns if k.endswith("_ux")
+    }
+    plots.plot_load_path(columns["t"], sensors, tmp_path / "load_path.png", limit_rows=np.array([0]))
+    assert Image.open(tmp_path / "sensors.png").size == (770, 352)
+    assert Image.open(tmp_path / "load_path.png").size == (704, 484)

@@ -36,7 +36,9 @@ ratios. ``uptime``'s load is printed with every table.
   with ``--no-plot``.
 - ``profile``: where one ``bezbeam run`` of the pendulum (N = 64, --no-vtk, warm cache)
   spends its time, phase by phase in a fresh process (the phases of
-  :func:`bezbeam.study.run.run`, timed from outside; ``--only profile``).
+  :func:`bezbeam.study.run.run`, timed from outside; ``--only profile``); and each static
+  sample's run as shipped, phase by phase in CPU seconds (imports, reading the scenario
+  with its CAD import, the run, of it the pictures).
 """
 
 from __future__ import annotations
@@ -118,6 +120,32 @@ rows = [
 ]
 for label, seconds in rows:
     print(f"| {{label}} | {{seconds:.3f}} s |")
+"""
+
+
+STATIC_PROFILE_SCRIPT = """
+import time
+T = time.process_time
+t0 = T()
+import numpy, scipy.sparse
+t1 = T()
+from pathlib import Path
+from bezbeam.io.scenario import read_scenario
+from bezbeam.study import run as runner
+t2 = T()
+scenario = read_scenario({path!r})
+t3 = T()
+pictures = []
+draw = runner._plots
+def timed(*args):
+    start = T()
+    draw(*args)
+    pictures.append(T() - start)
+runner._plots = timed
+result = runner.run(scenario, Path({out!r}))
+t4 = T()
+print(f"| {name} | {{t1 - t0:.3f}} | {{t2 - t1:.3f}} | {{t3 - t2:.3f}} | {{t4 - t3:.3f}} | {{sum(pictures):.3f}} |"
+      f" {{t4 - t0:.3f}} s |")
 """
 
 
@@ -338,6 +366,16 @@ def profile(work: Path) -> None:
     print("|---|---|")
     print(out.strip())
     print(f"| the whole process (these phases, a run done twice over) | {wall:.3f} s |")
+    print(f"\n## Static samples as shipped, phase by phase, CPU seconds (load {load()})\n")
+    print(
+        "| sample | numpy, scipy.sparse | bezbeam's modules | read the scenario (CAD import) | the run"
+        " | of it the pictures | all (interpreter start-up aside) |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for name in STATIC_SAMPLES:
+        path = ROOT / "samples" / f"{name}.toml"
+        script = STATIC_PROFILE_SCRIPT.format(path=str(path), out=str(work / f"p_{name}"), name=name)
+        print(run([sys.executable, "-c", script], env)[2].strip(), flush=True)
 
 
 def main() -> None:

@@ -453,8 +453,8 @@ def render(
 
 
 def save(image: Any, path: str | os.PathLike[str]) -> None:
-    """Write the PNG atomically (zlib level 1: encodes in about half the time of the
-    default level, files 1.15 times the size)."""
+    """Write the PNG atomically (zlib level 1: sensors.png of the pendulum encodes in 10 ms
+    against 14 ms at Pillow's default level 6, files 1.2 times the size)."""
     path = Path(path)
     temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
     try:

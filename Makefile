@@ -24,7 +24,7 @@ warm: $(STAMP)
 
 # The test suite, with line coverage of isogeo and solver (>= 90 %, pyproject.toml).
 test: $(STAMP)
-	$(PY) -m pytest -q --cov --cov-report=term
+	$(PY) -m pytest -q --cov --cov-report=term --durations=15
 
 # The inner loop: everything but the tests marked slow in tests/conftest.py (fuzz volumes,
 # the Radau cross-check, Dask clusters, the cold numba compile); no coverage.

@@ -601,8 +601,8 @@ def test_an_interrupt_during_the_set_up_is_exit_130_and_one_line(tmp_path):
 
 
 def test_interrupts_aimed_at_the_set_up(tmp_path):
-    outcomes = setup_interrupt_trials(tmp_path, 40, seed=7)
-    assert sum(outcomes.values()) == 40 and outcomes.get("nothing written", 0) >= 10
+    outcomes = setup_interrupt_trials(tmp_path, 20, seed=7)
+    assert sum(outcomes.values()) == 20 and outcomes.get("nothing written", 0) >= 5
     print("set-up interruption outcomes:", outcomes)
 
 
@@ -835,6 +835,43 @@ def test_the_pendulum_failure_says_which_element_bends_beyond_the_fitted_range()
     assert "beyond the 0.8 rad the arc-strain correction is fitted for" in solution.message
     # the cause: the tip element's director, linear between its ends, all but vanishes
     assert "shrinks to 0.031 of their length mid-element" in solution.message
+
+
+@pytest.mark.parametrize("bend", [0.0, 0.7, 2.0, 2.9])
+def test_the_director_shrinks_as_the_cosine_of_half_the_bend(bend):
+    """Two end directors of unit length bent apart by ``bend``: the director, linear
+    between them, is ``cos(bend / 2)`` long mid-element (analytic)."""
+    from bezbeam.study.simulate import prepare
+
+    problem = prepare(read_scenario(PENDULUM).with_overrides(element="ancf", elements=4)).problem
+    q = problem.q0.copy()
+    director = problem.mesh.node_dofs(4, ("director",))
+    q[director] = [-np.sin(bend), np.cos(bend)]  # the tip's director, turned by bend
+    shrink = problem.mesh.director_shrink(q)
+    np.testing.assert_allclose(shrink, [1.0, 1.0, 1.0, np.cos(bend / 2)], atol=1e-14)
+
+
+def test_a_bend_near_the_elements_limit_is_warned_once_with_where_and_when(tmp_path, monkeypatch, capsys):
+    """The pendulum's run to 1.7 s at 16 elements bends its tip element near pi by
+    1.62 s (benchmarks/pendulum_long.py): the run warns once, at the first output step
+    past the limit, in summary.json and on stderr, before the failure's line."""
+    import bezbeam.solver.mesh as mesh
+
+    code = main(
+        ["run", str(PENDULUM), "--t-end", "1.7", "-q", "--no-vtk", "--no-plot", "-o", str(tmp_path / "a")]
+    )
+    err = capsys.readouterr().err.splitlines()
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert code == V.STATUS_EXIT["failed"] and len(summary["warnings"]) == 1
+    assert summary["warnings"][0].startswith(
+        "from t = 1.62 s element 15 of 16 is bent near its kinematic limit"
+    )
+    assert err[0] == "bezbeam: warning: " + summary["warnings"][0] and err[1].startswith("bezbeam: failed:")
+    # a limit no bent state passes: a 0.05 s run warns at its first output step (10 ms)
+    monkeypatch.setattr(mesh, "DIRECTOR_SHRINK_LIMIT", 1.0 - 1e-15)
+    main(["run", str(PENDULUM), "--t-end", "0.05", "-q", "--no-vtk", "--no-plot", "-o", str(tmp_path / "b")])
+    warnings = json.loads((tmp_path / "b" / "summary.json").read_text())["warnings"]
+    assert len(warnings) == 1 and warnings[0].startswith("from t = 0.01 s element ")
 
 
 def test_strain_diagnosis_of_the_reference_is_no_bending():

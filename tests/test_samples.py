@@ -21,7 +21,7 @@ def test_sample_scenario_runs(tmp_path, name):
     short = ["--t-end", "0.05"] if read_scenario(SAMPLES / name).analysis == "dynamic" else []
     assert main(["run", str(SAMPLES / name), "-o", str(out), "-q", *short]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "ok"
+    assert summary["status"] == "ok" and "warnings" not in summary
     expected = {"modes": "modes.csv", "buckling": "buckling.csv"}.get(summary["analysis"], "sensors.png")
     assert (out / expected).exists()
     if summary["analysis"] == "static":

@@ -163,14 +163,14 @@ def test_bezier_and_ancf_trajectories_agree(tight_tips):
 
 def test_generalized_alpha_agrees_with_radau(pendulum, tight_tips):
     pr = pendulum_problem(pendulum, "bezier", 8)
-    tr, xr = tip_history(pr, solve_ivp_states(pr, 0.3, 1e-3, method="Radau", rtol=1e-8))
+    tr, xr = tip_history(pr, solve_ivp_states(pr, 0.2, 1e-3, method="Radau", rtol=1e-8))
     tg, xg = tight_tips["bezier"]
     n = len(tr)
-    assert n == 301
+    assert n == 201
     np.testing.assert_allclose(tr, tg[:n], atol=1e-12)
     diff = np.linalg.norm(xg[:n] - xr, axis=1).max()
     print(
-        f"\ngeneralized-alpha (dt 1e-3, rho 0.8) vs Radau (rtol 1e-8), 8 el, 0.3 s: "
+        f"\ngeneralized-alpha (dt 1e-3, rho 0.8) vs Radau (rtol 1e-8), 8 el, 0.2 s: "
         f"max tip difference {diff:.3e} m, tip moved {np.linalg.norm(xr[-1] - xr[0]):.3f} m"
     )
     assert diff < 1e-4

@@ -125,8 +125,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def report_status(result) -> None:
-    """One line on stderr for a run that did not end ok (``bezbeam: failed: ...``)."""
-    if result.status != "ok":
-        import sys
+    """One line on stderr for each of the run's warnings (``bezbeam: warning: ...``) and
+    one for a run that did not end ok (``bezbeam: failed: ...``)."""
+    import sys
 
+    for warning in result.summary.get("warnings", ()):
+        print(f"bezbeam: warning: {warning}", file=sys.stderr)
+    if result.status != "ok":
         print(f"bezbeam: {result.status}: {result.message}", file=sys.stderr)

@@ -24,6 +24,10 @@ from .shapes import Shapes, shapes
 
 NODE_PARTS = ("position", "tangent", "director")
 
+DIRECTOR_SHRINK_LIMIT = 0.25
+"""A director shrinking mid-element below this fraction of its ends' length (a bend of
+about 2.6 rad between them) is near the element's kinematic limit (:meth:`BeamMesh.director_shrink`)."""
+
 
 @dataclass(frozen=True, eq=False)
 class BeamMesh:
@@ -105,6 +109,19 @@ class BeamMesh:
     def shapes(self, xi: np.ndarray, y: np.ndarray) -> Shapes:
         """Shape functions of this mesh's element at ``(xi, y)``, every element."""
         return shapes(self.element, xi, y, self.lengths)
+
+    @cached_property
+    def _director_shapes(self) -> np.ndarray:
+        """``Sy`` at every element's start, middle and end, ``(n, 3, 6)``."""
+        return self.shapes(np.array([0.0, 0.5, 1.0]), np.zeros(3)).Sy
+
+    def director_shrink(self, q: np.ndarray) -> np.ndarray:
+        """Per element, the length of its director ``r_y`` mid-element over the mean of
+        its ends' (1 when straight). The director is linear between the element's ends,
+        so two end directors of equal length bent apart by ``bend`` give
+        ``cos(bend / 2)``: it vanishes at a bend of pi, the element's kinematic limit."""
+        size = np.linalg.norm(np.einsum("eqi,eic->eqc", self._director_shapes, self.element_dofs(q)), axis=-1)
+        return size[:, 1] / np.maximum(0.5 * (size[:, 0] + size[:, 2]), 1e-300)
 
     def element_dofs(self, q: np.ndarray) -> np.ndarray:
         """Element DOFs ``(n, 6, 2)`` of a global vector (a longer one, with rigid bodies'

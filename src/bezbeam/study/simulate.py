@@ -199,6 +199,8 @@ class Solution:
     bodies: dict[str, np.ndarray] = field(default_factory=dict)
     """Rigid bodies: ``(len(t), 3)`` centre of mass ``x, y`` and the angle (unwrapped) of
     each body by name."""
+    warnings: list[str] = field(default_factory=list)
+    """What the run noticed about its own results (see :class:`_BendWatch`)."""
     constraint_drift: float | None = None
     """Dynamic runs with rigid bodies: the largest constraint error of any state (the
     integrator's ``constraint_error``; at round-off for the index-3 form)."""
@@ -258,6 +260,8 @@ class Solution:
                 name: {"x": float(b[-1, 0]), "y": float(b[-1, 1]), "angle": float(b[-1, 2])}
                 for name, b in self.bodies.items()
             }
+        if self.warnings:
+            out["warnings"] = list(self.warnings)
         out["wall_time_s"] = self.wall_time_s
         out["status"], out["message"] = self.status, self.message
         return out
@@ -372,6 +376,7 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
     else:
         states = load_stability(problem, solve_static(problem, steps=sc.steps))
     q, factor, row = problem.q0, 0.0, 0
+    watch = _BendWatch(problem, solution, "load factor")
     with critical():
         feed(0, 0.0, q, None, None)
     negative = [0]  # the stress-free reference of a supported structure
@@ -382,6 +387,7 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
                 row += 1
                 q, factor = state.q, state.factor
                 feed(row, factor, q, None, None)
+                watch(factor, q)
                 negative.append(state.negative)
                 if state.kind in points:
                     points[state.kind].append((row, factor))
@@ -406,6 +412,36 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
         solution.stability = np.array(negative if not problem.quadratic.count else [], dtype=int)
         solution.limit_points = _critical_points(problem, points["limit"], feed.recorder)
         solution.bifurcation_points = _critical_points(problem, points["bifurcation"], feed.recorder)
+
+
+class _BendWatch:
+    """Warns once, at the first state it is shown (every output step) where an element is
+    bent near its kinematic limit: its director, linear between the element's ends,
+    shrinks mid-element below :data:`~bezbeam.solver.mesh.DIRECTOR_SHRINK_LIMIT` of
+    their length (the end directors bent apart by more than about 2.6 rad). The element
+    cannot follow the motion there; results from that state on are not resolved by the
+    mesh, whether or not the solver goes on."""
+
+    def __init__(self, problem: Problem, solution: Solution, variable: str, unit: str = "") -> None:
+        self.mesh = problem.mesh if problem.mesh.n_elements else None
+        self.solution, self.variable, self.unit = solution, variable, unit
+
+    def __call__(self, when: float, q: np.ndarray) -> None:
+        if self.mesh is None:
+            return
+        from ..solver.mesh import DIRECTOR_SHRINK_LIMIT
+
+        shrink = self.mesh.director_shrink(q)
+        k = int(np.argmin(shrink))
+        if shrink[k] < DIRECTOR_SHRINK_LIMIT:
+            bend = 2.0 * np.arccos(min(float(shrink[k]), 1.0))
+            self.solution.warnings.append(
+                f"from {self.variable} = {when:.6g}{self.unit} element {k} of {len(shrink)} is bent near its"
+                f" kinematic limit (its director shrinks to {shrink[k]:.2g} of its length mid-element,"
+                f" a bend of about {bend:.2f} rad): the mesh does not resolve the results from there;"
+                " use more elements"
+            )
+            self.mesh = None  # once
 
 
 def _unchecked(states: Any) -> Any:
@@ -446,6 +482,7 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
         states = solve_ivp_states(problem, sc.t_end, sc.dt, method, q0=q0, v0=setup.v0)
     strain = None if stepper is None else stepper.strain_energy
     bar = Progress(sc.t_end, not progress)
+    watch = _BendWatch(problem, solution, "t", " s")
     energies = problem.energies(problem.q0, strain=strain)
     last = None
     try:
@@ -454,6 +491,8 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
                 if sc.energies or state.step % sc.every == 0:
                     energies = problem.energies(state.q, state.v, strain)
                 feed(state.step, state.t, state.q, state.v, energies, state)
+                if state.step % sc.every == 0:
+                    watch(state.t, state.q)
                 drift = getattr(state, "constraint_error", None)
                 if drift is not None:
                     solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))

@@ -231,10 +231,7 @@ def strain_diagnosis(problem: Problem, q: np.ndarray) -> str:
     )
     # The director is interpolated linearly between the element's ends: bent by nearly pi,
     # the element's mid director vanishes (the kinematic limit of the element).
-    e = problem.mesh.element_dofs(q)
-    directors = np.einsum("eqi,eic->eqc", problem.mesh.shapes(np.array([0.0, 0.5, 1.0]), np.zeros(3)).Sy, e)
-    size = np.linalg.norm(directors, axis=-1)
-    shrink = size[k, 1] / max(0.5 * (size[k, 0] + size[k, 2]), 1e-300)
+    shrink = problem.mesh.director_shrink(q)[k]
     if shrink < 0.5:
         note += (
             f" (its director, linear between the ends, shrinks to {shrink:.2g} of their length"

@@ -185,3 +185,82 @@ def test_timoshenko_tip_deflection(slenderness, deflection):
         f"relative error {w / exact - 1:+.2e}"
     )
     assert w == pytest.approx(exact, rel=5e-3)
+
+
+def finger_joint_loop(fingers: int, length: float = 0.3, depth: float = 0.003, cut: float = 5e-5) -> str:
+    """A scenario: a closed steel outline with a laser-cut box's finger joints along one
+    side, every corner cut by a chamfer ``cut`` long (elements 75 times shorter than the
+    3.74 mm section, among elements as long as the section), clamped at its start, under
+    gravity, in five static load steps: the shape of boxes_ClosedBox.svg of the CAD
+    corpus (florianfesti/boxes), drawn here."""
+    pitch = length / fingers
+    corners = [(i * pitch + s, 0.0 if i % 2 == 0 else -depth) for i in range(fingers) for s in (0.0, pitch)]
+    corners = np.array([*corners, (length, 0.02), (0.0, 0.02)])
+    poly = []
+    for k in range(len(corners)):
+        a, b, c = corners[k - 1], corners[k], corners[(k + 1) % len(corners)]
+        d_in, d_out = (b - a) / np.linalg.norm(b - a), (c - b) / np.linalg.norm(c - b)
+        if abs(d_in[0] * d_out[1] - d_in[1] * d_out[0]) < 1e-12:
+            poly.append(b)
+        else:
+            poly += [b - cut * d_in, b + cut * d_out]
+    poly = [p for i, p in enumerate(poly) if i == 0 or np.linalg.norm(p - poly[i - 1]) > 1e-12] + [poly[0]]
+    points = [poly[0]] + [
+        x for p, q in zip(poly, poly[1:]) for x in (p + (q - p) / 3, p + 2 * (q - p) / 3, q)
+    ]
+    rows = ",\n".join(f"  [{float(x)!r}, {float(y)!r}]" for x, y in points)
+    return f"""title = "finger joints"
+[[geometry.curve]]
+name = "loop"
+bezier = [
+{rows}
+]
+[section]
+height = 0.00374
+width = 0.00374
+[material]
+E = 2.1e11
+rho = 7850.0
+[mesh]
+elements = {len(poly) - 1}
+continuity = "C0"
+[[support]]
+at = [{float(poly[0][0])!r}, {float(poly[0][1])!r}]
+type = "clamp"
+[[load]]
+type = "gravity"
+[analysis]
+type = "static"
+steps = 5
+"""
+
+
+def test_a_tiny_load_step_converges_at_the_round_off_floor():
+    """Elements far shorter than their section among long ones leave Newton corrections
+    of about 1e-13 m that no iteration reduces (this drawing's load steps failed down to
+    a step of 1e-4 before ``at_round_off`` took corrections below 1e-12 of the size).
+    The result is an equilibrium at the round-off floor of the internal forces
+    (``rest_residual``, the residual of the unloaded reference), where the linear
+    solution of the reference's tangent leaves a residual of the geometric
+    nonlinearity; and it is that linear solution to within the rotations' order (the
+    outline moves 1.5e-4 m on 0.3 m)."""
+    import tomllib
+
+    import scipy.sparse.linalg as spla
+
+    from bezbeam.io.scenario import parse_scenario
+    from bezbeam.study.simulate import prepare
+
+    problem = prepare(parse_scenario("fingers.toml", tomllib.loads(finger_joint_loop(100)))).problem
+    *_, last = solve_static(problem, steps=5)
+    assert last.factor == 1.0
+    u0 = problem.elimination.reduce(problem.q0)
+    r, K, _ = problem.static_residual(u0, 1.0, 0.0)
+    linear = u0 + spla.spsolve(K, -r)
+    u = problem.elimination.reduce(last.q)
+    residual = np.linalg.norm(problem.static_residual(u, 1.0, 0.0, tangent=False)[0])
+    residual_linear = np.linalg.norm(problem.static_residual(linear, 1.0, 0.0, tangent=False)[0])
+    assert residual <= 10.0 * problem.rest_residual and residual_linear > 10.0 * residual
+    moved = np.abs(u - u0).max()
+    assert 1e-4 < moved < 2e-4
+    assert np.abs(u - linear).max() <= 10.0 * moved / 0.3 * moved

@@ -66,11 +66,22 @@ def newton(
         r, K, f_norm = problem.static_residual(u, factor, t)
         norm = np.linalg.norm(r)
         scale = max(scale, f_norm)
-        small_step = np.linalg.norm(du) <= max(1e-10 * np.linalg.norm(u - u_start), 1e-13 * np.linalg.norm(u))
+        small_step = at_round_off(du, u, u_start, size)
         floor = max(float(first), 10.0 * problem.rest_residual)
         if norm <= rtol * scale or (small_step and norm < floor):
             return u, it, float(norm / scale)
     raise SolverError(f"Newton did not converge at load factor {factor:g} (residual {norm / scale:.3g})")
+
+
+def at_round_off(du: np.ndarray, u: np.ndarray, u_start: np.ndarray, size: float) -> bool:
+    """Whether a Newton correction ``du`` is at round-off: below ``1e-10`` of this load
+    step's displacement or ``1e-13`` of the coordinates, or in every coordinate below
+    ``1e-12`` of the structure's ``size`` (elements far shorter than their section, as
+    in a drawing's finger joints, leave corrections of that order that no iteration
+    reduces: ``tests/test_solver_static.py::test_a_tiny_load_step_converges_at_the_round_off_floor``)."""
+    if np.linalg.norm(du) <= max(1e-10 * np.linalg.norm(u - u_start), 1e-13 * np.linalg.norm(u)):
+        return True
+    return bool(np.abs(du).max() <= 1e-12 * size)
 
 
 def multipliers(G: sp.csr_matrix, r: np.ndarray) -> np.ndarray:
@@ -122,7 +133,7 @@ def newton_constrained(
         norm = float(np.linalg.norm(r + G.T @ lam))
         scale = max(scale, f_norm)
         held = quad.error(q) <= CONSTRAINT_TOL
-        small_step = np.linalg.norm(du) <= max(1e-10 * np.linalg.norm(u - u_start), 1e-13 * np.linalg.norm(u))
+        small_step = at_round_off(du, u, u_start, size)
         floor = max(first, 10.0 * problem.rest_residual)
         if held and (norm <= rtol * scale or (small_step and norm < floor)):
             return u, it, norm / scale

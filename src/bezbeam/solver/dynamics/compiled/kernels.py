@@ -23,6 +23,7 @@ import inspect
 import math
 import os
 import sys
+import types
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -1360,7 +1361,6 @@ step_bodies = _step_kernel(SOURCE_KEY, True)
 
 
 def _entry_kernel(source_key: str, bodies: bool) -> Any:
-    @njit(cache=True)
     def ga_run(
         state: tuple,
         guess: np.ndarray,
@@ -1419,55 +1419,30 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
                 start = 2 * qdd - qdd_prev if h == hs[j - 1] else qdd
             if bodies:
                 hist = qu.history[j]  # type: ignore[attr-defined]
-                n = step_bodies(
-                    StepState(u, v, a, qdd, t),
-                    start,
-                    h,
-                    al,
-                    nw,
-                    f_in[j],
-                    torques[j],
-                    pvalues[j],
-                    ml,
-                    mo,
-                    pr,
-                    sg,
-                    em,
-                    ma,
-                    ne,
-                    fa,
-                    wo,
-                    ex,
-                    qu,
-                    out[j],
-                    full[j],
-                    hist,
-                )
-            else:
-                n = step(
-                    StepState(u, v, a, qdd, t),
-                    start,
-                    h,
-                    al,
-                    nw,
-                    f_in[j],
-                    torques[j],
-                    pvalues[j],
-                    ml,
-                    mo,
-                    pr,
-                    sg,
-                    em,
-                    ma,
-                    ne,
-                    fa,
-                    wo,
-                    ex,
-                    qu,
-                    out[j],
-                    full[j],
-                    hist,
-                )
+            n = step(
+                StepState(u, v, a, qdd, t),
+                start,
+                h,
+                al,
+                nw,
+                f_in[j],
+                torques[j],
+                pvalues[j],
+                ml,
+                mo,
+                pr,
+                sg,
+                em,
+                ma,
+                ne,
+                fa,
+                wo,
+                ex,
+                qu,
+                out[j],
+                full[j],
+                hist,
+            )
             if n < 0:
                 return j
             its[j] = n
@@ -1475,7 +1450,15 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
             u, v, a, qdd, t = out[j, 0], out[j, 1], out[j, 2], out[j, 3], t + h
         return hs.size
 
-    return ga_run
+    # The step is picked once, here: ``step`` in a copy of the function whose globals
+    # name step_bodies so when ``bodies``. Not through the closure: numba's cache key
+    # hashes its contents, and a dispatcher there pickles with a fresh uuid in every
+    # process (never a cache hit); nor through a local alias, which numba calls instead
+    # of inlining.
+    picked = {**globals(), "step": step_bodies if bodies else step}
+    function = types.FunctionType(ga_run.__code__, picked, None, None, ga_run.__closure__)
+    function.__qualname__, function.__doc__ = ga_run.__qualname__, ga_run.__doc__
+    return njit(cache=True)(function)
 
 
 ga_run = _entry_kernel(SOURCE_KEY, False)

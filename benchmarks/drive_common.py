@@ -6,7 +6,7 @@ scenario file run with ``bezbeam.simulate``). This module holds the Exudyn plumb
 build of the beam, coordinate constraints to ground, optionally driven through an
 ``offsetUserFunction``, the solver settings), the bezbeam side (which fails cleanly while
 the scenario keys it needs do not exist yet), the convergence tables and the timing of a
-step and of a whole process.
+step and of a whole process; the command line, the runs of the study and their tables.
 
 Conventions: every run returns a dict with ``"t"`` (output times), the problem's output
 arrays, ``"wall_s"``, ``"cpu_s"`` (the time loop alone), ``"steps"`` and ``"iterations"``
@@ -15,6 +15,7 @@ arrays, ``"wall_s"``, ``"cpu_s"`` (the time loop alone), ``"steps"`` and ``"iter
 
 from __future__ import annotations
 
+import argparse
 import os
 import subprocess
 import sys
@@ -422,3 +423,152 @@ def per_step_table(
         pb = f"{b[2]:18.2f}" if b else f"{'-':>18}"
         pe = f"{e[2]:17.2f}" if e else f"{'-':>17}"
         print(f"{n:>4} {fb} {fe} {ratio} {pb} {pe}", flush=True)
+
+
+# -- the command line and the study every driven benchmark runs --------------------------
+Run = Callable[..., dict]
+"""``run(code, elements, dt, t_end, element, engine) -> dict``: one case of one code."""
+
+
+def either(exudyn_run: Callable[[int, float, float], dict], bezbeam_run: Run) -> Run:
+    """The ``run`` of a benchmark: ``exudyn_run(N, dt, t_end)`` for ``"exudyn"``, else
+    ``bezbeam_run(N, dt, t_end, element, engine)``."""
+
+    def run(
+        code: str, elements: int, dt: float, t_end: float, element: str = "bezier", engine: str = "auto"
+    ) -> dict:
+        if code == "exudyn":
+            return exudyn_run(elements, dt, t_end)
+        return bezbeam_run(elements, dt, t_end, element, engine)
+
+    return run
+
+
+def common_times(a: dict, b: dict) -> list:
+    """The output times of ``a`` that ``b`` has too."""
+    other = {round(float(s), 6) for s in b["t"]}
+    return [t for t in a["t"] if round(float(t), 6) in other]
+
+
+def parser(
+    doc: str | None, elements: list[int], dts: list[float], dt: float, t_end: float
+) -> argparse.ArgumentParser:
+    """The options of a driven benchmark, with its defaults."""
+    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--elements", type=int, nargs="+", default=elements)
+    parser.add_argument("--dts", type=float, nargs="+", default=dts)
+    parser.add_argument("--dt", type=float, default=dt, help="time step of the study in N")
+    parser.add_argument("--t-end", type=float, default=t_end)
+    parser.add_argument("--element", choices=["bezier", "ancf"], default="bezier")
+    parser.add_argument("--engine", choices=["auto", "compiled", "numpy"], default="auto")
+    parser.add_argument("--exudyn-only", action="store_true", help="skip bezbeam")
+    parser.add_argument("--per-step", action="store_true", help="time per step and per process of both codes")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per timing (--per-step): the best")
+    parser.add_argument("--one", nargs=4, metavar=("CODE", "N", "DT", "T_END"), help=argparse.SUPPRESS)
+    return parser
+
+
+def one_case(args: argparse.Namespace, run: Run, show: Callable[[dict, float], str]) -> bool:
+    """``--one CODE N DT T_END`` (the whole-process timing of ``--per-step``): run that case
+    in this process and print ``show(out, t_end)`` (exit 1 with the reason when it cannot
+    run). False without ``--one``."""
+    if not args.one:
+        return False
+    code, n, dt, t_end = args.one[0], int(args.one[1]), float(args.one[2]), float(args.one[3])
+    try:
+        out = run(code, n, dt, t_end, args.element, args.engine)
+    except RuntimeError as error:
+        print(error)
+        sys.exit(1)
+    print(show(out, t_end))
+    return True
+
+
+def settings(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, output: float, even: bool = False
+) -> tuple[str, list[int], list[float]]:
+    """``(Exudyn's label, N ascending, dts descending)``; exits 1 without Exudyn and 2 (a
+    usage error) on an odd N when ``even``, or a dt that does not divide ``output`` and
+    ``--t-end``."""
+    try:
+        label = exudyn_label()
+    except RuntimeError as error:
+        parser.exit(1, f"{error}\n")
+    elements, dts = sorted(args.elements), sorted(args.dts, reverse=True)
+    if even and any(n % 2 for n in elements):
+        parser.error("the element counts must be even (Exudyn's midpoint is a node)")
+    for dt in {*dts, args.dt}:
+        try:
+            every(dt, output)
+            steps_of(dt, args.t_end)
+        except ValueError as error:
+            parser.error(str(error))
+    return label, elements, dts
+
+
+def per_step(
+    script: Path, args: argparse.Namespace, run: Run, bezbeam_run: Run, elements: list[int], warm_t_end: float
+) -> None:
+    """:func:`per_step_table` of ``run`` with the options' element and engine, after a
+    warm-up of bezbeam at the smallest N up to ``warm_t_end``."""
+    per_step_table(
+        script,
+        lambda code, n, dt, t_end: run(code, n, dt, t_end, args.element, args.engine),
+        elements,
+        args.dt,
+        args.t_end,
+        args.repeat,
+        warm_up=lambda: bezbeam_run(elements[0], args.dt, warm_t_end, args.element, args.engine),
+    )
+
+
+def study(
+    args: argparse.Namespace, run: Run, elements: list[int], dts: list[float]
+) -> tuple[list[str], dict]:
+    """Each code at every N (at ``--dt``) and every dt (at the largest N), a line a run;
+    a code that cannot run is said so once and dropped: ``(codes, {(code, N, dt): out})``."""
+    codes = ["exudyn"] if args.exudyn_only else ["exudyn", "bezbeam"]
+    runs: dict = {}
+
+    def get(code: str, n: int, dt: float) -> None:
+        if (code, n, dt) in runs or code not in codes:
+            return
+        try:
+            out = run(code, n, dt, args.t_end, args.element, args.engine)
+        except RuntimeError as error:
+            print(f"  {error}")
+            codes.remove(code)
+            return
+        runs[code, n, dt] = out
+        print(
+            f"  ran {code:>7} N = {n:>3}, dt = {dt:<8g}: {out['wall_s']:7.2f} s wall,"
+            f" {out['iterations'] / out['steps']:5.2f} Newton iterations per step",
+            flush=True,
+        )
+
+    for code in list(codes):
+        for n in elements:
+            get(code, n, args.dt)
+        for dt in dts:
+            get(code, elements[-1], dt)
+    return codes, runs
+
+
+def convergence_tables(
+    codes: list[str],
+    runs: dict,
+    elements: list[int],
+    dts: list[float],
+    dt: float,
+    measure: Callable[[dict, dict], float],
+    what: str,
+) -> None:
+    """:func:`convergence_table` in N (at ``dt``) and in dt (at the largest N) of the
+    study's ``runs``; ``what``: the measure in words."""
+    n_fine = elements[-1]
+    print(f"\nConvergence in N (dt = {dt} s): max over the outputs of {what} (m)")
+    in_n = {(c, n): runs[c, n, dt] for c in codes for n in elements}
+    convergence_table("N", elements, in_n, measure, codes)
+    print(f"\nConvergence in dt (N = {n_fine}): max over the outputs of {what} (m)")
+    in_dt = {(c, step): runs[c, n_fine, step] for c in codes for step in dts}
+    convergence_table("dt", dts, in_dt, measure, codes)

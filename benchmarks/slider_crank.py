@@ -58,7 +58,6 @@ and the largest difference between the codes. ``--per-step`` as in benchmarks/sp
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -146,26 +145,16 @@ def bezbeam_run(
     return outputs(out)
 
 
-def run(
-    code: str, elements: int, dt: float, t_end: float, element: str = "bezier", engine: str = "auto"
-) -> dict:
-    if code == "exudyn":
-        return exudyn_run(elements, dt, t_end)
-    return bezbeam_run(elements, dt, t_end, element, engine)
-
-
-def _common(a: dict, b: dict) -> list:
-    other = {round(float(s), 6) for s in b["t"]}
-    return [t for t in a["t"] if round(float(t), 6) in other]
+run = dc.either(exudyn_run, bezbeam_run)
 
 
 def slider_difference(a: dict, b: dict) -> float:
-    times = _common(a, b)
+    times = dc.common_times(a, b)
     return float(np.abs(dc.at(a, "x_s", times) - dc.at(b, "x_s", times)).max())
 
 
 def deflection_difference(a: dict, b: dict) -> float:
-    times = _common(a, b)
+    times = dc.common_times(a, b)
     return float(np.abs(dc.at(a, "w", times) - dc.at(b, "w", times)).max())
 
 
@@ -187,42 +176,11 @@ def print_figures(label: str, out: dict) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--elements", type=int, nargs="+", default=[4, 8, 16, 32, 64])
-    parser.add_argument("--dts", type=float, nargs="+", default=[1e-4, 5e-5, 2.5e-5, 1.25e-5])
-    parser.add_argument("--dt", type=float, default=5e-5, help="time step of the study in N")
-    parser.add_argument("--t-end", type=float, default=0.28)
-    parser.add_argument("--element", choices=["bezier", "ancf"], default="bezier")
-    parser.add_argument("--engine", choices=["auto", "compiled", "numpy"], default="auto")
-    parser.add_argument("--exudyn-only", action="store_true", help="skip bezbeam")
-    parser.add_argument("--per-step", action="store_true", help="time per step and per process of both codes")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per timing (--per-step): the best")
-    parser.add_argument("--one", nargs=4, metavar=("CODE", "N", "DT", "T_END"), help=argparse.SUPPRESS)
+    parser = dc.parser(__doc__, [4, 8, 16, 32, 64], [1e-4, 5e-5, 2.5e-5, 1.25e-5], 5e-5, 0.28)
     args = parser.parse_args()
-    if args.one:
-        code, n, dt, t_end = args.one[0], int(args.one[1]), float(args.one[2]), float(args.one[3])
-        try:
-            out = run(code, n, dt, t_end, args.element, args.engine)
-        except RuntimeError as error:
-            print(error)
-            sys.exit(1)
-        print(f"x_s({t_end:g}) = {out['x_s'][-1]:.8f}")
+    if dc.one_case(args, run, lambda out, t_end: f"x_s({t_end:g}) = {out['x_s'][-1]:.8f}"):
         return
-    try:
-        label = dc.exudyn_label()
-    except RuntimeError as error:
-        parser.exit(1, f"{error}\n")
-    elements, dts = sorted(args.elements), sorted(args.dts, reverse=True)
-    if any(n % 2 for n in elements):
-        parser.error("the element counts must be even (Exudyn's midpoint is a node)")
-    for dt in {*dts, args.dt}:
-        try:
-            dc.every(dt, OUTPUT)
-            dc.steps_of(dt, args.t_end)
-        except ValueError as error:
-            parser.error(str(error))
+    label, elements, dts = dc.settings(parser, args, OUTPUT, even=True)
     print(
         f"Flexible slider-crank, 0..{args.t_end:g} s ({float(crank_angle(args.t_end)) / (2 * np.pi):.2f} revolutions),"
         f" rho_inf = {RHO_INF}; {label} ObjectBeamGeometricallyExact2D; bezbeam {args.element} element"
@@ -233,40 +191,9 @@ def main() -> None:
         f" rhoA = {SECTION.rhoA:.6e} kg/m, rhoI = {SECTION.rhoI:.6e} kg m; slider {SLIDER_MASS:.6e} kg"
     )
     if args.per_step:
-        dc.per_step_table(
-            HERE,
-            lambda code, n, dt, t_end: run(code, n, dt, t_end, args.element, args.engine),
-            elements,
-            args.dt,
-            args.t_end,
-            args.repeat,
-            warm_up=lambda: bezbeam_run(elements[0], args.dt, 20 * OUTPUT, args.element, args.engine),
-        )
+        dc.per_step(HERE, args, run, bezbeam_run, elements, 20 * OUTPUT)
         return
-    codes = ["exudyn"] if args.exudyn_only else ["exudyn", "bezbeam"]
-    runs: dict = {}
-
-    def get(code: str, n: int, dt: float) -> None:
-        if (code, n, dt) in runs or code not in codes:
-            return
-        try:
-            out = run(code, n, dt, args.t_end, args.element, args.engine)
-        except RuntimeError as error:
-            print(f"  {error}")
-            codes.remove(code)
-            return
-        runs[code, n, dt] = out
-        print(
-            f"  ran {code:>7} N = {n:>3}, dt = {dt:<8g}: {out['wall_s']:7.2f} s wall,"
-            f" {out['iterations'] / out['steps']:5.2f} Newton iterations per step",
-            flush=True,
-        )
-
-    for code in list(codes):
-        for n in elements:
-            get(code, n, args.dt)
-        for dt in dts:
-            get(code, elements[-1], dt)
+    codes, runs = dc.study(args, run, elements, dts)
     n_fine, dt_fine = elements[-1], dts[-1]
     reference = runs["exudyn", n_fine, dt_fine]
     have_b = ("bezbeam", n_fine, dt_fine) in runs
@@ -290,12 +217,7 @@ def main() -> None:
     if have_b:
         print_figures(f"bezbeam N={n_fine} dt={dt_fine}", runs["bezbeam", n_fine, dt_fine])
     for what, measure in (("x_s", slider_difference), ("w", deflection_difference)):
-        print(f"\nConvergence in N (dt = {args.dt} s): max over the outputs of |{what} - {what}(next)| (m)")
-        in_n = {(c, n): runs[c, n, args.dt] for c in codes for n in elements}
-        dc.convergence_table("N", elements, in_n, measure, codes)
-        print(f"\nConvergence in dt (N = {n_fine}): max over the outputs of |{what} - {what}(next)| (m)")
-        in_dt = {(c, dt): runs[c, n_fine, dt] for c in codes for dt in dts}
-        dc.convergence_table("dt", dts, in_dt, measure, codes)
+        dc.convergence_tables(codes, runs, elements, dts, args.dt, measure, f"|{what} - {what}(next)|")
 
 
 if __name__ == "__main__":

@@ -47,7 +47,6 @@ builds, solves and exits; best of --repeat/2) of both codes at each N.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -103,16 +102,11 @@ def bezbeam_run(
     return out
 
 
-def run(
-    code: str, elements: int, dt: float, t_end: float, element: str = "bezier", engine: str = "auto"
-) -> dict:
-    if code == "exudyn":
-        return exudyn_run(elements, dt, t_end)
-    return bezbeam_run(elements, dt, t_end, element, engine)
+run = dc.either(exudyn_run, bezbeam_run)
 
 
 def max_difference(a: dict, b: dict) -> float:
-    times = [t for t in a["t"] if round(float(t), 6) in {round(float(s), 6) for s in b["t"]}]
+    times = dc.common_times(a, b)
     return float(np.abs(dc.at(a, "w", times) - dc.at(b, "w", times)).max())
 
 
@@ -132,81 +126,19 @@ def print_figures(label: str, out: dict) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--elements", type=int, nargs="+", default=[8, 16, 32, 64, 128])
-    parser.add_argument("--dts", type=float, nargs="+", default=[0.02, 0.01, 0.005, 0.0025])
-    parser.add_argument("--dt", type=float, default=0.01, help="time step of the study in N")
-    parser.add_argument("--t-end", type=float, default=20.0)
-    parser.add_argument("--element", choices=["bezier", "ancf"], default="bezier")
-    parser.add_argument("--engine", choices=["auto", "compiled", "numpy"], default="auto")
-    parser.add_argument("--exudyn-only", action="store_true", help="skip bezbeam")
-    parser.add_argument("--per-step", action="store_true", help="time per step and per process of both codes")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per timing (--per-step): the best")
-    parser.add_argument("--one", nargs=4, metavar=("CODE", "N", "DT", "T_END"), help=argparse.SUPPRESS)
+    parser = dc.parser(__doc__, [8, 16, 32, 64, 128], [0.02, 0.01, 0.005, 0.0025], 0.01, 20.0)
     args = parser.parse_args()
-    if args.one:  # one case in this process (the whole-process timing of --per-step)
-        code, n, dt, t_end = args.one[0], int(args.one[1]), float(args.one[2]), float(args.one[3])
-        try:
-            out = run(code, n, dt, t_end, args.element, args.engine)
-        except RuntimeError as error:
-            print(error)
-            sys.exit(1)
-        print(f"w({t_end:g}) = {out['w'][-1]:+.6f}")
+    if dc.one_case(args, run, lambda out, t_end: f"w({t_end:g}) = {out['w'][-1]:+.6f}"):
         return
-    try:
-        label = dc.exudyn_label()
-    except RuntimeError as error:
-        parser.exit(1, f"{error}\n")
-    elements, dts = sorted(args.elements), sorted(args.dts, reverse=True)
-    for dt in {*dts, args.dt}:
-        try:
-            dc.every(dt, OUTPUT)
-            dc.steps_of(dt, args.t_end)
-        except ValueError as error:
-            parser.error(str(error))
+    label, elements, dts = dc.settings(parser, args, OUTPUT)
     print(
         f"Spin-up beam (Simo & Vu-Quoc 1986), 0..{args.t_end:g} s, rho_inf = {RHO_INF}; {label}"
         f" ObjectBeamGeometricallyExact2D; bezbeam {args.element} element on {SAMPLE.relative_to(dc.ROOT)}"
     )
     if args.per_step:
-        dc.per_step_table(
-            HERE,
-            lambda code, n, dt, t_end: run(code, n, dt, t_end, args.element, args.engine),
-            elements,
-            args.dt,
-            args.t_end,
-            args.repeat,
-            warm_up=lambda: bezbeam_run(elements[0], args.dt, 0.2, args.element, args.engine),
-        )
+        dc.per_step(HERE, args, run, bezbeam_run, elements, 0.2)
         return
-    codes = ["exudyn"] if args.exudyn_only else ["exudyn", "bezbeam"]
-    runs: dict = {}
-
-    def get(code: str, n: int, dt: float) -> dict | None:
-        if (code, n, dt) not in runs:
-            try:
-                out = run(code, n, dt, args.t_end, args.element, args.engine)
-            except RuntimeError as error:
-                print(f"  {error}")
-                codes.remove(code)
-                return None
-            runs[code, n, dt] = out
-            print(
-                f"  ran {code:>7} N = {n:>3}, dt = {dt:<7g}: {out['wall_s']:7.2f} s wall,"
-                f" {out['iterations'] / out['steps']:5.2f} Newton iterations per step",
-                flush=True,
-            )
-        return runs[code, n, dt]
-
-    for code in list(codes):
-        for n in elements:
-            if code in codes:
-                get(code, n, args.dt)
-        for dt in dts:
-            if code in codes:
-                get(code, elements[-1], dt)
+    codes, runs = dc.study(args, run, elements, dts)
     n_fine, dt_fine = elements[-1], dts[-1]
     reference = runs["exudyn", n_fine, dt_fine]
     print(f"\nTip deflection in the hub frame w (m), N = {n_fine}, dt = {dt_fine} s")
@@ -222,12 +154,7 @@ def main() -> None:
     print_figures(f"Exudyn N={n_fine} dt={dt_fine}", reference)
     if have_b:
         print_figures(f"bezbeam N={n_fine} dt={dt_fine}", runs["bezbeam", n_fine, dt_fine])
-    print(f"\nConvergence in N (dt = {args.dt} s): max over the outputs of |w - w(next)| (m)")
-    in_n = {(c, n): runs[c, n, args.dt] for c in codes for n in elements}
-    dc.convergence_table("N", elements, in_n, max_difference, codes)
-    print(f"\nConvergence in dt (N = {n_fine}): max over the outputs of |w - w(next)| (m)")
-    in_dt = {(c, dt): runs[c, n_fine, dt] for c in codes for dt in dts}
-    dc.convergence_table("dt", dts, in_dt, max_difference, codes)
+    dc.convergence_tables(codes, runs, elements, dts, args.dt, max_difference, "|w - w(next)|")
 
 
 if __name__ == "__main__":

@@ -29,7 +29,6 @@ the next finer setting over the outputs (every 10 ms), and between the codes.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -90,94 +89,28 @@ def bezbeam_run(
     return dc.bezbeam_solve(SAMPLE, elements, dt, t_end, OUTPUT, element=element, engine=engine)
 
 
-def run(
-    code: str, elements: int, dt: float, t_end: float, element: str = "bezier", engine: str = "auto"
-) -> dict:
-    if code == "exudyn":
-        return exudyn_run(elements, dt, t_end)
-    return bezbeam_run(elements, dt, t_end, element, engine)
+run = dc.either(exudyn_run, bezbeam_run)
 
 
 def tip_distance(a: dict, b: dict) -> float:
-    other = {round(float(s), 6) for s in b["t"]}
-    times = [t for t in a["t"] if round(float(t), 6) in other]
+    times = dc.common_times(a, b)
     return float(np.linalg.norm(dc.at(a, "end", times) - dc.at(b, "end", times), axis=1).max())
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--elements", type=int, nargs="+", default=[16, 32, 64, 128, 256, 512])
-    parser.add_argument("--dts", type=float, nargs="+", default=[2e-3, 1e-3, 5e-4, 2.5e-4])
-    parser.add_argument("--dt", type=float, default=1e-3, help="time step of the study in N")
-    parser.add_argument("--t-end", type=float, default=1.0)
-    parser.add_argument("--element", choices=["bezier", "ancf"], default="bezier")
-    parser.add_argument("--engine", choices=["auto", "compiled", "numpy"], default="auto")
-    parser.add_argument("--exudyn-only", action="store_true", help="skip bezbeam")
-    parser.add_argument("--per-step", action="store_true", help="time per step and per process of both codes")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per timing (--per-step): the best")
-    parser.add_argument("--one", nargs=4, metavar=("CODE", "N", "DT", "T_END"), help=argparse.SUPPRESS)
+    parser = dc.parser(__doc__, [16, 32, 64, 128, 256, 512], [2e-3, 1e-3, 5e-4, 2.5e-4], 1e-3, 1.0)
     args = parser.parse_args()
-    if args.one:
-        code, n, dt, t_end = args.one[0], int(args.one[1]), float(args.one[2]), float(args.one[3])
-        try:
-            out = run(code, n, dt, t_end, args.element, args.engine)
-        except RuntimeError as error:
-            print(error)
-            sys.exit(1)
-        print(f"tip({t_end:g}) = {out['end'][-1]}")
+    if dc.one_case(args, run, lambda out, t_end: f"tip({t_end:g}) = {out['end'][-1]}"):
         return
-    try:
-        label = dc.exudyn_label()
-    except RuntimeError as error:
-        parser.exit(1, f"{error}\n")
-    elements, dts = sorted(args.elements), sorted(args.dts, reverse=True)
-    for dt in {*dts, args.dt}:
-        try:
-            dc.every(dt, OUTPUT)
-            dc.steps_of(dt, args.t_end)
-        except ValueError as error:
-            parser.error(str(error))
+    label, elements, dts = dc.settings(parser, args, OUTPUT)
     print(
         f"Flexible pendulum with a tip mass of {TIP_MASS:.4f} kg, 0..{args.t_end:g} s, rho_inf = {RHO_INF};"
         f" {label} ObjectBeamGeometricallyExact2D; bezbeam {args.element} element on {SAMPLE.relative_to(dc.ROOT)}"
     )
     if args.per_step:
-        dc.per_step_table(
-            HERE,
-            lambda code, n, dt, t_end: run(code, n, dt, t_end, args.element, args.engine),
-            elements,
-            args.dt,
-            args.t_end,
-            args.repeat,
-            warm_up=lambda: bezbeam_run(elements[0], args.dt, 10 * OUTPUT, args.element, args.engine),
-        )
+        dc.per_step(HERE, args, run, bezbeam_run, elements, 10 * OUTPUT)
         return
-    codes = ["exudyn"] if args.exudyn_only else ["exudyn", "bezbeam"]
-    runs: dict = {}
-
-    def get(code: str, n: int, dt: float) -> None:
-        if (code, n, dt) in runs or code not in codes:
-            return
-        try:
-            out = run(code, n, dt, args.t_end, args.element, args.engine)
-        except RuntimeError as error:
-            print(f"  {error}")
-            codes.remove(code)
-            return
-        runs[code, n, dt] = out
-        print(
-            f"  ran {code:>7} N = {n:>3}, dt = {dt:<8g}: {out['wall_s']:7.2f} s wall,"
-            f" {out['iterations'] / out['steps']:5.2f} Newton iterations per step",
-            flush=True,
-        )
-
-    for code in list(codes):
-        for n in elements:
-            get(code, n, args.dt)
-        for dt in dts:
-            get(code, elements[-1], dt)
+    codes, runs = dc.study(args, run, elements, dts)
     n_fine, dt_fine = elements[-1], dts[-1]
     reference = runs["exudyn", n_fine, dt_fine]
     have_b = ("bezbeam", n_fine, dt_fine) in runs
@@ -188,12 +121,7 @@ def main() -> None:
     for i, t in enumerate(shown):
         tail = f"  bezbeam ({tb[i, 0]:+.6f}, {tb[i, 1]:+.6f})" if tb is not None else ""
         print(f"{t:5.2f}  Exudyn ({te[i, 0]:+.6f}, {te[i, 1]:+.6f}){tail}")
-    print(f"\nConvergence in N (dt = {args.dt} s): max over the outputs of the tip distance to the next (m)")
-    in_n = {(c, n): runs[c, n, args.dt] for c in codes for n in elements}
-    dc.convergence_table("N", elements, in_n, tip_distance, codes)
-    print(f"\nConvergence in dt (N = {n_fine}): max over the outputs of the tip distance to the next (m)")
-    in_dt = {(c, dt): runs[c, n_fine, dt] for c in codes for dt in dts}
-    dc.convergence_table("dt", dts, in_dt, tip_distance, codes)
+    dc.convergence_tables(codes, runs, elements, dts, args.dt, tip_distance, "the tip distance to the next")
 
 
 if __name__ == "__main__":

@@ -3,8 +3,6 @@
 import numpy as np
 import scipy.sparse as sp
 
-from bezbeam.solver.bodies import Attachment
-
 
 class Bodies:
     """A hand-built problem of rigid bodies in natural coordinates ``(x, y, c, s)``
@@ -47,15 +45,3 @@ class Bodies:
         k = self.extra + 4 * att.body
         E[:, k + 2 : k + 4] = np.eye(2)
         return sp.csr_matrix(E), np.zeros(2)
-
-
-def body(i, point):
-    return Attachment("body", tuple(point), body=i)
-
-
-def ground(point):
-    return Attachment("ground", tuple(point))
-
-
-def node(i, point=(0.0, 0.0)):
-    return Attachment("node", tuple(point), node=i)

@@ -12,7 +12,7 @@ import scipy.sparse as sp
 
 from bezbeam.formula import parse_formula
 from bezbeam.isogeo import chain_from_line, mesh_chain
-from bezbeam.solver.bodies import Attachment, BodyJoint, BodyTorque, RigidBody
+from bezbeam.solver.bodies import BodyJoint, BodyTorque, RigidBody
 from bezbeam.solver.dynamics import generalized_alpha, make_engine
 from bezbeam.solver.dynamics.compiled.layout import unsupported
 from bezbeam.solver.loads import Gravity
@@ -21,6 +21,7 @@ from bezbeam.solver.modes import solve_modes
 from bezbeam.solver.problem import Problem, Support
 from bezbeam.solver.section import Material, Section
 from bezbeam.solver.static import solve_static
+from mechanism_parts import at_body, at_node, ground, mechanism
 
 STEEL = Section.rectangle(0.01, 0.01, Material(2.1e11, 0.3, 7800.0))
 G = 9.81
@@ -35,17 +36,8 @@ HELD = [Support(0, "fixed"), Support(1, "fixed")]
 
 
 def bodies_only(bodies, joints=(), loads=(), torques=()):
-    return Problem(
-        held_beam(),
-        "bezier",
-        STEEL,
-        "structural",
-        {},
-        list(HELD),
-        list(loads),
-        bodies=list(bodies),
-        body_joints=list(joints),
-        torques=list(torques),
+    return mechanism(
+        held_beam(), STEEL, supports=HELD, loads=loads, bodies=bodies, joints=joints, torques=torques
     )
 
 
@@ -55,9 +47,7 @@ def angle(q, body=-1):
 
 
 def pivot(point=(0.0, 0.0), body=0, **kw):
-    return BodyJoint(
-        "pivot", "revolute", Attachment("ground", point), Attachment("body", point, body=body), **kw
-    )
+    return BodyJoint("pivot", "revolute", ground(point), at_body(body, point), **kw)
 
 
 def run(problem, t_end, dt, rho_inf=0.8):
@@ -75,8 +65,8 @@ def test_attachment_maps_are_the_body_kinematics(rng):
     body = RigidBody("b", 1.0, 0.1, (0.3, -0.2), angle=0.7)
     p = bodies_only([body])
     point = (0.5, 0.1)
-    D, d = p.attachment_point(Attachment("body", point, body=0))
-    E, e = p.attachment_rotation(Attachment("body", point, body=0))
+    D, d = p.attachment_point(at_body(0, point))
+    E, e = p.attachment_rotation(at_body(0, point))
     assert np.allclose(D @ p.q0 + d, point, atol=1e-15)  # the point sits there at the reference
     q = p.q0.copy()
     x, y, th = 1.2, 0.4, -2.1
@@ -85,14 +75,14 @@ def test_attachment_maps_are_the_body_kinematics(rng):
     turned = np.array([[math.cos(th - 0.7), -math.sin(th - 0.7)], [math.sin(th - 0.7), math.cos(th - 0.7)]])
     assert np.allclose(D @ q + d, np.array([x, y]) + turned @ local, atol=1e-14)
     assert np.allclose(E @ q + e, [math.cos(th), math.sin(th)])
-    Dg, dg = p.attachment_point(Attachment("ground", point))
+    Dg, dg = p.attachment_point(ground(point))
     assert Dg.nnz == 0 and np.allclose(dg, point)
     # a node: its point operator; its rotation the section director r_y
     ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 1.0]), elements=2)
     for element in ("bezier", "ancf"):
-        pb = Problem(ref, element, STEEL, "structural", {}, [], [], bodies=[body])
-        Dn, _ = pb.attachment_point(Attachment("node", (1.0, 1.0), node=2))
-        En, _ = pb.attachment_rotation(Attachment("node", (1.0, 1.0), node=2))
+        pb = mechanism(ref, STEEL, element=element, bodies=[body])
+        Dn, _ = pb.attachment_point(at_node(2, (1.0, 1.0)))
+        En, _ = pb.attachment_rotation(at_node(2, (1.0, 1.0)))
         assert Dn.shape == (2, pb.ndof) and np.allclose(Dn @ pb.q0, [1.0, 1.0])
         assert np.allclose(En @ pb.q0, [-math.sqrt(0.5), math.sqrt(0.5)])
 
@@ -151,13 +141,11 @@ def double_pendulum(elements=8, element="bezier"):
         BodyJoint(
             "elbow",
             "revolute",
-            Attachment("body", (0.5, 0.0), body=0),
-            Attachment("node", (0.5, 0.0), node=0),
+            at_body(0, (0.5, 0.0)),
+            at_node(0, (0.5, 0.0)),
         ),
     ]
-    return Problem(
-        ref, element, STEEL, "structural", {}, [], [Gravity((0.0, -G))], bodies=[upper], body_joints=joints
-    )
+    return mechanism(ref, STEEL, element=element, loads=[Gravity((0.0, -G))], bodies=[upper], joints=joints)
 
 
 def test_double_pendulum_conserves_energy_with_rho_one():
@@ -202,12 +190,8 @@ def test_body_fixed_at_a_beam_end_is_the_point_mass(element):
         ref, element, STEEL, "structural", {}, [Support(0, "clamp")], [], masses=[PointMass(end, 0.5, 0.01)]
     )
     tip = RigidBody("tip", 0.5, 0.01, (1.0, 0.0))
-    joint = BodyJoint(
-        "weld", "fixed", Attachment("node", (1.0, 0.0), node=end), Attachment("body", (1.0, 0.0), body=0)
-    )
-    pb = Problem(
-        ref, element, STEEL, "structural", {}, [Support(0, "clamp")], [], bodies=[tip], body_joints=[joint]
-    )
+    joint = BodyJoint("weld", "fixed", at_node(end, (1.0, 0.0)), at_body(0, (1.0, 0.0)))
+    pb = mechanism(ref, STEEL, element=element, supports=[Support(0, "clamp")], bodies=[tip], joints=[joint])
     assert pb.quadratic.names == ["tip.unit", "weld.alignment"]
     a, b = solve_modes(pm, 6).omega, solve_modes(pb, 6).omega
     # the point mass also gives inertia to the director's stretch (stiff: the section
@@ -251,21 +235,13 @@ def four_bar(elements=4, element="bezier"):
     )
     joints = [
         pivot(angle=phi),
-        BodyJoint("B", "revolute", Attachment("body", B, body=0), Attachment("node", B, node=0)),
-        BodyJoint("C", "revolute", Attachment("node", C, node=elements), Attachment("body", C, body=1)),
-        BodyJoint("O4", "revolute", Attachment("body", O4, body=1), Attachment("ground", O4)),
+        BodyJoint("B", "revolute", at_body(0, B), at_node(0, B)),
+        BodyJoint("C", "revolute", at_node(elements, C), at_body(1, C)),
+        BodyJoint("O4", "revolute", at_body(1, O4), ground(O4)),
     ]
     section = Section.rectangle(0.004, 0.01, Material(7e10, 0.33, 2700.0))
-    return Problem(
-        ref,
-        element,
-        section,
-        "structural",
-        {},
-        [],
-        [Gravity((0.0, -G))],
-        bodies=[crank, rocker],
-        body_joints=joints,
+    return mechanism(
+        ref, section, element=element, loads=[Gravity((0.0, -G))], bodies=[crank, rocker], joints=joints
     )
 
 
@@ -276,7 +252,7 @@ def test_four_bar_holds_its_loop():
     states = run(p, 0.1, 1e-3)
     assert max(s.constraint_error for s in states) < 1e-11
     C = p.positions(states[-1].q, [p.sensor("C", "end")])[0]
-    D, d = p.attachment_point(Attachment("body", (0.4, 0.0), body=1))
+    D, d = p.attachment_point(at_body(1, (0.4, 0.0)))
     assert np.allclose(D @ states[-1].q + d, [0.4, 0.0], atol=1e-12)  # the rocker's pivot
     assert abs(np.linalg.norm(C - [0.4, 0.0]) - 0.3) < 1e-12  # C on the rocker's circle
 
@@ -292,23 +268,12 @@ def slider_crank(elements=4, element="bezier"):
     slider = RigidBody("slider", 0.03337785, 1e-6, S)
     joints = [
         pivot(O),
-        BodyJoint("A", "revolute", Attachment("body", A, body=0), Attachment("node", A, node=0)),
-        BodyJoint("S", "revolute", Attachment("node", S, node=elements), Attachment("body", S, body=1)),
-        BodyJoint(
-            "guide", "prismatic", Attachment("ground", S), Attachment("body", S, body=1), direction=(1.0, 0.0)
-        ),
+        BodyJoint("A", "revolute", at_body(0, A), at_node(0, A)),
+        BodyJoint("S", "revolute", at_node(elements, S), at_body(1, S)),
+        BodyJoint("guide", "prismatic", ground(S), at_body(1, S), direction=(1.0, 0.0)),
     ]
-    return Problem(
-        ref,
-        element,
-        section,
-        "structural",
-        {},
-        [],
-        [],
-        bodies=[crank, slider],
-        body_joints=joints,
-        torques=[BodyTorque(0, 0.2)],
+    return mechanism(
+        ref, section, element=element, bodies=[crank, slider], joints=joints, torques=[BodyTorque(0, 0.2)]
     )
 
 
@@ -330,23 +295,23 @@ def test_joints_it_cannot_hold_say_so():
             BodyJoint(
                 "x",
                 "revolute",
-                Attachment("body", (0, 0), body=0),
-                Attachment("body", (0, 0), body=1),
+                at_body(0, (0, 0)),
+                at_body(1, (0, 0)),
                 angle=parse_formula("t"),
             ),
             "needs ground on one side",
         ),
         (
-            BodyJoint("x", "prismatic", Attachment("ground", (0, 0)), Attachment("body", (0, 0), body=0)),
+            BodyJoint("x", "prismatic", ground((0, 0)), at_body(0, (0, 0))),
             "direction",
         ),
         (
-            BodyJoint("x", "hinge", Attachment("ground", (0, 0)), Attachment("body", (0, 0), body=0)),
+            BodyJoint("x", "hinge", ground((0, 0)), at_body(0, (0, 0))),
             "unknown kind",
         ),
-        (BodyJoint("x", "fixed", Attachment("ground", (0, 0)), Attachment("ground", (0, 0))), "both sides"),
+        (BodyJoint("x", "fixed", ground((0, 0)), ground((0, 0))), "both sides"),
         (
-            BodyJoint("x", "revolute", Attachment("ground", (0, 0)), Attachment("body", (0, 0), body=5)),
+            BodyJoint("x", "revolute", ground((0, 0)), at_body(5, (0, 0))),
             "no body 5",
         ),
     ]
@@ -366,8 +331,8 @@ def test_prismatic_between_two_bodies_keeps_them_on_the_line():
         BodyJoint(
             "slide",
             "prismatic",
-            Attachment("body", (1.0, 0.0), body=0),
-            Attachment("body", (1.0, 0.0), body=1),
+            at_body(0, (1.0, 0.0)),
+            at_body(1, (1.0, 0.0)),
             direction=(1.0, 0.0),
         ),
     ]
@@ -401,10 +366,8 @@ def test_spring_dampers_through_the_problem():
 
     k, m = 200.0, 2.0
     body = RigidBody("b", m, 0.05, (0.0, -0.5))
-    spring = Spring("s", Attachment("ground", (0.0, 0.0)), Attachment("body", (0.0, -0.5), body=0), k)
-    p = Problem(
-        held_beam(), "bezier", STEEL, "structural", {}, list(HELD), [], bodies=[body], springs=[spring]
-    )
+    spring = Spring("s", ground((0.0, 0.0)), at_body(0, (0.0, -0.5)), k)
+    p = mechanism(held_beam(), STEEL, supports=list(HELD), bodies=[body], springs=[spring])
     assert solve_modes(p, 3).omega[-1] == pytest.approx(math.sqrt(k / m), rel=1e-12)
     q0 = p.q0.copy()
     q0[-3] -= 0.1
@@ -440,9 +403,7 @@ def test_two_bodies_fixed_together_swing_as_one():
     and inertia about the pivot; the second |e| = 1 is dropped (it follows the first)."""
     bar = RigidBody("bar", 1.0, 0.5**2 / 12, (0.0, -0.25), angle=-math.pi / 2)
     disc = RigidBody("disc", 2.0, 0.5 * 2.0 * 0.1**2, (0.0, -0.5), angle=0.3)
-    weld = BodyJoint(
-        "weld", "fixed", Attachment("body", (0.0, -0.5), body=0), Attachment("body", (0.0, -0.5), body=1)
-    )
+    weld = BodyJoint("weld", "fixed", at_body(0, (0.0, -0.5)), at_body(1, (0.0, -0.5)))
     p = bodies_only([bar, disc], [pivot(), weld], [Gravity((0.0, -G))])
     assert p.quadratic.names == ["bar.unit"]
     JO = 0.5**2 / 12 + 1.0 * 0.25**2 + 0.5 * 2.0 * 0.1**2 + 2.0 * 0.5**2
@@ -459,24 +420,10 @@ def test_driven_revolute_on_a_beam_node_is_the_driven_clamp():
     phi = parse_formula("0.5*t**2")
     ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=4)
     body = RigidBody("tip", 0.1, 1e-3, (1.0, 0.0))
-    tip = BodyJoint(
-        "tip", "revolute", Attachment("node", (1.0, 0.0), node=4), Attachment("body", (1.0, 0.0), body=0)
-    )
-    drive = BodyJoint(
-        "hub", "revolute", Attachment("ground", (0.0, 0.0)), Attachment("node", (0.0, 0.0), node=0), angle=phi
-    )
-    a = Problem(ref, "bezier", STEEL, "structural", {}, [], [], bodies=[body], body_joints=[drive, tip])
-    b = Problem(
-        ref,
-        "bezier",
-        STEEL,
-        "structural",
-        {},
-        [Support(0, "clamp", Motion(angle=phi))],
-        [],
-        bodies=[body],
-        body_joints=[tip],
-    )
+    tip = BodyJoint("tip", "revolute", at_node(4, (1.0, 0.0)), at_body(0, (1.0, 0.0)))
+    drive = BodyJoint("hub", "revolute", ground((0.0, 0.0)), at_node(0, (0.0, 0.0)), angle=phi)
+    a = mechanism(ref, STEEL, bodies=[body], joints=[drive, tip])
+    b = mechanism(ref, STEEL, supports=[Support(0, "clamp", Motion(angle=phi))], bodies=[body], joints=[tip])
     qa = [s.q for s in run(a, 0.1, 1e-2)]
     qb = [s.q for s in run(b, 0.1, 1e-2)]
     assert np.abs(np.array(qa) - np.array(qb)).max() < 1e-12  # the same rows, in another order
@@ -487,20 +434,18 @@ def test_prismatic_beam_end_on_ground_slides_with_its_section_held():
     guide = BodyJoint(
         "guide",
         "prismatic",
-        Attachment("ground", (1.0, 0.0)),
-        Attachment("node", (1.0, 0.0), node=4),
+        ground((1.0, 0.0)),
+        at_node(4, (1.0, 0.0)),
         direction=(1.0, 0.0),
     )
     for element in ("bezier", "ancf"):
-        p = Problem(
+        p = mechanism(
             ref,
-            element,
             STEEL,
-            "structural",
-            {},
-            [Support(0, "pin")],
-            [Gravity((0.0, -G))],
-            body_joints=[guide],
+            element=element,
+            supports=[Support(0, "pin")],
+            loads=[Gravity((0.0, -G))],
+            joints=[guide],
         )
         q = list(solve_static(p, steps=1))[-1].q
         D, _ = p.attachment_point(guide.b)

@@ -17,15 +17,16 @@ import numpy as np
 import pytest
 
 from bezbeam.isogeo import chain_from_line, mesh_chain
-from bezbeam.solver.bodies import Attachment, BodyJoint, RigidBody, Spring
+from bezbeam.solver.bodies import BodyJoint, RigidBody, Spring
 from bezbeam.solver.dynamics import generalized_alpha, make_engine
 from bezbeam.solver.dynamics.compiled import kernels
 from bezbeam.solver.dynamics.compiled.stepper import spring_arrays
 from bezbeam.solver.loads import Gravity, PointLoad
 from bezbeam.solver.problem import Problem, Support
 from bezbeam.vocabulary import NEWTON_TOL
+from mechanism_parts import at_body, at_node, ground, mechanism
 from test_bodies import double_pendulum, four_bar
-from test_springs_mechanism import STIFF, at_body, bodies_problem, ground
+from test_springs_mechanism import STIFF, bodies_problem
 
 
 def both(problem, t_end, dt, rho_inf=1.0, same_path=True):
@@ -94,7 +95,7 @@ def test_beam_with_a_tip_spring(element):
     """A cantilever with a tip spring to ground, set swinging by a tip load: the spring
     turns as the tip moves (its geometric stiffness), undamped and damped along its line."""
     ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=8)
-    spring = Spring("tip", ground((1.0, -0.5)), Attachment("node", (1.0, 0.0), node=8), 5e4)
+    spring = Spring("tip", ground((1.0, -0.5)), at_node(8, (1.0, 0.0)), 5e4)
     p = Problem(
         ref,
         element,
@@ -119,16 +120,13 @@ def test_rotational_spring_damper_at_a_mechanism_joint(element):
     p0 = double_pendulum(8, element)
     joints = list(p0.body_joints)
     joints[1] = dataclasses.replace(joints[1], stiffness=20.0, damping=0.5)
-    p = Problem(
+    p = mechanism(
         p0.reference,
-        element,
         p0.section,
-        "structural",
-        {},
-        [],
-        [Gravity((0.0, -9.81))],
+        element=element,
+        loads=[Gravity((0.0, -9.81))],
         bodies=list(p0.bodies),
-        body_joints=joints,
+        joints=joints,
     )
     assert make_engine(p, "auto").name == "compiled"
     a, b = both(p, 0.1, 1e-3, rho_inf=0.8)
@@ -142,16 +140,8 @@ def test_rotational_spring_under_a_drive():
     p0 = four_bar(4, "bezier")
     joints = list(p0.body_joints)
     joints[1] = dataclasses.replace(joints[1], stiffness=2.0, damping=0.01)
-    p = Problem(
-        p0.reference,
-        "bezier",
-        p0.section,
-        "structural",
-        {},
-        [],
-        [Gravity((0.0, -9.81))],
-        bodies=list(p0.bodies),
-        body_joints=joints,
+    p = mechanism(
+        p0.reference, p0.section, loads=[Gravity((0.0, -9.81))], bodies=list(p0.bodies), joints=joints
     )
     assert make_engine(p, "auto").name == "compiled"
     a, b = both(p, 0.05, 1e-3, rho_inf=0.8)
@@ -176,21 +166,8 @@ def test_spring_kernel_equals_the_numpy_forces(rng):
     p0 = double_pendulum(4, "bezier")
     joints = list(p0.body_joints)
     joints[1] = dataclasses.replace(joints[1], stiffness=20.0, damping=0.5)
-    spring = Spring(
-        "s", Attachment("body", (0.0, 0.0), body=0), Attachment("node", (1.5, 0.0), node=4), 40.0, 0.7
-    )
-    p = Problem(
-        p0.reference,
-        "bezier",
-        p0.section,
-        "structural",
-        {},
-        [],
-        [],
-        bodies=list(p0.bodies),
-        body_joints=joints,
-        springs=[spring],
-    )
+    spring = Spring("s", at_body(0, (0.0, 0.0)), at_node(4, (1.5, 0.0)), 40.0, 0.7)
+    p = mechanism(p0.reference, p0.section, bodies=list(p0.bodies), joints=joints, springs=[spring])
     e = make_engine(p, "compiled")
     nf = p.elimination.n_free
     Z = p.elimination.Z.tocsr()

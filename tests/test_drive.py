@@ -22,23 +22,7 @@ from bezbeam.solver.modes import solve_modes
 from bezbeam.solver.problem import Problem, Support
 from bezbeam.solver.section import Material, Section
 from bezbeam.solver.static import solve_static
-
-
-@dataclass(frozen=True)
-class Poly:
-    """``sum c_i t^i`` with its derivatives (a motion function of the tests' own)."""
-
-    c: tuple[float, ...]
-
-    def __call__(self, t):
-        return self.derivatives(t)[0]
-
-    def derivatives(self, t):
-        c = self.c
-        f = sum(ci * t**i for i, ci in enumerate(c))
-        df = sum(i * ci * t ** (i - 1) for i, ci in enumerate(c) if i >= 1)
-        ddf = sum(i * (i - 1) * ci * t ** (i - 2) for i, ci in enumerate(c) if i >= 2)
-        return f, df, ddf
+from mechanism_parts import Poly
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,8 @@ import scipy.sparse as sp
 
 from bezbeam.solver.bodies import BodyJoint
 from bezbeam.solver.reactions import JointReactions
-from body_stub import Bodies, body, ground
+from body_stub import Bodies
+from mechanism_parts import at_body, ground
 
 G = 9.81
 PAIRS = np.array([True, False])  # one body: its centre is a point, (c, s) a vector
@@ -32,7 +33,7 @@ def test_pendulum_pivot_force(phi, omega):
     """``m (g + d omega^2)`` upward at the bottom; ``m a_c - m g`` anywhere."""
     m, J, d = 1.3, 0.02, 0.4
     pr = Bodies([((0.0, -d), 0.0)])
-    joint = BodyJoint("pivot", "revolute", ground((0.0, 0.0)), body(0, (0.0, 0.0)))
+    joint = BodyJoint("pivot", "revolute", ground((0.0, 0.0)), at_body(0, (0.0, 0.0)))
     D, _ = pr.attachment_point(joint.b)
     reactions = JointReactions(pr, [joint], D, [[0, 1]], [[]], PAIRS)
     q, v, qdd, expect = pendulum_state(m, J, d, phi, omega)
@@ -46,7 +47,7 @@ def test_pendulum_pivot_force(phi, omega):
     if phi == 0.0:
         assert got[1] == pytest.approx(m * (G + d * omega**2), rel=1e-14)
     # side b ground: the ground receives the opposite force
-    flipped = BodyJoint("pivot", "revolute", body(0, (0.0, 0.0)), ground((0.0, 0.0)))
+    flipped = BodyJoint("pivot", "revolute", at_body(0, (0.0, 0.0)), ground((0.0, 0.0)))
     back = JointReactions(pr, [flipped], D, [[0, 1]], [[]], PAIRS)(q, C, unit)["pivot"]
     assert np.abs(back + expect).max() < 1e-12 * m * G * 10
 
@@ -64,7 +65,7 @@ def test_static_cantilever_bar_fixed_to_ground():
     ``m g L / 2`` counter-clockwise."""
     m, L = 2.0, 1.0
     pr = Bodies([((L / 2, 0.0), 0.0)])
-    joint = BodyJoint("wall", "fixed", ground((0.0, 0.0)), body(0, (0.0, 0.0)))
+    joint = BodyJoint("wall", "fixed", ground((0.0, 0.0)), at_body(0, (0.0, 0.0)))
     A = fixed_rows(pr, joint.b, joint.b)
     C = -np.array([0.0, -m * G, 0.0, 0.0])  # at rest: the constraints carry the weight
     got = JointReactions(pr, [joint], A, [[0, 1, 2, 3]], [[]], PAIRS)(pr.q0, C)["wall"]
@@ -77,14 +78,16 @@ def test_static_body_on_a_prismatic_joint_moment_carried_to_b():
     the weight ``m g (1 - 0.5)``."""
     m = 0.7
     pr = Bodies([((0.5, 0.2), 0.3)])
-    joint = BodyJoint("slide", "prismatic", body(0, (0.3, 0.0)), ground((1.0, 0.0)), direction=(1.0, 0.0))
+    joint = BodyJoint("slide", "prismatic", at_body(0, (0.3, 0.0)), ground((1.0, 0.0)), direction=(1.0, 0.0))
     A = fixed_rows(pr, joint.a, joint.a, normal=(0.0, 1.0))
     C = -np.array([0.0, -m * G, 0.0, 0.0])
     rx = JointReactions(pr, [joint], A, [[0, 1, 2]], [[]], PAIRS)
     got = rx(pr.q0, C)["slide"]
     assert np.abs(got - [0.0, -m * G, m * G * 0.5]).max() < 1e-12
     # seen from the body (sides swapped): (0, m g) and the moment about its point
-    swapped = BodyJoint("slide", "prismatic", ground((1.0, 0.0)), body(0, (0.3, 0.0)), direction=(1.0, 0.0))
+    swapped = BodyJoint(
+        "slide", "prismatic", ground((1.0, 0.0)), at_body(0, (0.3, 0.0)), direction=(1.0, 0.0)
+    )
     got = JointReactions(pr, [swapped], A, [[0, 1, 2]], [[]], PAIRS)(pr.q0, C)["slide"]
     assert np.abs(got - [0.0, m * G, m * G * 0.2]).max() < 1e-12
 
@@ -94,8 +97,8 @@ def test_two_joints_share_a_body():
     roller): each carries half the weight when the centre is midway."""
     m, L = 3.0, 0.8
     pr = Bodies([((L / 2, 0.0), 0.0)])
-    left = BodyJoint("left", "revolute", ground((0.0, 0.0)), body(0, (0.0, 0.0)))
-    right = BodyJoint("right", "revolute", ground((L, 0.0)), body(0, (L, 0.0)))
+    left = BodyJoint("left", "revolute", ground((0.0, 0.0)), at_body(0, (0.0, 0.0)))
+    right = BodyJoint("right", "revolute", ground((L, 0.0)), at_body(0, (L, 0.0)))
     Dl = pr.attachment_point(left.b)[0].toarray()
     Dr = pr.attachment_point(right.b)[0].toarray()
     A = sp.csr_matrix(np.vstack([Dl, Dr[1:]]))  # the right one a roller: y only
@@ -112,8 +115,8 @@ def test_only_the_reported_joints_groups_are_solved():
     m, J, d = 1.3, 0.02, 0.4
     pr = Bodies([((0.0, -d), 0.0), ((2.0, -d), 0.0)])
     joints = [
-        BodyJoint("p0", "revolute", ground((0.0, 0.0)), body(0, (0.0, 0.0))),
-        BodyJoint("p1", "revolute", ground((2.0, 0.0)), body(1, (2.0, 0.0))),
+        BodyJoint("p0", "revolute", ground((0.0, 0.0)), at_body(0, (0.0, 0.0))),
+        BodyJoint("p1", "revolute", ground((2.0, 0.0)), at_body(1, (2.0, 0.0))),
     ]
     A = sp.vstack([pr.attachment_point(j.b)[0] for j in joints], format="csr")
     q0, _, qdd0, f0 = pendulum_state(m, J, d, 0.7, -2.0)

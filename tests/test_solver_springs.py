@@ -8,23 +8,26 @@ from scipy.integrate import solve_ivp
 from bezbeam.errors import SolverError
 from bezbeam.solver.bodies import BodyJoint, Spring
 from bezbeam.solver.springs import SpringForces
-from body_stub import Bodies, body, ground, node
+from body_stub import Bodies
+from mechanism_parts import at_body, at_node, ground
 
 
 def mixed():
     """Three bodies, two "nodes", springs and rotational springs between all kinds."""
     pr = Bodies([((0.3, 0.1), 0.4), ((1.0, -0.2), -1.1), ((0.2, 0.9), 2.0)], extra=4)
     springs = [
-        Spring("s1", ground((0.0, 0.0)), body(0, (0.5, 0.2)), 300.0, 2.0),
-        Spring("s2", body(0, (0.1, 0.1)), body(1, (1.2, 0.0)), 120.0, 0.7, length=0.6),
-        Spring("s3", node(0, (0.0, 1.0)), body(2, (0.3, 0.8)), 50.0, 0.0),
-        Spring("s4", body(1, (0.9, -0.3)), body(2, (0.2, 0.9)), 10.0, 0.3, length=0.0),
+        Spring("s1", ground((0.0, 0.0)), at_body(0, (0.5, 0.2)), 300.0, 2.0),
+        Spring("s2", at_body(0, (0.1, 0.1)), at_body(1, (1.2, 0.0)), 120.0, 0.7, length=0.6),
+        Spring("s3", at_node(0, (0.0, 1.0)), at_body(2, (0.3, 0.8)), 50.0, 0.0),
+        Spring("s4", at_body(1, (0.9, -0.3)), at_body(2, (0.2, 0.9)), 10.0, 0.3, length=0.0),
     ]
     joints = [
-        BodyJoint("j1", "revolute", ground((0.0, 0.0)), body(0, (0.3, 0.1)), stiffness=20.0, damping=0.5),
-        BodyJoint("j2", "revolute", body(0, (1.0, -0.2)), body(1, (1.0, -0.2)), stiffness=7.0, damping=0.0),
-        BodyJoint("j3", "revolute", node(1), body(2, (0.2, 0.9)), stiffness=3.0, damping=1.5),
-        BodyJoint("j4", "revolute", body(1, (0.0, 0.0)), body(2, (0.0, 0.0))),  # no spring
+        BodyJoint("j1", "revolute", ground((0.0, 0.0)), at_body(0, (0.3, 0.1)), stiffness=20.0, damping=0.5),
+        BodyJoint(
+            "j2", "revolute", at_body(0, (1.0, -0.2)), at_body(1, (1.0, -0.2)), stiffness=7.0, damping=0.0
+        ),
+        BodyJoint("j3", "revolute", at_node(1), at_body(2, (0.2, 0.9)), stiffness=3.0, damping=1.5),
+        BodyJoint("j4", "revolute", at_body(1, (0.0, 0.0)), at_body(2, (0.0, 0.0))),  # no spring
     ]
     return pr, SpringForces(pr, springs, joints)
 
@@ -106,7 +109,7 @@ def test_damping_force_is_along_the_line_and_dissipates(rng):
 def test_zero_length_spring_without_damping_is_linear():
     """``length = 0``, no damping: the force ``k r`` is defined where the ends meet."""
     pr = Bodies([((1.0, 0.0), 0.0)])
-    forces = SpringForces(pr, [Spring("zero", ground((1.0, 0.0)), body(0, (1.0, 0.0)), 40.0, length=0.0)])
+    forces = SpringForces(pr, [Spring("zero", ground((1.0, 0.0)), at_body(0, (1.0, 0.0)), 40.0, length=0.0)])
     energy, force, K = forces(pr.q0, None)
     assert energy == 0.0 and np.abs(force).max() == 0.0
     assert np.allclose(K.toarray()[:2, :2], 40.0 * np.eye(2))
@@ -115,7 +118,9 @@ def test_zero_length_spring_without_damping_is_linear():
 @pytest.mark.parametrize("length, damping", [(None, 0.0), (0.0, 1.0)])
 def test_spring_with_meeting_ends_is_an_error(length, damping):
     pr = Bodies([((1.0, 0.0), 0.0)])
-    forces = SpringForces(pr, [Spring("s", ground((0.0, 0.0)), body(0, (1.0, 0.0)), 40.0, damping, length)])
+    forces = SpringForces(
+        pr, [Spring("s", ground((0.0, 0.0)), at_body(0, (1.0, 0.0)), 40.0, damping, length)]
+    )
     q = pr.q0.copy()
     q[0] = 0.0  # the body point onto the ground point
     with pytest.raises(SolverError, match="'s' has zero length"):
@@ -124,7 +129,7 @@ def test_spring_with_meeting_ends_is_an_error(length, damping):
 
 def test_rotation_vector_of_zero_length_is_an_error():
     pr = Bodies([], extra=2)
-    forces = SpringForces(pr, [], [BodyJoint("r", "revolute", ground((0, 0)), node(0), stiffness=1.0)])
+    forces = SpringForces(pr, [], [BodyJoint("r", "revolute", ground((0, 0)), at_node(0), stiffness=1.0)])
     with pytest.raises(SolverError, match="'r'"):
         forces(np.zeros(2), None)
 
@@ -132,7 +137,7 @@ def test_rotation_vector_of_zero_length_is_an_error():
 def test_angle_of_a_director_that_is_not_unit():
     """A beam director stretched and turned by 0.7 rad from the reference: phi = 0.7."""
     pr = Bodies([], extra=2)
-    forces = SpringForces(pr, [], [BodyJoint("r", "revolute", ground((0, 0)), node(0), stiffness=2.0)])
+    forces = SpringForces(pr, [], [BodyJoint("r", "revolute", ground((0, 0)), at_node(0), stiffness=2.0)])
     ref = np.arctan2(1.0, 0.0)
     q = 3.0 * np.array([np.cos(ref + 0.7), np.sin(ref + 0.7)])
     assert forces.angles(q)[0] == pytest.approx(0.7)
@@ -143,7 +148,7 @@ def test_angle_about_the_reference_winds_back_past_half_a_turn():
     """phi is taken in (-pi, pi] about the reference, not about zero."""
     pr = Bodies([((0.0, 0.0), 2.5)])
     forces = SpringForces(
-        pr, [], [BodyJoint("r", "revolute", ground((0, 0)), body(0, (0, 0)), stiffness=1.0)]
+        pr, [], [BodyJoint("r", "revolute", ground((0, 0)), at_body(0, (0, 0)), stiffness=1.0)]
     )
     for turn, expect in [(3.0, 3.0), (-3.0, -3.0), (3.3, 3.3 - 2 * np.pi)]:
         q = pr.q0.copy()
@@ -173,7 +178,7 @@ def body_dynamics(forces, pr, mass, inertia, pivot=None):
 def test_mass_on_a_spring_oscillates_at_sqrt_k_over_m():
     k, m, c = 400.0, 2.5, 0.0
     pr = Bodies([((1.0, 0.0), 0.0)])
-    forces = SpringForces(pr, [Spring("s", ground((0.0, 0.0)), body(0, (1.0, 0.0)), k, c)])
+    forces = SpringForces(pr, [Spring("s", ground((0.0, 0.0)), at_body(0, (1.0, 0.0)), k, c)])
     omega = np.sqrt(k / m)
     t = np.linspace(0.0, 1.0, 101)
     sol = solve_ivp(
@@ -188,7 +193,7 @@ def test_mass_on_a_spring_oscillates_at_sqrt_k_over_m():
 def test_damped_oscillator_decays_at_c_over_2m():
     k, m, c = 400.0, 2.5, 3.0
     pr = Bodies([((1.0, 0.0), 0.0)])
-    forces = SpringForces(pr, [Spring("s", ground((0.0, 0.0)), body(0, (1.0, 0.0)), k, c)])
+    forces = SpringForces(pr, [Spring("s", ground((0.0, 0.0)), at_body(0, (1.0, 0.0)), k, c)])
     zeta_w = c / (2 * m)
     wd = np.sqrt(k / m - zeta_w**2)
     t = np.linspace(0.0, 1.0, 101)
@@ -203,7 +208,7 @@ def test_torsional_pendulum_oscillates_at_sqrt_k_over_j():
     """Large amplitude (2.5 rad: no small-angle assumption; the spring is linear in phi)."""
     kr, J = 3.0, 0.02
     pr = Bodies([((0.5, 0.5), 0.3)])
-    joint = BodyJoint("r", "revolute", ground((0.5, 0.5)), body(0, (0.5, 0.5)), stiffness=kr)
+    joint = BodyJoint("r", "revolute", ground((0.5, 0.5)), at_body(0, (0.5, 0.5)), stiffness=kr)
     forces = SpringForces(pr, [], [joint])
     omega = np.sqrt(kr / J)
     t = np.linspace(0.0, 1.0, 101)
@@ -221,17 +226,21 @@ def test_torsional_pendulum_oscillates_at_sqrt_k_over_j():
 @pytest.mark.parametrize(
     "springs, joints, message",
     [
-        ([Spring("s", ground((0, 0)), body(0, (1, 0)), -1.0)], [], "spring 's': its stiffness"),
-        ([Spring("s", ground((0, 0)), body(0, (1, 0)), 1.0, float("nan"))], [], "spring 's': its damping"),
-        ([Spring("s", ground((0, 0)), body(0, (1, 0)), 1.0, length=-0.1)], [], "spring 's': its free length"),
+        ([Spring("s", ground((0, 0)), at_body(0, (1, 0)), -1.0)], [], "spring 's': its stiffness"),
+        ([Spring("s", ground((0, 0)), at_body(0, (1, 0)), 1.0, float("nan"))], [], "spring 's': its damping"),
+        (
+            [Spring("s", ground((0, 0)), at_body(0, (1, 0)), 1.0, length=-0.1)],
+            [],
+            "spring 's': its free length",
+        ),
         (
             [],
-            [BodyJoint("w", "fixed", ground((0, 0)), body(0, (1, 0)), stiffness=5.0)],
+            [BodyJoint("w", "fixed", ground((0, 0)), at_body(0, (1, 0)), stiffness=5.0)],
             "needs a revolute joint",
         ),
         (
             [],
-            [BodyJoint("r", "revolute", ground((0, 0)), body(0, (1, 0)), damping=-2.0)],
+            [BodyJoint("r", "revolute", ground((0, 0)), at_body(0, (1, 0)), damping=-2.0)],
             "joint 'r': its damping",
         ),
     ],

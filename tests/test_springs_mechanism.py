@@ -3,38 +3,20 @@ generalized-alpha integrator: oscillators against their analytic solutions, reac
 against a pendulum's, a driven body's and a static frame's analytic values, and the
 balance of momentum of a mechanism with a flexible link. Run with ``-s`` for numbers."""
 
-from dataclasses import dataclass
-
 import numpy as np
 import pytest
 
 from bezbeam.isogeo import chain_from_line, mesh_chain
-from bezbeam.solver.bodies import Attachment, BodyJoint, RigidBody, Spring
+from bezbeam.solver.bodies import BodyJoint, RigidBody, Spring
 from bezbeam.solver.dynamics import generalized_alpha
 from bezbeam.solver.loads import Gravity
-from bezbeam.solver.problem import Problem, Support
+from bezbeam.solver.problem import Support
 from bezbeam.solver.reactions import joint_reactions, joint_row_indices
 from bezbeam.solver.section import Material, Section
+from mechanism_parts import Poly, at_body, at_node, ground, mechanism
 
 G = 9.81
 STIFF = Section(EA=1e8, kGA=4e7, EI=1e5, rhoA=1.0, rhoI=1e-4)
-
-
-@dataclass(frozen=True)
-class Poly:
-    """``sum c_i t^i`` with its derivatives."""
-
-    c: tuple[float, ...]
-
-    def __call__(self, t):
-        return self.derivatives(t)[0]
-
-    def derivatives(self, t):
-        c = self.c
-        f = sum(ci * t**i for i, ci in enumerate(c))
-        df = sum(i * ci * t ** (i - 1) for i, ci in enumerate(c) if i >= 1)
-        ddf = sum(i * (i - 1) * ci * t ** (i - 2) for i, ci in enumerate(c) if i >= 2)
-        return f, df, ddf
 
 
 def held_beam():
@@ -43,28 +25,11 @@ def held_beam():
     return ref, [Support(0, "fixed"), Support(1, "fixed")]
 
 
-def ground(p):
-    return Attachment("ground", tuple(p))
-
-
-def at_body(k, p):
-    return Attachment("body", tuple(p), body=k)
-
-
 def bodies_problem(bodies, joints=(), springs=(), gravity=False):
     ref, supports = held_beam()
     loads = [Gravity((0.0, -G))] if gravity else []
-    return Problem(
-        ref,
-        "bezier",
-        STIFF,
-        "structural",
-        {},
-        supports,
-        loads,
-        bodies=list(bodies),
-        body_joints=list(joints),
-        springs=list(springs),
+    return mechanism(
+        ref, STIFF, supports=supports, loads=loads, bodies=bodies, joints=joints, springs=springs
     )
 
 
@@ -271,11 +236,9 @@ def test_double_pendulum_reactions_balance_momentum(element):
     upper = RigidBody("upper", 1.0, 1.0 * 0.5**2 / 12, (0.25, 0.0))
     joints = [
         BodyJoint("O", "revolute", ground((0.0, 0.0)), at_body(0, (0.0, 0.0))),
-        BodyJoint("A", "revolute", at_body(0, (0.5, 0.0)), Attachment("node", (0.5, 0.0), node=0)),
+        BodyJoint("A", "revolute", at_body(0, (0.5, 0.0)), at_node(0, (0.5, 0.0))),
     ]
-    pr = Problem(
-        ref, element, steel, "structural", {}, [], [Gravity((0.0, -G))], bodies=[upper], body_joints=joints
-    )
+    pr = mechanism(ref, steel, element=element, loads=[Gravity((0.0, -G))], bodies=[upper], joints=joints)
     nb = pr.mesh.ndof
     pairs = pr.mesh.point_pairs
     beam_tx = np.zeros(pr.ndof)
@@ -312,19 +275,11 @@ def test_body_fixed_to_a_beam_tip_obeys_newton_euler(body_side):
     alu = Section.rectangle(0.01, 0.02, Material(E=7e10, nu=0.33, rho=2700.0))
     m, J = 0.5, 1e-3
     box = RigidBody("box", m, J, (1.1, -0.05))
-    tip, at_box = Attachment("node", (1.0, 0.0), node=4), at_body(0, (1.0, 0.0))
+    tip, at_box = at_node(4, (1.0, 0.0)), at_body(0, (1.0, 0.0))
     a, b = (tip, at_box) if body_side == "b" else (at_box, tip)
     joint = BodyJoint("weld", "fixed", a, b)
-    pr = Problem(
-        ref,
-        "bezier",
-        alu,
-        "structural",
-        {},
-        [Support(0, "clamp")],
-        [Gravity((0.0, -G))],
-        bodies=[box],
-        body_joints=[joint],
+    pr = mechanism(
+        ref, alu, supports=[Support(0, "clamp")], loads=[Gravity((0.0, -G))], bodies=[box], joints=[joint]
     )
     assert joint_row_indices(pr)[1] == [[pr.quadratic.names.index("weld.alignment")]]
     nb = pr.mesh.ndof
@@ -350,15 +305,12 @@ def cantilever(supports, joints=(), springs=(), load=-1.0):
     from bezbeam.solver.loads import PointLoad
 
     ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=8)
-    return Problem(
+    return mechanism(
         ref,
-        "bezier",
         STIFF,
-        "structural",
-        {},
-        supports,
-        [PointLoad(8, (0.0, load))],
-        body_joints=list(joints),
+        supports=supports,
+        loads=[PointLoad(8, (0.0, load))],
+        joints=list(joints),
         springs=list(springs),
     )
 
@@ -374,7 +326,7 @@ def test_static_tip_spring_adds_its_stiffness():
     """A cantilever with a vertical spring from its tip to ground: ``P/delta`` grows by
     ``k`` exactly (linear range; the beam's own discretisation cancels)."""
     k = 2.0e4
-    tip = Attachment("node", (1.0, 0.0), node=8)
+    tip = at_node(8, (1.0, 0.0))
     free = tip_deflection(cantilever([Support(0, "clamp")]))
     held = tip_deflection(
         cantilever([Support(0, "clamp")], springs=[Spring("s", ground((1.0, -0.5)), tip, k)])
@@ -388,9 +340,7 @@ def test_static_rotational_spring_at_the_base():
     """A cantilever on a pin with a rotational spring ``k_r`` instead of a clamp: the
     tip sinks by ``P L^2 / k_r`` more (the section at the base turns by ``P L / k_r``)."""
     kr = 5.0e3
-    base = BodyJoint(
-        "base", "revolute", ground((0.0, 0.0)), Attachment("node", (0.0, 0.0), node=0), stiffness=kr
-    )
+    base = BodyJoint("base", "revolute", ground((0.0, 0.0)), at_node(0, (0.0, 0.0)), stiffness=kr)
     clamped = tip_deflection(cantilever([Support(0, "clamp")]))
     sprung = tip_deflection(cantilever([], joints=[base]))
     print(f"base spring: extra tip deflection {sprung - clamped:.6e} (P L^2/k_r = {1.0 / kr:.6e})")
@@ -404,18 +354,16 @@ def test_spring_tangent_through_problem(rng):
 
     ref = mesh_chain(chain_from_line([0.0, 0.0], [1.0, 0.0]), elements=3)
     body = RigidBody("box", 1.0, 0.01, (1.2, 0.1), angle=0.3)
-    n0, n3 = Attachment("node", (0.0, 0.0), node=0), Attachment("node", (1.0, 0.0), node=3)
+    n0, n3 = at_node(0, (0.0, 0.0)), at_node(3, (1.0, 0.0))
     springs = [
-        Spring("s1", ground((0.2, -0.4)), Attachment("node", (1.0 / 3, 0.0), node=1), 300.0, 2.0),
+        Spring("s1", ground((0.2, -0.4)), at_node(1, (1.0 / 3, 0.0)), 300.0, 2.0),
         Spring("s2", n3, at_body(0, (1.3, 0.2)), 50.0, 0.5, length=0.1),
     ]
     joints = [
         BodyJoint("j1", "revolute", ground((0.0, 0.0)), n0, stiffness=20.0, damping=0.5),
         BodyJoint("j2", "revolute", n3, at_body(0, (1.0, 0.0)), stiffness=7.0, damping=0.3),
     ]
-    pr = Problem(
-        ref, "ancf", STIFF, "structural", {}, [], [], bodies=[body], body_joints=joints, springs=springs
-    )
+    pr = mechanism(ref, STIFF, element="ancf", bodies=[body], joints=joints, springs=springs)
     q = pr.q0 + 0.05 * rng.standard_normal(pr.ndof)
     v = rng.standard_normal(pr.ndof)
     rate = 13.0
@@ -434,7 +382,7 @@ def test_spring_tangent_through_problem(rng):
     # and Problem.internal adds them to the beam's
     e_all, f_all, _ = pr.internal(q, False, v)
     e_s, f_s, _ = spring_forces(pr, q, v, False)
-    plain = Problem(ref, "ancf", STIFF, "structural", {}, [], [], bodies=[body])
+    plain = mechanism(ref, STIFF, element="ancf", bodies=[body])
     e_b, f_b, _ = plain.internal(q, False, v)
     assert e_all == pytest.approx(e_b + e_s, rel=1e-14)
     assert np.abs(f_all - f_b - f_s).max() < 1e-9 * np.abs(f_all).max()
@@ -452,19 +400,16 @@ def test_static_reactions_of_bodies_on_a_bent_beam():
     weight = RigidBody("weight", mB, 1e-4, (1.2, -0.1))
     P, Q = (1.0, 0.0), (1.2, 0.0)
     joints = [
-        BodyJoint("weld", "fixed", Attachment("node", P, node=8), at_body(0, P)),
+        BodyJoint("weld", "fixed", at_node(8, P), at_body(0, P)),
         BodyJoint("pin", "revolute", at_body(0, Q), at_body(1, Q)),
     ]
-    pr = Problem(
+    pr = mechanism(
         ref,
-        "bezier",
         alu,
-        "structural",
-        {},
-        [Support(0, "clamp")],
-        [Gravity((0.0, -G))],
+        supports=[Support(0, "clamp")],
+        loads=[Gravity((0.0, -G))],
         bodies=[bracket, weight],
-        body_joints=joints,
+        joints=joints,
     )
     from bezbeam.solver.static import solve_static
 
@@ -525,10 +470,10 @@ def test_driven_beam_reaction_balances_momentum_and_angular_momentum(element):
         "hub",
         "revolute",
         ground((0.0, 0.0)),
-        Attachment("node", (0.0, 0.0), node=0),
+        at_node(0, (0.0, 0.0)),
         angle=Poly((0.0, 0.0, 2.0)),
     )
-    pr = Problem(ref, element, alu, "structural", {}, [], [Gravity((0.0, -G))], body_joints=[drive])
+    pr = mechanism(ref, alu, element=element, loads=[Gravity((0.0, -G))], joints=[drive])
     n = pr.mesh.ndof
     worst, weight = 0.0, float(alu.rhoA) * G
     for s in generalized_alpha(pr, 0.2, 1e-3, 0.8, tol=1e-12):

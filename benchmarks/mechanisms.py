@@ -441,22 +441,20 @@ def bezbeam_model(mech: Mechanism, elements: int, element: str = "bezier") -> Be
     from bezbeam.solver.loads import Gravity
     from bezbeam.solver.problem import Problem
     from bezbeam.solver.section import Section
+    from bezbeam.study.mechanism import attachment, structure_size
 
     reference = mesh_chain(chain_from_line(list(mech.beam[0]), list(mech.beam[1])), elements=elements)
     s = mech.section
     section = Section(EA=s.EA, kGA=s.kGA, EI=s.EI, rhoA=s.rhoA, rhoI=s.rhoI)
     bodies = [RigidBody(b.name, b.mass, b.inertia, b.centre) for b in mech.bodies]
+    index, size = {b.name: i for i, b in enumerate(mech.bodies)}, structure_size(reference)
 
-    def attachment(side: str, point) -> Attachment:
-        if side == "ground":
-            return Attachment("ground", point)
-        if side in ("start", "end"):
-            return Attachment("node", point, node=0 if side == "start" else elements)
-        return Attachment("body", point, body=mech.body(side))
+    def side(name: str, point) -> Attachment:  # a beam end is the node at its point
+        return attachment("beam" if name in ("start", "end") else name, point, index, reference, size)
 
     attachments, joints = [], []
     for i, j in enumerate(mech.joints):
-        a, b = attachment(j.a, j.point), attachment(j.b, j.point)
+        a, b = side(j.a, j.point), side(j.b, j.point)
         attachments.append((j, a, b))
         joints.append(
             BodyJoint(

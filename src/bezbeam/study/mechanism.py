@@ -40,15 +40,18 @@ def structure_size(reference: Any) -> float:
     return float(np.ptp(reference.node_positions, axis=0).max()) or 1.0
 
 
-def _side(
-    file: str,
-    key: str,
+def attachment(
     side: str,
     point: tuple[float, float],
     index: dict[str, int],
     reference: Any,
     size: float,
+    file: str = "",
+    key: str = "",
 ) -> Attachment:
+    """One side of a joint or a spring at ``point``: ``"ground"``, ``"beam"`` (the node of
+    ``reference`` at ``point``: an ``InputError`` naming ``file`` and ``key`` if none is
+    within the joint tolerance of ``size``) or a body's name (``index``: its number)."""
     if side == V.GROUND:
         return Attachment("ground", point)
     if side == V.BEAM:
@@ -87,11 +90,11 @@ def build_mechanism(scenario: Scenario, reference: Any) -> Mechanism:
             )
         )
     for j in scenario.body_joints:
-        a, c = (_side(file, f"{j.key}.at", s, j.at, index, reference, size) for s in j.connects)
+        a, c = (attachment(s, j.at, index, reference, size, file, f"{j.key}.at") for s in j.connects)
         out.joints.append(BodyJoint(j.name, j.type, a, c, j.direction, j.angle, j.stiffness, j.damping))
     for s in scenario.springs:
         a, c = (
-            _side(file, f"{s.key}.at[{k}]", side, s.at[k], index, reference, size)
+            attachment(side, s.at[k], index, reference, size, file, f"{s.key}.at[{k}]")
             for k, side in enumerate(s.connects)
         )
         out.springs.append(Spring(s.name, a, c, s.stiffness, s.damping, s.length))

@@ -12,6 +12,7 @@ from bezbeam.cli import main
 from bezbeam.io.results import read_sensors
 from bezbeam.io.scenario import read_scenario
 from bezbeam.io.vtk import SeriesOutput, read_pvd
+from scenario_tables import table
 
 SAMPLES = Path(__file__).resolve().parents[1] / "samples"
 FOUR_BAR = SAMPLES / "four_bar.toml"
@@ -156,18 +157,10 @@ type = "gravity"
 [output]
 sensors = ["end"]
 """
-BODY_TIP = """
-[[body]]
-name = "tip"
-mass = 2.0
-inertia = 0.05
-center = [1.0, 0.0]
-radius = 0.03
-[[joint]]
-type = "fixed"
-connects = ["beam", "tip"]
-at = [1.0, 0.0]
-"""
+BODY_TIP = "\n" + (
+    table("body", name="tip", mass=2.0, inertia=0.05, center=[1.0, 0.0], radius=0.03)
+    + table("joint", type="fixed", connects=["beam", "tip"], at=[1.0, 0.0])
+)
 MASS_TIP = """
 [[mass]]
 at = "end"
@@ -231,9 +224,9 @@ def test_what_does_not_hold_the_joints_is_refused(tmp_path, analysis, key):
         _solve(tmp_path, "refused", BODY_TIP, analysis)
 
 
-OSCILLATORS = """
+STANDBY_BEAM = """
 [geometry]
-line = { start = [0.0, -1.0], end = [0.5, -1.0] }   # a beam that only stands by
+line = { start = [0.0, %s], end = [0.5, %s] }   # a beam that only stands by
 [section]
 height = 0.01
 width = 0.01
@@ -245,35 +238,24 @@ elements = 2
 [[support]]
 at = "start"
 type = "clamp"
+"""
 
-[[body]]
-name = "slider"
-mass = 2.0
-inertia = 0.01
-center = [1.0, 0.0]
-velocity = [0.3, 0.0]
-[[joint]]
-type = "prismatic"
-connects = ["ground", "slider"]
-at = [1.0, 0.0]
-direction = [1.0, 0.0]
-[[spring]]
-connects = ["ground", "slider"]
-at = [[0.0, 0.0], [1.0, 0.0]]
-stiffness = 200.0
 
-[[body]]
-name = "wheel"
-mass = 1.0
-inertia = 0.02
-center = [2.0, 0.0]
-angular_velocity = 0.5
-[[joint]]
-type = "revolute"
-connects = ["ground", "wheel"]
-at = [2.0, 0.0]
-stiffness = 8.0
+def standby_beam(y: float) -> str:
+    """A short clamped beam at height ``y`` that only stands by: the bodies move alone."""
+    return STANDBY_BEAM % (y, y)
 
+
+OSCILLATORS = (
+    standby_beam(-1.0)
+    + "\n"
+    + table("body", name="slider", mass=2.0, inertia=0.01, center=[1.0, 0.0], velocity=[0.3, 0.0])
+    + table("joint", type="prismatic", connects=["ground", "slider"], at=[1.0, 0.0], direction=[1.0, 0.0])
+    + table("spring", connects=["ground", "slider"], at=[[0.0, 0.0], [1.0, 0.0]], stiffness=200.0)
+    + "\n"
+    + table("body", name="wheel", mass=1.0, inertia=0.02, center=[2.0, 0.0], angular_velocity=0.5)
+    + table("joint", type="revolute", connects=["ground", "wheel"], at=[2.0, 0.0], stiffness=8.0)
+    + """
 [analysis]
 t_end = 0.6
 dt = 5e-4
@@ -281,6 +263,7 @@ rho_inf = 1.0
 [output]
 every = 100
 """
+)
 
 
 def test_springs_and_rotational_springs_oscillate_at_their_frequency(tmp_path):
@@ -303,31 +286,11 @@ def test_springs_and_rotational_springs_oscillate_at_their_frequency(tmp_path):
     np.testing.assert_allclose(angle, 0.5 / w * np.sin(w * t), rtol=0, atol=2e-4 * 0.5 / w)
 
 
-PENDULUM_BODY = """
-[geometry]
-line = { start = [0.0, -2.0], end = [0.5, -2.0] }   # a beam that only stands by
-[section]
-height = 0.01
-width = 0.01
-[material]
-E = 2.1e11
-rho = 7850.0
-[mesh]
-elements = 2
-[[support]]
-at = "start"
-type = "clamp"
-[[body]]
-name = "bob"
-mass = 1.0
-inertia = 0.01
-center = [0.5, 0.0]
-[[joint]]
-name = "pivot"
-type = "revolute"
-connects = ["ground", "bob"]
-at = [0.0, 0.0]
-[[load]]
+PENDULUM_BODY = (
+    standby_beam(-2.0)
+    + table("body", name="bob", mass=1.0, inertia=0.01, center=[0.5, 0.0])
+    + table("joint", name="pivot", type="revolute", connects=["ground", "bob"], at=[0.0, 0.0])
+    + """[[load]]
 type = "gravity"
 [analysis]
 t_end = 0.2
@@ -336,6 +299,7 @@ rho_inf = 1.0
 [output]
 every = 1
 """
+)
 
 
 def test_joint_reactions_of_a_body_pendulum(tmp_path):
@@ -363,18 +327,11 @@ def test_joint_reactions_of_a_body_pendulum(tmp_path):
 
 
 TORQUE = (
-    OSCILLATORS.split("[[body]]")[0]
-    + """
-[[body]]
-name = "wheel"
-mass = 1.0
-inertia = 0.02
-center = [2.0, 0.0]
-[[joint]]
-type = "revolute"
-connects = ["ground", "wheel"]
-at = [2.0, 0.0]
-[[load]]
+    standby_beam(-1.0)
+    + "\n"
+    + table("body", name="wheel", mass=1.0, inertia=0.02, center=[2.0, 0.0])
+    + table("joint", type="revolute", connects=["ground", "wheel"], at=[2.0, 0.0])
+    + """[[load]]
 type = "torque"
 body = "wheel"
 torque = 0.3

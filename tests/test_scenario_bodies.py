@@ -14,6 +14,7 @@ from bezbeam.io.scenario import parse_scenario
 from bezbeam.io.scenario.write import mechanism_toml
 from bezbeam.isogeo.area import area_properties
 from bezbeam.study.mechanism import AngleTracker, BodyShapes, build_mechanism
+from scenario_tables import table
 
 BEAM = """
 title = "four-bar"
@@ -33,62 +34,46 @@ t_end = 0.01
 dt = 0.001
 """
 
-MECHANISM = """
-[[body]]
-name = "crank"
-mass = 0.2
-inertia = 0.000166
-center = [0.0, 0.05]
-angle = 1.5707963267948966
-outline = [[-0.005, 0.0], [0.005, 0.0], [0.005, 0.1], [-0.005, 0.1]]
-velocity = [0.1, 0.0]
-angular_velocity = -2.0
-
-[[body]]
-name = "wheel"
-mass = 1.0
-inertia = 0.01
-center = [0.6, 0.0]
-radius = 0.05
-
-[[joint]]
-name = "drive"
-type = "revolute"
-connects = ["ground", "crank"]
-at = [0.0, 0.0]
-angle = "where(t < 0.5, pi*(t - 0.5/pi*sin(2*pi*t)), 2*pi*(t - 0.25))"
-
-[[joint]]
-type = "revolute"
-connects = ["crank", "beam"]
-at = [0.0, 0.1]
-stiffness = 2.0
-damping = 0.1
-
-[[joint]]
-type = "fixed"
-connects = ["beam", "wheel"]
-at = [0.4, 0.1]
-
-[[joint]]
-type = "prismatic"
-connects = ["wheel", "ground"]
-at = [0.6, 0.0]
-direction = [1.0, 0.0]
-
-[[spring]]
-connects = ["wheel", "ground"]
-at = [[0.6, 0.0], [1.0, 0.0]]
-stiffness = 100.0
-damping = 0.5
-length = 0.3
-
-[[load]]
-type = "torque"
-body = "crank"
-torque = 0.2
-time = "sin(t)"
-"""
+MECHANISM = "\n" + "\n".join(
+    [
+        table(
+            "body",
+            name="crank",
+            mass=0.2,
+            inertia=0.000166,
+            center=[0.0, 0.05],
+            angle=1.5707963267948966,
+            outline=[[-0.005, 0.0], [0.005, 0.0], [0.005, 0.1], [-0.005, 0.1]],
+            velocity=[0.1, 0.0],
+            angular_velocity=-2.0,
+        ),
+        table("body", name="wheel", mass=1.0, inertia=0.01, center=[0.6, 0.0], radius=0.05),
+        table(
+            "joint",
+            name="drive",
+            type="revolute",
+            connects=["ground", "crank"],
+            at=[0.0, 0.0],
+            angle="where(t < 0.5, pi*(t - 0.5/pi*sin(2*pi*t)), 2*pi*(t - 0.25))",
+        ),
+        table(
+            "joint", type="revolute", connects=["crank", "beam"], at=[0.0, 0.1], stiffness=2.0, damping=0.1
+        ),
+        table("joint", type="fixed", connects=["beam", "wheel"], at=[0.4, 0.1]),
+        table("joint", type="prismatic", connects=["wheel", "ground"], at=[0.6, 0.0], direction=[1.0, 0.0]),
+        table(
+            "spring",
+            connects=["wheel", "ground"],
+            at=[[0.6, 0.0], [1.0, 0.0]],
+            stiffness=100.0,
+            damping=0.5,
+            length=0.3,
+        ),
+        table("load", type="torque", body="crank", torque=0.2, time="sin(t)"),
+    ]
+)
+"""Every kind of body, joint, spring and torque, as a user writes them (the error cases
+below edit this text)."""
 
 
 def scenario(text: str, file: str = "s.toml"):

@@ -31,17 +31,57 @@ COPIES = {
 }
 
 
-def draw_net(source: Path, target: Path) -> None:
-    """The Bézier control net of every element and the axis it spans."""
+def _pyplot():
+    """matplotlib.pyplot, drawing off-screen (Agg)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _save(fig, target: Path, dpi: int = 100) -> None:
+    """``fig`` laid out, written to ``target`` and closed."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(target, dpi=dpi)
+    plt.close(fig)
+
+
+def _beam_axis(problem) -> list:
+    """Sensors along the beam's axis: every element at x = 0, 1/4, 1/2, 3/4 and the end."""
+    from bezbeam.solver.problem import Sensor
+
+    n = problem.mesh.n_elements
+    return [Sensor("axis", e, x) for e in range(n) for x in (0.0, 0.25, 0.5, 0.75)] + [
+        Sensor("axis", n - 1, 1.0)
+    ]
+
+
+def _in_time(ax, ylabel: str, legend: bool = True) -> None:
+    """A plot over time: its labels, the legend (``legend``) and a light grid."""
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(ylabel)
+    if legend:
+        ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def _exudyn_w(ax, ref: dict, label: str) -> None:
+    """Exudyn's reference ``w`` (tests/data/exudyn_references.json), mm, open circles."""
+    ax.plot(ref["times"], 1e3 * np.asarray(ref["values"]["w"]), "o", color="k", ms=4, mfc="none", label=label)
+
+
+def draw_net(source: Path, target: Path) -> None:
+    """The Bézier control net of every element and the axis it spans."""
+
     from bezbeam.io.dofs import read_dofs
     from bezbeam.isogeo import evaluate
 
     nets = read_dofs(source).dofs
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 3))
     t = np.linspace(0, 1, 40)
     for k, net in enumerate(nets):
@@ -66,22 +106,17 @@ def draw_net(source: Path, target: Path) -> None:
     ax.set_aspect("equal")
     ax.legend(fontsize=8, loc="lower center")
     ax.set_title(f"{source.name}: {len(nets)} Bézier elements, C1")
-    fig.tight_layout()
-    fig.savefig(target, dpi=110)
-    plt.close(fig)
+    _save(fig, target, dpi=110)
 
 
 def draw_cad(target: Path) -> None:
     """The three CAD samples as imported: cubic segments and their control polygons."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from bezbeam.io.cad import read_cad
     from bezbeam.io.cad.chains import import_curves
     from bezbeam.isogeo import as_chain, evaluate
 
+    plt = _pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(10, 3.4))
     t = np.linspace(0, 1, 40)
     for ax, name in zip(axes, ("frame.svg", "hook.dxf", "arch.step")):
@@ -93,9 +128,7 @@ def draw_cad(target: Path) -> None:
                 ax.plot(*seg.T, "o--", color="tab:blue", ms=3, lw=0.7)
         ax.set_aspect("equal")
         ax.set_title(f"{name}: {len(result.curves)} curve(s)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(target, dpi=100)
-    plt.close(fig)
+    _save(fig, target)
 
 
 def _axis(quads: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -110,14 +143,11 @@ def draw_buckling(target: Path) -> None:
     """The column's three buckling modes (results/column_buckling, from `make demo`)."""
     import json
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import meshio
 
     out = ROOT / "results" / "column_buckling"
     factors = json.loads((out / "summary.json").read_text())["buckling_load_factors"]
+    plt = _pyplot()
     fig, axes = plt.subplots(1, len(factors), figsize=(7, 3.6), sharey=True)
     for k, (ax, factor) in enumerate(zip(axes, factors)):
         mesh = meshio.read(out / "buckling" / f"buckling_{k + 1:06d}.vtu")
@@ -130,9 +160,7 @@ def draw_buckling(target: Path) -> None:
         ax.set_title(f"mode {k + 1}: {factor:.4g}\n(Euler {euler:.4g})", fontsize=9)
         ax.set_aspect("equal")
         ax.set_xlim(-0.4, 0.4)
-    fig.tight_layout()
-    fig.savefig(target, dpi=100)
-    plt.close(fig)
+    _save(fig, target)
 
 
 def draw_spaghetti(target: Path) -> None:
@@ -140,10 +168,6 @@ def draw_spaghetti(target: Path) -> None:
     from its VTK series (the run is made here into results/spaghetti if missing)."""
     import xml.etree.ElementTree as ET
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import meshio
 
     import bezbeam
@@ -156,6 +180,7 @@ def draw_spaghetti(target: Path) -> None:
         for d in ET.parse(out / "beam.pvd").getroot().iter("DataSet")
     ]
     shown = [(t, f) for t, f in series if abs(t / 0.5 - round(t / 0.5)) < 1e-6]
+    plt = _pyplot()
     cmap = plt.get_cmap("viridis")
     fig, ax = plt.subplots(figsize=(9, 4.2))
     for t, f in shown:
@@ -170,9 +195,7 @@ def draw_spaghetti(target: Path) -> None:
         "flying spaghetti (samples/spaghetti.toml): its axis every 0.5 s (t in s at the end x = 0, y = 8 started)",
         fontsize=9,
     )
-    fig.tight_layout()
-    fig.savefig(target, dpi=100)
-    plt.close(fig)
+    _save(fig, target)
 
 
 def _exudyn(name: str) -> dict:
@@ -184,10 +207,6 @@ def _exudyn(name: str) -> dict:
 def draw_spinup(target: Path) -> None:
     """The spin-up beam: the tip's deflection in the hub frame, bezbeam (the sample as
     shipped) beside Exudyn's converged reference (tests/data/exudyn_references.json)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     import bezbeam
 
@@ -201,33 +220,17 @@ def draw_spinup(target: Path) -> None:
     tip = solution.sensors["end"]
     w = -np.sin(angle) * tip[:, 0] + np.cos(angle) * tip[:, 1]
     ref = _exudyn("spinup")
+    plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.2))
     ax.plot(t, 1e3 * w, "-", color="tab:blue", label="bezbeam, 32 Bézier elements, dt 0.01 s")
-    ax.plot(
-        ref["times"],
-        1e3 * np.asarray(ref["values"]["w"]),
-        "o",
-        color="k",
-        ms=4,
-        mfc="none",
-        label=f"Exudyn GE beam, {ref['elements']} elements (converged)",
-    )
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("tip deflection in the hub frame (mm)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(target, dpi=100)
-    plt.close(fig)
+    _exudyn_w(ax, ref, f"Exudyn GE beam, {ref['elements']} elements (converged)")
+    _in_time(ax, "tip deflection in the hub frame (mm)")
+    _save(fig, target)
 
 
 def draw_slider_crank(target: Path) -> None:
     """The slider-crank: the rod every 5 ms of one revolution at full speed, and its
     midpoint deflection against Exudyn's reference."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     import bezbeam
     from bezbeam.study.simulate import prepare, solve
@@ -239,13 +242,10 @@ def draw_slider_crank(target: Path) -> None:
     rel = mid - 0.5 * (start + end)
     w = chord[:, 0] * rel[:, 1] - chord[:, 1] * rel[:, 0]
     ref = _exudyn("slider_crank")
+    plt = _pyplot()
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.4), gridspec_kw={"width_ratios": [1.2, 1]})
-    from bezbeam.solver.problem import Sensor
-
-    problem, n = setup.problem, setup.problem.mesh.n_elements
-    along = [Sensor("axis", e, x) for e in range(n) for x in (0.0, 0.25, 0.5, 0.75)] + [
-        Sensor("axis", n - 1, 1.0)
-    ]
+    problem = setup.problem
+    along = _beam_axis(problem)
     cmap = plt.get_cmap("viridis")
     for t, q, _ in solution.states or []:
         if 0.2 - 1e-9 <= t <= 0.24 + 1e-9 and abs(t * 200 - round(t * 200)) < 1e-6:
@@ -259,46 +259,27 @@ def draw_slider_crank(target: Path) -> None:
     a.set_ylabel("y (m)")
     a.set_title("the rod every 5 ms (t = 0.20-0.24 s), the slider a square", fontsize=9)
     b.plot(solution.t, 1e3 * w, "-", color="tab:blue", label="bezbeam, 16 elements")
-    b.plot(
-        ref["times"],
-        1e3 * np.asarray(ref["values"]["w"]),
-        "o",
-        color="k",
-        ms=4,
-        mfc="none",
-        label=f"Exudyn GE beam, {ref['elements']} elements",
-    )
-    b.set_xlabel("t (s)")
-    b.set_ylabel("rod midpoint deflection (mm)")
-    b.legend(fontsize=8)
-    b.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(target, dpi=100)
-    plt.close(fig)
+    _exudyn_w(b, ref, f"Exudyn GE beam, {ref['elements']} elements")
+    _in_time(b, "rod midpoint deflection (mm)")
+    _save(fig, target)
 
 
 def draw_mechanism(sample: str, target: Path, every: float = 0.1) -> None:
     """A mechanism with rigid bodies (four_bar.toml, linkage.toml): the beam's axis and
     the bodies' outlines every ``every`` s of the run, and the bodies' angles."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     import bezbeam
-    from bezbeam.solver.problem import Sensor
     from bezbeam.study.mechanism import body_shapes
     from bezbeam.study.simulate import prepare, solve
 
     setup = prepare(bezbeam.load(ROOT / "samples" / sample))
     solution = solve(setup, keep_states=True)
-    problem, n = setup.problem, setup.problem.mesh.n_elements
+    problem = setup.problem
     shapes = body_shapes(problem)
     assert shapes is not None
-    along = [Sensor("axis", e, x) for e in range(n) for x in (0.0, 0.25, 0.5, 0.75)] + [
-        Sensor("axis", n - 1, 1.0)
-    ]
+    along = _beam_axis(problem)
     t_end = float(solution.t[-1])
+    plt = _pyplot()
     cmap = plt.get_cmap("viridis")
     fig, (a, b, c) = plt.subplots(1, 3, figsize=(14, 3.8), gridspec_kw={"width_ratios": [1.2, 1, 1]})
     for t, q, _ in solution.states or []:
@@ -316,20 +297,13 @@ def draw_mechanism(sample: str, target: Path, every: float = 0.1) -> None:
     a.set_title(f"{sample}: the coupler and the bodies every {every:g} s", fontsize=9)
     for name, pose in solution.bodies.items():
         b.plot(solution.t, np.degrees(pose[:, 2]), "-", label=f"{name} angle")
-    b.set_xlabel("t (s)")
-    b.set_ylabel("angle (degrees, unwrapped)")
-    b.legend(fontsize=8)
-    b.grid(alpha=0.3)
+    _in_time(b, "angle (degrees, unwrapped)")
     start, end, mid = (solution.sensors[k] for k in ("start", "end", "p2"))
     chord = (end - start) / np.linalg.norm(end - start, axis=1, keepdims=True)
     rel = mid - start
     c.plot(solution.t, 1e3 * (chord[:, 0] * rel[:, 1] - chord[:, 1] * rel[:, 0]), "-", color="tab:blue")
-    c.set_xlabel("t (s)")
-    c.set_ylabel("coupler midpoint off the chord B-C (mm)")
-    c.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(target, dpi=100)
-    plt.close(fig)
+    _in_time(c, "coupler midpoint off the chord B-C (mm)", legend=False)
+    _save(fig, target)
 
 
 def main() -> None:

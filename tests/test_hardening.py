@@ -981,6 +981,45 @@ def test_the_command_announces_a_long_run_and_quiet_does_not(tmp_path):
         assert err == "bezbeam: interrupted\n" and not (tmp_path / "out").exists()
 
 
+def test_a_long_cad_import_is_announced_before_it_starts_and_quiet_does_not(tmp_path, monkeypatch, capsys):
+    """``bezbeam import`` prints the estimate of :func:`~bezbeam.study.estimate.import_seconds`
+    (the cost model in the file's size) before the import starts when it reaches
+    ANNOUNCE_S: here the threshold is forced under the small sample's estimate (no timing)."""
+    import bezbeam.study.cad_import as cad_import
+    from bezbeam.study.estimate import import_announcement, import_seconds
+
+    sample = ROOT / "samples" / "cad" / "hook.dxf"
+    a, b = V.COST_IMPORT_S["dxf"]
+    mb = sample.stat().st_size / 2**20
+    assert import_seconds(sample) == pytest.approx(a + b * mb, rel=1e-12)
+    assert import_announcement(sample) is None  # under 30 s: not announced
+    for path in (tmp_path / "missing.dxf", tmp_path / "drawing.xyz", tmp_path):
+        assert import_seconds(path) is None  # the import says what is wrong
+    if hasattr(os, "mkfifo"):
+        os.mkfifo(tmp_path / "fifo.dxf")
+        assert import_seconds(tmp_path / "fifo.dxf") is None  # never opened
+    monkeypatch.setattr(V, "ANNOUNCE_S", 0.5 * import_seconds(sample))
+    real = cad_import.import_cad
+
+    def import_cad(*args, **kwargs):
+        print("import starts", file=sys.stderr)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(cad_import, "import_cad", import_cad)
+    for quiet in (False, True):
+        out = tmp_path / f"hook_{quiet}.toml"
+        assert main(["import", str(sample), "-o", str(out), *(["-q"] * quiet)]) == 0
+        err = capsys.readouterr().err.splitlines()
+        if quiet:
+            assert err[0] == "import starts" and not any("of import" in line for line in err)
+        else:
+            assert re.fullmatch(rf"bezbeam: hook\.dxf, {mb:.2g} MB: about \d+(\.\d+)? s of import", err[0]), (
+                err
+            )
+            assert err[1] == "import starts"
+        assert out.exists()
+
+
 def _raised_within(seconds: float) -> None:
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:  # the watcher sends the held signal again here

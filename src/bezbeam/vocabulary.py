@@ -247,6 +247,17 @@ COST_STATIC_STEP_S = (0.05, 2.5e-3)
 """A static load step (or continuation step), its stability check included."""
 COST_MODE_S = (0.01, 1.5e-4)
 """A mode of a modes or buckling analysis."""
+COST_IMPORT_S = {
+    "svg": (2.3, 6.5),
+    "dxf": (2.9, 1.3),
+    "iges": (1.1, 6.3),
+    "step": (0.4, 2.9),
+    "brep": (2.5, 15.0),
+    "geo": (2.0, 26.0),
+}
+"""``bezbeam import`` of a CAD file by reader (:data:`bezbeam.io.cad.READERS`): seconds
+``a + b M`` for a file of ``M`` MB (MiB), the whole command in a fresh process, fitted
+on drawings of 500 to 8,000 curves (SVG and DXF padded with text entities)."""
 ANNOUNCE_S = 30.0
 """Work estimated at this many seconds or more is announced in one line before it starts."""
 MAX_NUMBER = 1e30

@@ -17,7 +17,10 @@ control points ([[geometry.curve]] tables). Prints the table of the curves, the
 totals, the units and extent, and what the file held that was not imported.
 
 A place (WHERE) is NAME:start, NAME:end or NAME:mid of a curve or of one of the
-file's entities (as `bezbeam info` lists them), or X,Y in metres."""
+file's entities (as `bezbeam info` lists them), or X,Y in metres.
+
+A file whose import is estimated at 30 s or more (from its size) is announced in one
+line on stderr before the import starts (not with -q)."""
 
 
 def add_cad_arguments(p: argparse.ArgumentParser) -> None:
@@ -76,6 +79,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="N",
         help="re-fit the curves to N cubic segments in all (ends and kinks kept), the deviation reported",
     )
+    p.add_argument("-q", "--quiet", action="store_true", help="no estimate of a long import")
     p.set_defaults(func=run)
 
 
@@ -102,6 +106,12 @@ def run(args: argparse.Namespace) -> int:
     from ..study.cad_import import import_cad
 
     out = Path(args.output) if args.output else Path(args.file).with_suffix(".toml")
+    if not args.quiet:  # a large file: its estimate (study/estimate.py) before the work
+        from ..study.estimate import import_announcement
+
+        line = import_announcement(args.file)
+        if line is not None:
+            print(line, file=sys.stderr, flush=True)
     imported = import_cad(
         args.file,
         tolerance=args.tolerance,

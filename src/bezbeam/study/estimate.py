@@ -4,16 +4,22 @@ A cost model linear in the number of elements ``N``, ``a + b N`` seconds for eac
 of work, calibrated on the development machine by ``benchmarks/cost_model.py`` (the
 constants ``COST_*`` of :mod:`bezbeam.vocabulary`): the set-up (``COST_SETUP_S``), a
 time step (``COST_STEP_S[engine]``), a static load step (``COST_STATIC_STEP_S``), a
-mode (``COST_MODE_S``). Work estimated at ``ANNOUNCE_S`` or more is announced in one
-line on stderr (``bezbeam: 8,000 elements, 1,000,000 time steps: about 20 s of set-up
-and 3 h of solving``) before it starts; ``--quiet`` suppresses it. An estimate, not a
-promise: Newton iterations, step cuts, a cold numba cache and the machine change it.
+mode (``COST_MODE_S``); the import of a CAD file, ``a + b M`` seconds for a file of
+``M`` MB by reader (``COST_IMPORT_S``). Work estimated at ``ANNOUNCE_S`` or more is
+announced in one line on stderr (``bezbeam: 8,000 elements, 1,000,000 time steps: about
+20 s of set-up and 3 h of solving``; ``bezbeam: big.dxf, 30 MB: about 40 s of import``)
+before it starts; ``--quiet`` suppresses it. An estimate, not a promise: Newton
+iterations, step cuts, the entities a drawing holds, a cold numba cache and the machine
+change it.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import stat
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -85,7 +91,7 @@ def estimate(sc: Any) -> Estimate:
     return Estimate(n, steps, unit, _cost(V.COST_SETUP_S, n), _cost(per_step, n) * steps)
 
 
-def _cost(ab: tuple[float, float], n: int) -> float:
+def _cost(ab: tuple[float, float], n: float) -> float:
     return ab[0] + ab[1] * n
 
 
@@ -111,3 +117,29 @@ def sweep_announcement(scenarios: list[Any], workers: int) -> str | None:
         f"bezbeam: {len(estimates):,} cases on {workers} worker{'s' if workers != 1 else ''}:"
         f" about {duration(total)} in all (the largest: {largest.text()})"
     )
+
+
+def import_seconds(path: str | os.PathLike[str]) -> float | None:
+    """The cost model's seconds for ``bezbeam import`` of the CAD file ``path``, from its
+    size (``None`` where there is no estimate: an unknown suffix, a file that cannot be
+    stat'ed or is not a regular file; the import then says what is wrong)."""
+    from ..io.cad import READERS
+
+    reader = READERS.get(Path(path).suffix.lower())
+    try:
+        info = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    if reader is None or not stat.S_ISREG(info.st_mode):
+        return None
+    return _cost(V.COST_IMPORT_S[reader], info.st_size / 2**20)
+
+
+def import_announcement(path: str | os.PathLike[str]) -> str | None:
+    """The line to print before ``bezbeam import`` reads ``path`` (``None`` if the
+    estimate is under ``ANNOUNCE_S``): ``bezbeam: big.dxf, 30 MB: about 40 s of import``."""
+    seconds = import_seconds(path)
+    if seconds is None or seconds < V.ANNOUNCE_S:
+        return None
+    size = os.stat(path).st_size / 2**20
+    return f"bezbeam: {Path(path).name}, {size:.2g} MB: about {duration(seconds)} of import"

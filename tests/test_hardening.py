@@ -1020,6 +1020,24 @@ def test_a_long_cad_import_is_announced_before_it_starts_and_quiet_does_not(tmp_
         assert out.exists()
 
 
+def test_a_drawing_of_curves_all_under_ten_tolerances_is_refused_in_one_line(tmp_path, capsys):
+    """Two short paths far apart: the default tolerance (1e-5 of the drawing's size) makes
+    both slivers, which the import drops; that was a ValueError traceback (found with
+    benchmarks/cost_model.py's drawings of 9,000 lines), now one line naming the
+    tolerance; a smaller --tolerance imports both."""
+    path = tmp_path / "far.svg"
+    path.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="1000mm" height="100mm" viewBox="0 0 1000 100">\n'
+        '<path d="M 0 0 L 0.001 0"/>\n<path d="M 999 0 L 999.001 0"/>\n</svg>\n'
+    )
+    out = tmp_path / "far.toml"
+    assert main(["import", str(path), "-q", "-o", str(out)]) == V.EXIT_INPUT
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and not out.exists()
+    assert f"{path}: tolerance: every curve is at most 0.0999 file units long" in err
+    assert main(["import", str(path), "-q", "--tolerance", "1e-5", "-o", str(out)]) == 0 and out.exists()
+
+
 def _raised_within(seconds: float) -> None:
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:  # the watcher sends the held signal again here

@@ -382,6 +382,13 @@ def import_curves(
     loop = loops(chains)
     out = [_imported(pieces, ch, int(k), scale) for ch, k in zip(chains, loop)]
     out = _by_extent(out)
+    if not out:  # every piece no longer than the slivers collapse() drops
+        raise InputError(
+            file,
+            "tolerance",
+            f"every curve is at most {10 * tol:.3g} file units long, 10 times the tolerance {tol:.3g}"
+            f" ({V.CAD_TOLERANCE:g} of the drawing's size unless given): nothing is left; a smaller tolerance keeps them",
+        )
     box = np.concatenate([c.points for c in out])
     entity_ends: dict[str, tuple[tuple[float, float], tuple[float, float]]] = {}
     for p in pieces:

@@ -176,8 +176,15 @@ def steps_of(dt: float, t_end: float) -> int:
     return steps
 
 
-def simulation_settings(dt: float = 1e-3, t_end: float = 1.0, rho_inf: float = 0.8, output_every: int = 10):
-    """Exudyn's settings of the benchmark (see the module docstring)."""
+def simulation_settings(
+    dt: float = 1e-3,
+    t_end: float = 1.0,
+    rho_inf: float = 0.8,
+    output_every: int = 10,
+    absolute_tolerance: float | None = None,
+):
+    """Exudyn's settings of the benchmark (see the module docstring); ``absolute_tolerance``
+    replaces Exudyn's default Newton tolerance (1e-10) when given."""
     if not 0.0 <= rho_inf <= 1.0:
         raise ValueError("rho_inf must be in [0, 1]")
     if output_every < 1:
@@ -196,6 +203,8 @@ def simulation_settings(dt: float = 1e-3, t_end: float = 1.0, rho_inf: float = 0
     integration.generalizedAlpha.useNewmark = False
     integration.generalizedAlpha.useIndex2Constraints = False
     integration.newton.useModifiedNewton = True
+    if absolute_tolerance is not None:
+        integration.newton.absoluteTolerance = absolute_tolerance
     settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     settings.linearSolver.reuseAnalyzedPattern = True  # the sparsity pattern never changes here
     settings.parallel.numberOfThreads = 1
@@ -207,24 +216,26 @@ def simulation_settings(dt: float = 1e-3, t_end: float = 1.0, rho_inf: float = 0
     return settings
 
 
-def _solve(mbs, settings) -> float:
-    """Wall time (s) of SolveDynamic alone."""
-    start = time.perf_counter()
+def _solve(mbs, settings) -> tuple[float, float]:
+    """Wall and CPU time (s) of SolveDynamic alone."""
+    start, cpu = time.perf_counter(), time.process_time()
     mbs.SolveDynamic(settings)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
-def _result(mbs, sensor, wall: float, steps: int) -> dict:
+def _result(mbs, sensor, wall: float, steps: int, cpu: float = float("nan")) -> dict:
     solver = mbs.sys.get("dynamicSolver")
     iterations = int(solver.it.newtonStepsCount) if solver is not None else None
     data = np.asarray(mbs.GetSensorStoredData(sensor))
     return {
         "us_per_step": wall / steps * 1e6,
+        "cpu_us_per_step": cpu / steps * 1e6,
         "t": data[:, 0].copy(),
         "tip": data[:, 1:3].copy(),
         "steps": steps,
         "newton_iterations": iterations,
         "wall_s": wall,
+        "cpu_s": cpu,
         "exudyn_module": exudyn_module(),
     }
 
@@ -236,19 +247,22 @@ def run(
     t_end: float = 1.0,
     rho_inf: float = 0.8,
     output_every: int = 10,
+    absolute_tolerance: float | None = None,
 ) -> dict:
-    """Simulate the pendulum with n_elements elements of type "ge" or "cable".
+    """Simulate the pendulum with n_elements elements of type "ge" or "cable" (Newton's
+    absolute tolerance Exudyn's default unless ``absolute_tolerance``).
 
-    Returns {"us_per_step": wall time of SolveDynamic / steps in µs, "t": output times (0,
+    Returns {"us_per_step": wall time of SolveDynamic / steps in µs, "cpu_us_per_step": its
+    CPU time (this process's, time.process_time) / steps in µs, "t": output times (0,
     output_every*dt, ...), "tip": (n, 2) tip positions (x, y) at those times, "steps",
     "newton_iterations": total Newton iterations (Exudyn's it.newtonStepsCount), "wall_s":
-    wall time of SolveDynamic in s, "exudyn_module": compiled module used}.
+    wall time of SolveDynamic in s, "cpu_s": its CPU time in s, "exudyn_module": compiled module used}.
     """
-    settings = simulation_settings(dt, t_end, rho_inf, output_every)
+    settings = simulation_settings(dt, t_end, rho_inf, output_every, absolute_tolerance)
     system, mbs, sensor, _, _ = build(n_elements, element)  # system owns mbs: keep it to the end
     steps = steps_of(dt, t_end)
-    wall = _solve(mbs, settings)
-    return _result(mbs, sensor, wall, steps)
+    wall, cpu = _solve(mbs, settings)
+    return _result(mbs, sensor, wall, steps, cpu)
 
 
 def reference(n_elements: int = 1024, dt: float = 1e-4, t_end: float = 0.5) -> dict:

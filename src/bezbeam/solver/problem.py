@@ -191,6 +191,7 @@ class Problem:
         )
         self.sensors: list[Sensor] = []
         self._operators: dict[tuple[int, float], sp.csr_matrix] = {}
+        self._operators_of: dict[tuple[tuple[int, float], ...], sp.csr_matrix] = {}
         self.gravity_force = sum((vec for vec, _ in self.loads.gravity), np.zeros(self._ndof))
         if self.spring_dampers:  # built (and checked: ValueError) with the problem, not at the first step
             from .springs import SpringForces
@@ -419,8 +420,12 @@ class Problem:
         """Axis positions ``(len(sensors), 2)`` of the sensors at ``q``."""
         if not sensors:
             return np.zeros((0, 2))
-        qb = q[: self.mesh.ndof]
-        return np.array([self._position_operator(s.element, s.xi) @ qb for s in sensors])
+        keys = tuple((s.element, s.xi) for s in sensors)
+        stacked = self._operators_of.get(keys)
+        if stacked is None:  # the sensors' rows in one matrix: one product a call, the same sums
+            stacked = sp.vstack([self._position_operator(*key) for key in keys], format="csr")
+            self._operators_of[keys] = stacked
+        return (stacked @ q[: self.mesh.ndof]).reshape(len(sensors), 2)
 
     def _position_operator(self, element: int, xi: float) -> sp.csr_matrix:
         """The point operator of an axis point, built once (sensors are read every step)."""

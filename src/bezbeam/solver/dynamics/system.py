@@ -10,7 +10,7 @@ acceleration, multipliers and the velocities projected onto ``G v = 0``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -19,9 +19,11 @@ import scipy.sparse.linalg as spla
 from ..problem import Problem
 
 
-@dataclass(frozen=True)
-class DynamicState:
-    """An accepted time step: full coordinates ``q``, velocities ``v``, accelerations."""
+class DynamicState(NamedTuple):
+    """An accepted time step: full coordinates ``q``, velocities ``v``, accelerations.
+
+    (A named tuple: the integrator makes one a step, in half the time of a frozen
+    dataclass.)"""
 
     t: float
     q: np.ndarray

@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from ...loads import constant
+from ...loads import Constant, constant
 from ...problem import Problem
 from ..alpha import AlphaParameters, Newton, StepState
 from ..system import drive_inertia
@@ -386,6 +386,10 @@ class LoadClock:
             self._groups.append(np.array(rows, dtype=np.int64))
         self._t: float | None = None
         self._values = np.zeros(len(self._functions))
+        # all constant (gravity, fixed loads): their values, the same at every time
+        self._fixed: list[float] | None = None
+        if all(type(time) is Constant for time in self._functions):
+            self._fixed = [float(time(0.0)) for time in self._functions]
 
     def _at(self, t: float, group: int) -> np.ndarray:
         if t != self._t:
@@ -401,14 +405,17 @@ class LoadClock:
         time up to the first time at which a function raises (a formula undefined there):
         at the first time the error is raised, at a later one the table stops before it
         (the step that needs that time raises it when it comes first)."""
-        rows = []
-        for i, t in enumerate(ts):
-            try:
-                rows.append([float(time(t)) for time in self._functions])
-            except Exception:
-                if i == 0:
-                    raise
-                break
+        rows: list[list[float]] = []
+        if self._fixed is not None:  # no function to call
+            rows = [self._fixed] * len(ts)
+        else:
+            for i, t in enumerate(ts):
+                try:
+                    rows.append([float(time(t)) for time in self._functions])
+                except Exception:
+                    if i == 0:
+                        raise
+                    break
         values = np.array(rows, dtype=float).reshape(len(rows), len(self._functions))
         return values[:, self._groups[0]], values[:, self._groups[1]], values[:, self._groups[2]]
 

@@ -57,7 +57,7 @@ class ReducedForces:
         self.Z = problem.elimination.Z
         self.Zt = self.Z.T.tocsr()
         self.drive = problem.drive
-        self.drive_inertia = drive_inertia(problem)
+        self.drive_inertia = drive_inertia(problem) if self.drive.active else None  # (used with drives only)
 
     def __call__(
         self,
@@ -76,7 +76,7 @@ class ReducedForces:
         _, Q, K = self.p.internal(q, tangent, qd, rate_scale)
         f, Kf = self.p.loads.force(q, t, 1.0, tangent)
         g = self.Zt @ (f - Q)
-        if self.drive.active:
+        if self.drive_inertia is not None:
             g -= self.drive_inertia @ self.drive.rhs(t)[2]
         if not tangent:
             return g, None

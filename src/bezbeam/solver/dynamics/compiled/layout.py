@@ -97,9 +97,16 @@ def band_layout(problem: Problem, index: np.ndarray) -> Layout:
         return int(np.abs(c.row - c.col).max(initial=0))
 
     identity = np.arange(Z.shape[1])
-    rcm = np.asarray(reverse_cuthill_mckee(pattern, symmetric_mode=True), dtype=np.int64)
-    w0, w1 = width(None), width(rcm)
-    perm, w = (identity, w0) if w0 <= w1 else (rcm, w1)
+    w0 = width(None)
+    # No numbering is narrower than half the most neighbours a coordinate has: at that
+    # bound the numbering as it is stays, without trying reversed Cuthill-McKee.
+    neighbours = int(np.diff(pattern.indptr).max(initial=1)) - 1
+    if w0 <= (neighbours + 1) // 2:
+        perm, w = identity, w0
+    else:
+        rcm = np.asarray(reverse_cuthill_mckee(pattern, symmetric_mode=True), dtype=np.int64)
+        w1 = width(rcm)
+        perm, w = (identity, w0) if w0 <= w1 else (rcm, w1)
     pos = np.empty_like(perm)
     pos[perm] = np.arange(perm.size)
     return Layout(Zel, perm, pos, w)

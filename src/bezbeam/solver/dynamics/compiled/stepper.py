@@ -143,9 +143,11 @@ class CompiledEngine:
         self._P_emap = P[dofs.ravel()[self._emap_moved]].toarray()
         self._fixed0 = fixed[self._emap_moved].copy()
         self._q_moved = self.drive.q_p[moved_dofs].copy()
-        ZtMP = drive_inertia(problem).tocsr()
-        self._inertia_rows = np.unique(ZtMP.nonzero()[0])
-        self._inertia = ZtMP[self._inertia_rows].toarray()
+        self._inertia_rows, self._inertia = np.zeros(0, dtype=np.int64), np.zeros((0, P.shape[1]))
+        if self.drive.active:  # (read with drives only)
+            ZtMP = drive_inertia(problem).tocsr()
+            self._inertia_rows = np.unique(ZtMP.nonzero()[0])
+            self._inertia = ZtMP[self._inertia_rows].toarray()
         self._moment_rows = sp.vstack([L for L, _, _ in self._moments]).tocsr() if self._moments else None
         self._rates: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._torques = np.array([moment for _, moment, _ in self._moments], dtype=float)

@@ -430,3 +430,44 @@ def test_static_run_does_not_load_numba(tmp_path):
         " assert status == 0 and 'numba' not in sys.modules, 'numba imported'"
     )
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+
+
+def _bandwidth(problem: Problem, perm: np.ndarray) -> int:
+    """Half-bandwidth of the iteration matrix's pattern in the numbering ``perm``, the
+    pattern built afresh: element couplings, mass and the bodies' couplings."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    dofs = layout.element_dofs(layout.element_vectors(problem.mesh)[0]).reshape(problem.mesh.n_elements, 12)
+    Z = problem.elimination.Z.tocsr()
+    pattern = abs(problem.M_free).tocsr()
+    for d in dofs:
+        Ze = abs(Z[d])
+        pattern = pattern + (Ze.T @ sp.csr_matrix(np.ones((12, 12))) @ Ze)
+    for extra in layout.body_couplings(problem):
+        pattern = pattern + abs(extra)
+    if perm is None:
+        perm = np.asarray(reverse_cuthill_mckee(pattern.tocsr(), symmetric_mode=True))
+    c = pattern.tocsr()[perm][:, perm].tocoo()
+    return int(np.abs(c.row - c.col).max(initial=0))
+
+
+@pytest.mark.parametrize("sample", ["pendulum", "frame_svg", "slider_crank"])
+def test_band_layout_takes_the_narrower_numbering(sample):
+    """The numbering as it is, unless reversed Cuthill-McKee is narrower (skipped only at
+    the bandwidth's lower bound, where it cannot be)."""
+    problem = build_problem(read_scenario(Path(__file__).resolve().parents[1] / "samples" / f"{sample}.toml"))
+    found = layout.band_layout(problem, layout.element_vectors(problem.mesh)[0])
+    identity = np.arange(problem.elimination.n_free)
+    widths = _bandwidth(problem, identity), _bandwidth(problem, None)
+    assert found.width == min(widths)
+    assert np.array_equal(found.perm, identity) == (widths[0] <= widths[1])
+
+
+def test_positions_of_several_sensors_equal_each_operator_bit_for_bit(rng):
+    problem = pendulum()
+    sensors = [problem.sensor("a", "end"), problem.sensor("b", "start"), problem.sensor("c", (0.5, 0.0))]
+    q = problem.q0 + 0.1 * rng.normal(size=problem.q0.size)
+    each = np.array([problem.mesh.point_operator(s.element, s.xi) @ q[: problem.mesh.ndof] for s in sensors])
+    assert np.array_equal(problem.positions(q, sensors), each)
+    assert problem.positions(q, []).shape == (0, 2)

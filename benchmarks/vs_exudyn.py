@@ -8,9 +8,10 @@ Needs exudyn (``pip install -e '.[bench]'``); without it the script says so and 
 The pendulum of DESIGN.md (samples/pendulum.toml: L = 1.2 m, h = 9 mm, b = 0.2 m,
 E = 0.7 MPa, rho = 5540 kg/m^3, pinned, released horizontally under gravity),
 generalized-alpha with rho_inf = 0.8, dt = 1e-3, t_end = 1 s, modified Newton. For each N
-the cases run one after the other, ``--repeat`` times each, and the median wall time per
-step is printed, in CPU time of this process (``time.process_time``: on a machine shared
-with other jobs it moves less than the wall time; ``--wall`` prints wall time):
+the cases alternate (bezbeam Bézier, ANCF, Exudyn GE, cable, then again: a change of the
+machine's load falls on all of them), ``--repeat`` rounds, and the median time per step is
+printed, in CPU time of this process (``time.process_time``: on a machine shared with
+other jobs it moves less than the wall time; ``--wall`` prints wall time):
 
 - bezbeam, structural shear beam, Bézier and ANCF element, compiled engine (the default,
   ``engine = "auto"``): the engine's set-up (``make_engine``) and the whole
@@ -21,9 +22,7 @@ with other jobs it moves less than the wall time; ``--wall`` prints wall time):
   initial accelerations, every step), EigenSparse, modified Newton, the tip stored in
   memory every 10 steps.
 
-The ratio column is bezbeam (the slower of its two elements) / Exudyn GE. The cases of one
-N alternate within each repeat (bezbeam Bézier, ANCF, Exudyn GE, cable, then again), so
-that a change of the machine's load falls on all of them. ``--range`` runs N = 8, 16, ...,
+The ratio column is bezbeam (the slower of its two elements) / Exudyn GE. ``--range`` runs N = 8, 16, ...,
 4096; from N = 512 on the runs are shorter (``t_end * 256 / N``, at least 0.1 s, see
 ``t_end_for``), the same for both codes. Exudyn's Newton keeps its default absolute
 tolerance (1e-10) where SolveDynamic succeeds with it; where it stalls (N = 4096: it fails

@@ -126,22 +126,21 @@ def generalized_alpha(
             guess = 2 * qdd - qdd_prev if qdd_prev is not None and h_prev == hs[0] else None
             done = runner(state, np.array(hs), ts, newton, guess)
             out, full, its = done.out, done.full, done.its
-            if not problem.bodies:  # (the states' arrays: views of the run's rows)
-                counts, qs, vs, qdds = its.tolist(), full[:, 0], full[:, 1], full[:, 2]
-                for j in range(done.accepted):
-                    step += 1
-                    yield DynamicState(ts[j], qs[j], vs[j], qdds[j], counts[j], step, hs[j])
-            for j in range(done.accepted if problem.bodies else 0):
+            counts, qs, vs, qdds = its.tolist(), full[:, 0], full[:, 1], full[:, 2]  # views of the rows
+            for j in range(done.accepted):
                 step += 1
+                if not problem.bodies:
+                    yield DynamicState(ts[j], qs[j], vs[j], qdds[j], counts[j], step, hs[j])
+                    continue
                 yield DynamicState(
                     ts[j],
-                    full[j, 0],
-                    full[j, 1],
-                    full[j, 2],
-                    int(its[j]),
+                    qs[j],
+                    vs[j],
+                    qdds[j],
+                    counts[j],
                     step,
                     hs[j],
-                    problem.constraint_error(full[j, 0], ts[j]),
+                    problem.constraint_error(qs[j], ts[j]),
                     done.multipliers[j].copy(),
                 )
             if done.accepted:

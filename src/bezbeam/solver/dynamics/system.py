@@ -10,7 +10,7 @@ acceleration, multipliers and the velocities projected onto ``G v = 0``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -19,9 +19,11 @@ import scipy.sparse.linalg as spla
 from ..problem import Problem
 
 
-@dataclass(frozen=True)
-class DynamicState:
-    """An accepted time step: full coordinates ``q``, velocities ``v``, accelerations."""
+class DynamicState(NamedTuple):
+    """An accepted time step: full coordinates ``q``, velocities ``v``, accelerations.
+
+    (A named tuple: the integrator makes one a step, in half the time of a frozen
+    dataclass.)"""
 
     t: float
     q: np.ndarray
@@ -55,7 +57,7 @@ class ReducedForces:
         self.Z = problem.elimination.Z
         self.Zt = self.Z.T.tocsr()
         self.drive = problem.drive
-        self.drive_inertia = drive_inertia(problem)
+        self.drive_inertia = drive_inertia(problem) if self.drive.active else None  # (used with drives only)
 
     def __call__(
         self,
@@ -74,7 +76,7 @@ class ReducedForces:
         _, Q, K = self.p.internal(q, tangent, qd, rate_scale)
         f, Kf = self.p.loads.force(q, t, 1.0, tangent)
         g = self.Zt @ (f - Q)
-        if self.drive.active:
+        if self.drive_inertia is not None:
             g -= self.drive_inertia @ self.drive.rhs(t)[2]
         if not tangent:
             return g, None

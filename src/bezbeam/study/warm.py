@@ -64,12 +64,51 @@ def warm() -> dict[str, float]:
     return seconds
 
 
-def main() -> int:
-    from ..solver.dynamics.compiled import cache_dir
+def build_ahead() -> dict[str, float]:
+    """Compile the ahead-of-time extensions (:mod:`bezbeam.solver.dynamics.compiled.aot`)
+    of every part, each in a process of its own that runs :func:`warm` on numba's JIT
+    first (the signatures to export); the seconds each took. Nothing to do when the
+    extensions of the current sources are there."""
+    import os
+    import subprocess
 
+    from ..solver.dynamics.compiled import aot
+
+    seconds: dict[str, float] = {}
+    if aot.load() is not None:
+        return seconds
+    env = {**os.environ, aot.AOT_ENV: "0"}  # the JIT in the builder: its signatures
+    for part in aot.PARTS:
+        start = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "bezbeam.study.warm", "--ahead-part", part], env=env, check=True
+        )
+        seconds[part] = time.perf_counter() - start
+    return seconds
+
+
+def _build_part(part: str) -> None:
+    """One extension: the warm-up on the JIT, then numba.pycc with its signatures."""
+    from ..solver.dynamics.compiled import aot, kernels
+
+    warm()
+    aot.compile_part(part, {name: getattr(kernels, name) for name in aot.PARTS[part]})
+
+
+def main(argv: list[str] | None = None) -> int:
+    from ..solver.dynamics.compiled import aot, cache_dir
+
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--ahead-part"]:
+        _build_part(argv[1])
+        return 0
     seconds = warm()
     spent = ", ".join(f"{name} {s:.1f} s" for name, s in seconds.items())
     print(f"bezbeam: numba kernels cached in {cache_dir()} ({spent})", file=sys.stderr)
+    if aot.enabled():
+        built = build_ahead()
+        spent = ", ".join(f"{name} {s:.1f} s" for name, s in built.items()) or "already built"
+        print(f"bezbeam: ahead-of-time kernels in {aot.folder()} ({spent})", file=sys.stderr)
     return 0
 
 

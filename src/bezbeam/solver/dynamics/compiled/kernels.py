@@ -1,7 +1,9 @@
 """numba kernels of the compiled engine (:mod:`bezbeam.solver.dynamics.compiled`).
 
 Importing this module imports numba, with ``NUMBA_CACHE_DIR`` set first to
-:func:`bezbeam.solver.dynamics.compiled.cache_dir` unless the user chose one. The
+:func:`bezbeam.solver.dynamics.compiled.cache_dir` unless the user chose one; where the
+ahead-of-time extensions of these sources are installed (:mod:`.aot`), it imports no
+numba and the kernels called from Python run those extensions. The
 formulas are those of :class:`bezbeam.solver.elastic.StructuralModel` (default
 options: mean curvature, nodal penalty, optional arc-strain correction), written
 point by point; the tests hold the two implementations equal to round-off.
@@ -31,12 +33,18 @@ import scipy.sparse as sp
 from ... import loads
 from .. import alpha as ga
 from ..alpha import AlphaParameters, Newton, StepState
-from . import cache_dir
+from . import aot, cache_dir
 
-if "numba" not in sys.modules:  # numba reads its cache directory when it is imported
-    os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
-
-from numba import njit  # noqa: E402
+# With ahead-of-time extensions of these very sources (:mod:`.aot`), the kernels are
+# Deferred: a call runs the extension, and numba is imported only if a call's types are
+# not among those exported (then the whole module is compiled by the JIT, as without).
+_EXPORTED = aot.load()
+if _EXPORTED is not None:
+    njit = aot.deferred_njit
+else:
+    if "numba" not in sys.modules:  # numba reads its cache directory when it is imported
+        os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
+    from numba import njit
 
 # -- the arrays the kernels take, as named tuples -----------------------------------------
 # Inside compiled code a named tuple is a struct read by field name, at no cost. From
@@ -1481,3 +1489,6 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
 ga_run = _entry_kernel(SOURCE_KEY, False)
 ga_run_bodies = _entry_kernel(SOURCE_KEY, True)
 """``ga_run`` with quadratic constraints (rigid bodies): :func:`step` compiled with them."""
+
+if _EXPORTED is not None:
+    aot.bind(globals(), _EXPORTED)

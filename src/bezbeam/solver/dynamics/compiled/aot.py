@@ -1,0 +1,290 @@
+"""Ahead-of-time compiled kernels: the compiled engine without numba at run time.
+
+numba's JIT costs a run most of its memory: importing numba (and with it llvmlite's LLVM
+library) adds about 70 MB of resident memory, and loading even one cached kernel another
+60 MB (numba's typing and target contexts, LLVM's JIT linker), whatever the kernel's size
+(benchmarks/time_to_result.py ``--only memory``). The kernels a run calls from Python
+(:data:`PARTS`) can instead be compiled ahead of time by ``numba.pycc`` into ordinary
+CPython extension modules, which need only NumPy when they are loaded (under 1 MB).
+
+- :func:`compile_part` (at installation: ``python -m bezbeam.study.warm``, which takes
+  the signatures from the JIT's warm-up) writes them into ``cache_dir()/aot``, named by
+  :func:`key`: a hash of the kernels' sources (``kernels.py`` and the files it compiles
+  from), of Python's, NumPy's and numba's versions and of this machine's CPU (the
+  extensions are compiled for the host CPU, as numba's JIT compiles: the same machine
+  code, the same round-off). An edit of a kernel or an upgrade changes the key: the
+  stale extension is not loaded and the JIT runs as before.
+- :func:`load` finds the extensions of the current key (``None`` if any is missing or
+  ``BEZBEAM_AOT=0``). :mod:`.kernels` then defines its kernels as :class:`Deferred`
+  objects: a call whose arguments have exactly the types of an exported signature runs
+  the extension; any other call first compiles the whole module with numba's JIT
+  (:func:`jit`), as if there were no extension.
+
+The types are checked in Python before every call (:func:`describe`; the extension's
+own argument conversion does not check them: an array of another layout or dtype would
+be read as if it had the compiled one).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import os
+import platform
+import sys
+from collections.abc import Callable
+from importlib.machinery import EXTENSION_SUFFIXES
+from pathlib import Path
+from typing import Any
+
+from . import cache_dir
+
+AOT_ENV = "BEZBEAM_AOT"
+"""``BEZBEAM_AOT=0``: neither build nor load ahead-of-time kernels (numba's JIT only)."""
+
+PARTS = {"beam": ("ga_run", "structural_forces"), "bodies": ("ga_run_bodies",)}
+"""The extensions and the kernels each exports (with every signature the warm-up saw).
+One extension per entry kernel: numba.pycc types the second closure of the same code
+(``ga_run_bodies`` after ``ga_run``) wrongly when both are in one build."""
+
+HERE = Path(__file__).resolve().parent
+SOURCES = (HERE / "kernels.py", HERE.parent / "alpha.py", HERE.parents[1] / "loads.py", HERE / "aot.py")
+"""The files whose code the extensions contain (or whose layout of arguments they assume)."""
+
+
+def enabled() -> bool:
+    """Whether ahead-of-time kernels may be built and loaded (``BEZBEAM_AOT`` is not 0)."""
+    return os.environ.get(AOT_ENV, "1").strip() != "0"
+
+
+def _cpu() -> str:
+    """The processor's model and feature flags (``/proc/cpuinfo``; elsewhere the machine)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            lines = [
+                line for line in f.read(1 << 16).splitlines() if line.startswith(("model name", "flags"))
+            ]
+        return "\n".join(lines[:2])
+    except OSError:
+        return platform.machine() + platform.processor()
+
+
+def key() -> str:
+    """The hash that names the extensions of these sources on this machine."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    import numpy
+
+    h = hashlib.sha256()
+    for path in SOURCES:
+        h.update(path.read_bytes())
+    try:
+        numba_version = version("numba")
+    except PackageNotFoundError:  # pragma: no cover - a dependency
+        numba_version = "?"
+    h.update(f"{sys.version}|{numpy.__version__}|{numba_version}|{platform.machine()}|{_cpu()}".encode())
+    return h.hexdigest()[:24]
+
+
+def folder() -> Path:
+    """Where the extensions live: ``cache_dir()/aot``."""
+    return cache_dir() / "aot"
+
+
+def module_name(part: str, digest: str) -> str:
+    return f"bezbeam_kernels_{part}_{digest}"
+
+
+Exported = dict[str, list[tuple[Callable[..., Any], Any]]]
+"""Kernel name -> ``(function, argument description)`` per exported signature."""
+
+
+def load() -> Exported | None:
+    """The exported kernels of the current :func:`key`, or ``None`` (then the JIT runs)."""
+    if not enabled():
+        return None
+    digest, where = key(), folder()
+    exported: Exported = {}
+    for part in PARTS:
+        name = module_name(part, digest)
+        path, described = where / (name + EXTENSION_SUFFIXES[0]), where / (name + ".json")
+        if not (path.is_file() and described.is_file()):
+            return None
+        try:
+            signatures = _tuples(json.loads(described.read_text()))
+            spec = importlib.util.spec_from_file_location(name, path)
+            if spec is None or spec.loader is None:
+                return None
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+        except (OSError, ImportError, ValueError):
+            return None
+        for kernel, descriptions in signatures.items():
+            exported[kernel] = [(getattr(module, f"{kernel}_{i}"), d) for i, d in enumerate(descriptions)]
+    return exported
+
+
+def _tuples(x: Any) -> Any:
+    """JSON's lists back to the tuples of :func:`describe`."""
+    if isinstance(x, dict):
+        return {k: [_tuples(v) for v in vs] for k, vs in x.items()}
+    return tuple(_tuples(v) for v in x) if isinstance(x, list) else x
+
+
+# -- the types of arguments, in Python and as numba sees them ------------------------------
+
+
+def describe(x: Any) -> Any:
+    """The type of an argument as numba's ``typeof`` would give it, in plain tuples
+    (NumPy only): arrays by dtype, dimensions, layout, writability and alignment."""
+    import numpy as np
+
+    if isinstance(x, np.ndarray):
+        layout = "C" if x.flags.c_contiguous else "F" if x.flags.f_contiguous else "A"
+        return ("array", x.dtype.str, x.ndim, layout, bool(x.flags.writeable), bool(x.flags.aligned))
+    if isinstance(x, (bool, np.bool_)):
+        return ("bool",)
+    if isinstance(x, int) and -(2**63) <= x < 2**63:
+        return ("int", "<i8")
+    if isinstance(x, np.integer):
+        return ("int", x.dtype.str)
+    if isinstance(x, float):
+        return ("float", "<f8")
+    if isinstance(x, np.floating):
+        return ("float", x.dtype.str)
+    if isinstance(x, tuple):
+        items = tuple(describe(v) for v in x)
+        return ("named", type(x).__qualname__, items) if hasattr(x, "_fields") else ("tuple", items)
+    return ("python", type(x).__qualname__)
+
+
+def describe_type(t: Any) -> Any:
+    """:func:`describe` of a numba type (at build time; imports numba)."""
+    from numba.core import types
+    from numba.np.numpy_support import as_dtype
+
+    if isinstance(t, types.Array):
+        return ("array", as_dtype(t.dtype).str, t.ndim, t.layout, bool(t.mutable), bool(t.aligned))
+    if isinstance(t, types.Boolean):
+        return ("bool",)
+    if isinstance(t, types.Integer):
+        return ("int", as_dtype(t).str)
+    if isinstance(t, types.Float):
+        return ("float", as_dtype(t).str)
+    if isinstance(t, types.BaseNamedTuple):
+        return ("named", t.instance_class.__qualname__, tuple(describe_type(v) for v in t.types))
+    if isinstance(t, types.BaseTuple):
+        return ("tuple", tuple(describe_type(v) for v in t.types))
+    return ("numba", str(t))  # never equal to a describe(): such a call runs on the JIT
+
+
+# -- the kernels as kernels.py defines them when extensions are loaded ---------------------
+
+
+class Deferred:
+    """A kernel of :mod:`.kernels` while the extensions serve: :meth:`__call__` runs the
+    exported function whose signature fits the arguments, or else compiles the module
+    with numba (:func:`jit`) and calls the JIT's dispatcher."""
+
+    def __init__(self, func: Callable[..., Any], options: dict[str, Any]) -> None:
+        self.py_func, self.options = func, options
+        self.name = func.__name__
+        self.namespace: dict[str, Any] | None = None
+        self.exported: list[tuple[Callable[..., Any], Any]] = []
+        self._known: dict[int, tuple[Any, Any]] = {}  # id -> (tuple, its description)
+
+    def _describe(self, x: Any) -> Any:
+        if isinstance(x, tuple) and len(x) > 5:  # the arguments fixed for an engine: once
+            seen = self._known.get(id(x))
+            if seen is not None and seen[0] is x:
+                return seen[1]
+            if len(self._known) > 256:
+                self._known.clear()
+            described = describe(x)
+            self._known[id(x)] = (x, described)
+            return described
+        return describe(x)
+
+    def __call__(self, *args: Any) -> Any:
+        if self.exported:
+            described = tuple(self._describe(a) for a in args)
+            for function, expected in self.exported:
+                if described == expected:
+                    return function(*args)
+        assert self.namespace is not None, f"{self.name}: not bound to its module"
+        return jit(self.namespace)[self.name](*args)
+
+
+def deferred_njit(*args: Any, **options: Any) -> Any:
+    """``numba.njit``'s two forms (``@njit``, ``@njit(**options)``), making
+    :class:`Deferred` kernels instead of compiling."""
+    if args and callable(args[0]):
+        return Deferred(args[0], {})
+    return lambda func: Deferred(func, options)
+
+
+def bind(namespace: dict[str, Any], exported: Exported) -> None:
+    """Give every :class:`Deferred` of the module ``namespace`` its global name, the
+    module, and its exported functions."""
+    for name, value in list(namespace.items()):
+        if isinstance(value, Deferred):
+            value.name, value.namespace = name, namespace
+            value.exported = exported.get(name, [])
+
+
+def jit(namespace: dict[str, Any]) -> dict[str, Any]:
+    """Replace every :class:`Deferred` of the module ``namespace`` by numba's JIT
+    dispatcher of its function (once; the kernels call each other through the module's
+    globals, so the JIT compiles them together as without extensions)."""
+    if any(isinstance(v, Deferred) for v in namespace.values()):
+        if "numba" not in sys.modules:  # numba reads its cache directory when it is imported
+            os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
+        from numba import njit
+
+        for name, value in list(namespace.items()):
+            if isinstance(value, Deferred):
+                namespace[name] = njit(**value.options)(value.py_func)
+    return namespace
+
+
+# -- the build (numba.pycc), at installation ---------------------------------------------
+
+
+def compile_part(part: str, dispatchers: dict[str, Any], digest: str | None = None) -> Path:
+    """Compile the kernels of ``PARTS[part]`` (numba's JIT dispatchers, by name, with the
+    signatures they have compiled) into ``folder()``; the extension's path. Replaces
+    the extensions of other keys."""
+    import shutil
+    import tempfile
+
+    from numba.pycc import CC
+
+    digest = digest or key()
+    name = module_name(part, digest)
+    where = folder()
+    where.mkdir(parents=True, exist_ok=True)
+    described: dict[str, list[Any]] = {}
+    with tempfile.TemporaryDirectory(prefix="bezbeam-aot-", dir=where) as tmp:
+        cc = CC(name)
+        cc.output_dir = tmp
+        cc.target_cpu = "host"  # numba's JIT compiles for the host CPU: the same code
+        cc.verbose = False
+        for kernel in PARTS[part]:
+            d = dispatchers[kernel]
+            for i, signature in enumerate(d.nopython_signatures):
+                cc.export(f"{kernel}_{i}", signature)(d.py_func)
+                described.setdefault(kernel, []).append(tuple(describe_type(a) for a in signature.args))
+        if not described:
+            raise RuntimeError(f"{part}: no signature compiled yet (run the warm-up first)")
+        cc.compile()
+        built = next(Path(tmp).glob(name + "*"))
+        target = where / (name + EXTENSION_SUFFIXES[0])
+        os.replace(built, target)
+        (where / (name + ".json.tmp")).write_text(json.dumps(described))
+        os.replace(where / (name + ".json.tmp"), where / (name + ".json"))
+    for old in where.glob(f"bezbeam_kernels_{part}_*"):
+        if not old.name.startswith(name):
+            old.unlink(missing_ok=True)
+    shutil.rmtree(Path(tmp), ignore_errors=True)
+    return target

@@ -1,7 +1,7 @@
 """Time to result: whole processes of bezbeam and of an Exudyn script, side by side.
 
     .venv/bin/python benchmarks/time_to_result.py [--elements 8 64 256] [--repeat 3]
-        [--only pendulum cold sweep samples] [--cases 200]
+        [--only pendulum cold sweep samples profile memory] [--cases 200]
 
 A user waits for the whole process, not for the steps. Each measurement is a fresh
 process started here (``subprocess``), timed from its start to its exit
@@ -34,6 +34,10 @@ ratios. ``uptime``'s load is printed with every table.
   difference per case.
 - ``samples``: every static, modal and buckling sample, ``bezbeam run`` as shipped and
   with ``--no-plot``.
+- ``memory``: the resident memory of one run of the pendulum (N = 64, --no-vtk) after
+  each phase (the imports, the engine, the run, the plot; ``/proc/self/status``) on the
+  ahead-of-time kernels and on numba's JIT (``BEZBEAM_AOT=0``), and what numba alone
+  costs: its import and the load of one trivial kernel from its cache.
 - ``profile``: where one ``bezbeam run`` of the pendulum (N = 64, --no-vtk, warm cache)
   spends its time, phase by phase in a fresh process (the phases of
   :func:`bezbeam.study.run.run`, timed from outside; ``--only profile``).
@@ -121,6 +125,50 @@ for label, seconds in rows:
 """
 
 
+MEMORY_SCRIPT = """
+import sys
+def mark(label):
+    d = dict(line.split(":", 1) for line in open("/proc/self/status") if line.startswith(("VmRSS", "VmHWM")))
+    print(label + "|" + str(int(d["VmRSS"].split()[0]) / 1024) + "|" + str(int(d["VmHWM"].split()[0]) / 1024))
+mark("python")
+import numpy
+mark("import numpy")
+from bezbeam.io.scenario import read_scenario
+mark("bezbeam.io.scenario (scipy.sparse)")
+from bezbeam.study import run as runner
+mark("bezbeam.study.run (the solver: scipy.sparse.csgraph, scipy.linalg)")
+scenario = read_scenario({pendulum!r}).with_overrides(elements={n}, vtk=False)
+from bezbeam.study.simulate import prepare
+setup = prepare(scenario)
+mark("problem and compiled engine (kernels.py: numba, or the extensions)")
+from pathlib import Path
+result = runner.run(scenario.with_overrides(plot=False), Path({out!r}))
+mark("a run without the plot (kernels loaded, 1000 steps, energies, sensors.csv)")
+from bezbeam.viz.plots import plot_sensors
+plot_sensors(runner._columns(result.solution), Path({out!r}) / "sensors.png", title=scenario.title)
+mark("matplotlib: sensors.png")
+print("numba|" + str("numba" in sys.modules) + "|" + str("llvmlite" in sys.modules))
+"""
+
+NUMBA_SCRIPT = """
+def mark(label):
+    d = dict(line.split(":", 1) for line in open("/proc/self/status") if line.startswith(("VmRSS", "VmHWM")))
+    print(label + "|" + str(int(d["VmRSS"].split()[0]) / 1024) + "|" + str(int(d["VmHWM"].split()[0]) / 1024))
+import numpy as np
+mark("import numpy")
+import numba
+mark("import numba (llvmlite's LLVM library)")
+@numba.njit(cache=True)
+def total(x):
+    s = 0.0
+    for v in x:
+        s += v
+    return s
+total(np.ones(3))
+mark("one trivial kernel from numba's cache (typing and target contexts, LLVM JIT)")
+"""
+
+
 def load() -> str:
     return os.getloadavg().__repr__() if hasattr(os, "getloadavg") else "?"
 
@@ -187,6 +235,7 @@ def pendulum(elements: list[int], repeat: int, work: Path) -> None:
         " | ratio served | solve bezbeam / Exudyn | peak RSS bezbeam / --no-plot / served worker / Exudyn |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
+    served_memory: list[tuple[int, float, list[tuple[float, float, float]]]] = []
     try:
         for n in elements:
             common = [str(PENDULUM), "--elements", str(n), "--no-vtk"]
@@ -202,12 +251,14 @@ def pendulum(elements: list[int], repeat: int, work: Path) -> None:
                 "served": lambda common=common, n=n: bezbeam(common, work / f"s{n}", served_env),
                 "exudyn": exu,
             }
-            before = worker_peaks(log)
+            before, before_exit = worker_peaks(log), worker_exit_memory(log)
             seen = median_table(cases, repeat)
             time.sleep(1.5)  # the server logs a worker's peak memory when it reaps it
             peaks = worker_peaks(log)[len(before) :]
+            at_exit = worker_exit_memory(log)[len(before_exit) :]
             if len(peaks) != repeat:
                 raise RuntimeError(f"{log}: {len(peaks)} served runs logged, {repeat} expected")
+            served_memory.append((n, statistics.median(peaks), at_exit))
             b, q, v, e = (med(seen[k], 0) for k in ("plot", "noplot", "served", "exudyn"))
             print(
                 f"| {n} | {b:.2f} s | {q:.2f} s | {v:.2f} s | {e:.2f} s | {b / e:.1f}x | {q / e:.1f}x |"
@@ -218,6 +269,14 @@ def pendulum(elements: list[int], repeat: int, work: Path) -> None:
             )
     finally:
         run([sys.executable, "-m", "bezbeam", "serve", "--stop"], served_env)
+    print("\n## The served worker's memory (MB): peak RSS and, at its exit, RSS / PSS / USS\n")
+    print("| N | peak RSS | at exit: RSS | PSS | USS (private) |")
+    print("|---|---|---|---|---|")
+    for n, peak, at_exit in served_memory:
+        rss, pss, uss = (
+            statistics.median(m[i] for m in at_exit) if at_exit else float("nan") for i in range(3)
+        )
+        print(f"| {n} | {peak:.0f} | {rss:.0f} | {pss:.0f} | {uss:.0f} |")
 
 
 def worker_peaks(log: Path) -> list[float]:
@@ -226,6 +285,18 @@ def worker_peaks(log: Path) -> list[float]:
     for line in log.read_text().splitlines():
         if " exit 0, peak RSS " in line:
             out.append(float(line.rsplit("peak RSS ", 1)[1].split()[0]) / 1024.0)
+    return out
+
+
+def worker_exit_memory(log: Path) -> list[tuple[float, float, float]]:
+    """RSS, PSS and USS (MB) of every worker at its exit, as the server's log says
+    (``/proc/<pid>/smaps_rollup``: PSS shares the pages it has with the server among
+    them, USS counts only its private ones)."""
+    out = []
+    for line in log.read_text().splitlines():
+        if " at exit: RSS " in line:
+            values = [float(part.split()[1]) / 1024.0 for part in line.split("at exit: ", 1)[1].split(",")]
+            out.append((values[0], values[1], values[2]))
     return out
 
 
@@ -328,6 +399,45 @@ def samples(repeat: int, work: Path) -> None:
         )
 
 
+def _marks(out: str) -> list[tuple[str, float, float]]:
+    rows = []
+    for line in out.strip().splitlines():
+        label, a, b = line.split("|")
+        rows.append((label, a, b))
+    return rows  # type: ignore[return-value]
+
+
+def memory(work: Path, n: int = 64) -> None:
+    """Resident memory phase by phase of one run (the pendulum, --no-vtk), on the
+    ahead-of-time kernels and on numba's JIT (``BEZBEAM_AOT=0``), and the numba share."""
+    env = environment()
+    run([sys.executable, "-m", "bezbeam.study.warm"], env)  # both kernels' caches
+    script = MEMORY_SCRIPT.format(pendulum=str(PENDULUM), n=n, out=str(work / "memory"))
+    _, peak_a, out_a = run([sys.executable, "-c", script], env)
+    _, peak_j, out_j = run([sys.executable, "-c", script], {**env, "BEZBEAM_AOT": "0"})
+    rows_a, rows_j = _marks(out_a), _marks(out_j)
+    print(f"\n## Memory phase by phase: pendulum N = {n}, --no-vtk, warm caches (load {load()})\n")
+    print("| phase (RSS after it, MB) | ahead-of-time kernels | numba's JIT (BEZBEAM_AOT=0) |")
+    print("|---|---|---|")
+    for (label, rss_a, _), (_, rss_j, _) in zip(rows_a[:-1], rows_j[:-1]):
+        print(f"| {label} | {float(rss_a):.0f} | {float(rss_j):.0f} |")
+    print(f"| peak RSS of the process (os.wait4) | {peak_a:.0f} | {peak_j:.0f} |")
+    print(
+        f"| numba / llvmlite imported | {rows_a[-1][1]} / {rows_a[-1][2]} | {rows_j[-1][1]} / {rows_j[-1][2]} |"
+    )
+    with tempfile.TemporaryDirectory(prefix="bezbeam-numba-") as cache:
+        folder = Path(cache) / "trivial"
+        folder.mkdir()
+        (folder / "trivial.py").write_text(NUMBA_SCRIPT)
+        run([sys.executable, str(folder / "trivial.py")], env)  # compiles into __pycache__
+        _, peak, out = run([sys.executable, str(folder / "trivial.py")], env)
+    print("\n| numba alone (a fresh process) | RSS, MB |")
+    print("|---|---|")
+    for label, rss, _ in _marks(out):
+        print(f"| {label} | {float(rss):.0f} |")
+    print(f"| peak RSS of the process | {peak:.0f} |")
+
+
 def profile(work: Path) -> None:
     env = environment()
     run([sys.executable, "-m", "bezbeam.study.warm"], env)
@@ -346,10 +456,13 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--cases", type=int, default=200)
     parser.add_argument(
-        "--only", nargs="+", choices=("pendulum", "cold", "sweep", "samples", "profile"), default=None
+        "--only",
+        nargs="+",
+        choices=("pendulum", "cold", "sweep", "samples", "profile", "memory"),
+        default=None,
     )
     args = parser.parse_args()
-    parts = args.only or ["pendulum", "cold", "samples", "sweep", "profile"]
+    parts = args.only or ["pendulum", "cold", "samples", "sweep", "profile", "memory"]
     print(f"Python {sys.version.split()[0]}, {os.cpu_count()} CPUs; median of {args.repeat}")
     with tempfile.TemporaryDirectory(prefix="bezbeam-ttr-") as tmp:
         work = Path(tmp)
@@ -363,6 +476,8 @@ def main() -> None:
             sweep(args.cases, work)
         if "profile" in parts:
             profile(work)
+        if "memory" in parts:
+            memory(work)
 
 
 if __name__ == "__main__":

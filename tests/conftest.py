@@ -6,6 +6,9 @@ import pytest
 # A warm server the developer started (`bezbeam serve`) must not run the suite's commands:
 # tests/test_server.py starts its own on a private socket.
 os.environ["BEZBEAM_SERVER"] = "0"
+# numba's JIT everywhere (the tests read its dispatchers' statistics); tests/test_aot.py
+# builds and runs the ahead-of-time kernels in processes of its own.
+os.environ["BEZBEAM_AOT"] = "0"
 
 from bezbeam.isogeo import as_chain, mesh_chain
 
@@ -81,6 +84,7 @@ SLOW = {
     "test_warm_cache_serves_a_run": "compiles the numba kernels into an empty cache",
     "test_bezbeam_mechanism_converges_to_exudyns": "a mechanism at 8, 16 and 32 elements over its whole run (0.5-2 min)",
     "test_double_pendulum_energy_is_conserved_with_rho_inf_1": "the double pendulum over 1 s at two steps (about 30 s)",
+    "test_ahead_of_time_runs_are_the_jit_runs": "compiles the JIT and the ahead-of-time kernels into an empty cache",
 }
 
 

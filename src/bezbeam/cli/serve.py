@@ -4,14 +4,16 @@
     bezbeam run samples/pendulum.toml     # now runs in a fork of the warm server
     bezbeam serve --status | --stop
 
-The server imports numpy, SciPy, numba, matplotlib, meshio, ezdxf, svgelements and
-bezbeam once, runs the kernel warm-up (:mod:`bezbeam.study.warm`, which loads the
-compiled kernels from numba's cache) and draws one throw-away plot; then it waits on a Unix socket
+The server imports numpy, SciPy, matplotlib, meshio, ezdxf, svgelements and bezbeam
+once, runs the kernel warm-up (:mod:`bezbeam.study.warm`, which loads the ahead-of-time
+kernels, or numba and the compiled kernels from numba's cache where those are not
+built) and draws one throw-away plot; then it waits on a Unix socket
 (:func:`bezbeam.cli.client.socket_path`). For each command a client sends
 (:func:`bezbeam.cli.client.delegate`), it forks a worker: the worker takes the client's
 stdin, stdout and stderr, working folder, environment, umask and resource limits, and
 runs the command through :func:`bezbeam.cli.main` with the console command's signal
-handling, then reports the exit status. A fork of a loaded process starts in
+handling, then reports the exit status (and appends its memory at exit, RSS, PSS and
+USS, to the server's log). A fork of a loaded process starts in
 milliseconds, so a command costs what its own work costs.
 
 The server refuses a command it would not run alike (another Python, ``sys.path`` or
@@ -125,7 +127,8 @@ def _start_background(path: str, idle: float) -> int:
         os.setsid()
         if os.fork():
             os._exit(0)
-        log = os.open(path + ".log", os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        # O_APPEND: the workers append their memory line to the same log (_memory_line)
+        log = os.open(path + ".log", os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_APPEND, 0o600)
         null = os.open(os.devnull, os.O_RDONLY)
         os.dup2(null, 0)
         os.dup2(log, 1)
@@ -192,6 +195,8 @@ def serve(path: str, idle: float) -> int:
     os.makedirs(folder, mode=0o700, exist_ok=True)
     started = time.perf_counter()
     own = identity()  # before the imports: bezbeam sets NUMBA_CACHE_DIR when loading numba
+    global _LOG
+    _LOG = os.dup(2)  # the server's log, for the workers' memory lines (their fd 2 is the client's)
     _preload()
     sources = _sources()
     stopping = []
@@ -258,6 +263,27 @@ def serve(path: str, idle: float) -> int:
             except OSError:
                 pass
     return V.EXIT_OK
+
+
+_LOG: int | None = None
+"""A descriptor of the server's log, inherited by the workers."""
+
+
+def _memory_line() -> str:
+    """This process's memory now, from ``/proc/self/smaps_rollup`` (Linux): ``Rss``, ``Pss``
+    (shared pages divided among the processes that map them) and the private pages
+    (USS: what the worker alone holds, beside what it shares with the server)."""
+    try:
+        with open("/proc/self/smaps_rollup", encoding="ascii", errors="replace") as f:
+            fields = dict(line.split(":", 1) for line in f.read().splitlines()[1:] if ":" in line)
+    except OSError:
+        return ""
+    kb = {k: int(v.split()[0]) for k, v in fields.items() if v.split() and v.split()[0].isdigit()}
+    uss = kb.get("Private_Clean", 0) + kb.get("Private_Dirty", 0)
+    return (
+        f"bezbeam server: worker {os.getpid()} at exit: RSS {kb.get('Rss', 0)} kB,"
+        f" PSS {kb.get('Pss', 0)} kB, USS {uss} kB\n"
+    )
 
 
 def _reap(workers: set[int]) -> None:
@@ -349,4 +375,9 @@ def _worker(conn: Any, fds: list[int], request: dict[str, Any]) -> None:
             send_message(conn, {"status": status})
         except OSError:
             pass
+        if _LOG is not None:
+            try:
+                os.write(_LOG, _memory_line().encode())
+            except OSError:
+                pass
         os._exit(status)

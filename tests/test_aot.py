@@ -1,0 +1,144 @@
+"""The ahead-of-time kernels (:mod:`bezbeam.solver.dynamics.compiled.aot`): the types
+checked in Python are numba's, a call of other types runs on the JIT, and a run on the
+extensions, without numba, is the JIT's run bit for bit."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from bezbeam.solver.dynamics.compiled import aot
+from bezbeam.study import warm
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def test_describe_is_numbas_typeof_of_the_kernels_arguments(monkeypatch):
+    """:func:`aot.describe` of every argument of ga_run, ga_run_bodies and
+    structural_forces in real runs equals :func:`aot.describe_type` of numba's typeof:
+    the check in Python accepts exactly the calls of an exported signature."""
+    import numba
+
+    from bezbeam.solver.dynamics.compiled import kernels
+    from bezbeam.study.simulate import prepare
+
+    seen = []
+    for name in ("ga_run", "ga_run_bodies"):
+        real = getattr(kernels, name)
+
+        def spy(*args, real=real):
+            seen.append(args)
+            return real(*args)
+
+        monkeypatch.setattr(kernels, name, spy)
+    for mechanism in (False, True):
+        setup = prepare(warm.scenario("bezier", mechanism))
+        steps = __import__("bezbeam.solver.dynamics", fromlist=["x"]).generalized_alpha(
+            setup.problem, 2e-3, 1e-3, engine=setup.stepper
+        )
+        list(steps)
+        model = setup.stepper.compiled
+        w = model.work
+        q = setup.problem.q0
+        seen.append((q[model.dofs], w.evd, model.model, False, 1.0, w.fe, w.Ke))
+    assert len(seen) >= 4
+    for args in seen:
+        for a in args:
+            assert aot.describe(a) == aot.describe_type(numba.typeof(a)), type(a)
+    # what would not fit: another layout, dtype, writability, a list
+    x = np.zeros((3, 4))
+    for other in (x.T, x[:, ::2], x.astype(np.int64), [1.0]):
+        assert aot.describe(other) != aot.describe(x)
+        if not isinstance(other, list):
+            assert aot.describe(other) == aot.describe_type(numba.typeof(other))
+    frozen = x.copy()
+    frozen.flags.writeable = False
+    assert aot.describe(frozen) == aot.describe_type(numba.typeof(frozen)) != aot.describe(x)
+
+
+def _add_one(x):
+    return x + 1.0
+
+
+def test_a_call_of_other_types_runs_on_the_jit():
+    """A Deferred kernel calls its exported function only for the exported types; other
+    calls compile the module's kernels with numba (the namespace then holds dispatchers)."""
+    namespace = {"add_one": aot.deferred_njit(cache=False)(_add_one)}
+    exported = {"add_one": [(lambda x: "extension", (aot.describe(np.zeros(3)),))]}
+    aot.bind(namespace, exported)
+    deferred = namespace["add_one"]
+    assert isinstance(deferred, aot.Deferred) and deferred.name == "add_one"
+    assert deferred(np.zeros(5)) == "extension"
+    out = deferred(np.zeros(3, dtype=np.int64))  # another dtype: the JIT
+    assert out.dtype == np.float64 and np.all(out == 1.0)
+    assert not isinstance(namespace["add_one"], aot.Deferred)
+    assert namespace["add_one"].py_func is _add_one
+
+
+def test_key_follows_the_sources(tmp_path, monkeypatch):
+    """The extensions' name changes with any byte of their sources: a stale one is not loaded."""
+    source = tmp_path / "kernels.py"
+    source.write_text("x = 1\n")
+    monkeypatch.setattr(aot, "SOURCES", (source,))
+    first = aot.key()
+    source.write_text("x = 2\n")
+    assert aot.key() != first
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv(aot.AOT_ENV)
+    assert aot.load() is None  # nothing built there
+    monkeypatch.setenv(aot.AOT_ENV, "0")
+    assert not aot.enabled()
+
+
+RUN = """
+import sys
+import numpy as np
+import bezbeam
+from bezbeam.study import warm
+out = {}
+for name, scenario in (
+    ("pendulum", warm.scenario("bezier").with_overrides(elements=6, t_end=0.05)),
+    ("ancf", warm.scenario("ancf").with_overrides(elements=3, t_end=0.02)),
+    ("mechanism", warm.scenario("bezier", True).with_overrides(elements=4, t_end=0.03)),
+):
+    s = bezbeam.simulate(scenario)
+    assert s.ok and s.engine == "compiled", s.message
+    out[name + "_q"] = s.q
+    out[name + "_end"] = s.sensors["end"]
+    for k, v in s.energies.items():
+        out[f"{name}_{k}"] = v
+np.savez(sys.argv[1], **out)
+print("numba" in sys.modules, "llvmlite" in sys.modules)
+"""
+
+
+def test_ahead_of_time_runs_are_the_jit_runs(tmp_path):
+    """``python -m bezbeam.study.warm`` into an empty cache builds the extensions; runs
+    of both elements and of a mechanism on them import no numba and give the JIT's
+    states, sensors and energies bit for bit."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(SRC))
+    env.pop(aot.AOT_ENV, None)
+    done = subprocess.run(
+        [sys.executable, "-m", "bezbeam.study.warm"], env=env, capture_output=True, text=True, check=True
+    )
+    assert "ahead-of-time kernels in" in done.stderr, done.stderr
+    built = sorted(p.name for p in (tmp_path / "cache" / "aot").iterdir())
+    assert len([n for n in built if n.endswith(".json")]) == len(aot.PARTS), built
+    results = {}
+    for mode, extra in (("aot", {}), ("jit", {aot.AOT_ENV: "0"})):
+        run = subprocess.run(
+            [sys.executable, "-c", RUN, str(tmp_path / f"{mode}.npz")],
+            env={**env, **extra},
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        results[mode] = run.stdout.split()
+    assert results["aot"] == ["False", "False"]  # neither numba nor LLVM loaded
+    assert results["jit"] == ["True", "True"]
+    a, j = np.load(tmp_path / "aot.npz"), np.load(tmp_path / "jit.npz")
+    assert sorted(a.files) == sorted(j.files) and len(a.files) > 6
+    for name in a.files:
+        assert np.array_equal(a[name], j[name]), name

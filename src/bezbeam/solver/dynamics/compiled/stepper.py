@@ -337,8 +337,10 @@ class CompiledEngine:
             f_ext = np.empty((len(loads), self.n_free))
             f_ext[:] = self._constant
         else:
-            f_ext = loads @ self._load_matrix.T
-        return f_ext, moments * self._torques, pressures * self._pressure_values
+            f_ext = loads @ self._load_matrix.T  # (a sparse matrix gives Fortran order)
+        # C order: one signature of the kernel (the ahead-of-time kernels have the warm-up's)
+        c = np.ascontiguousarray
+        return c(f_ext), c(moments * self._torques), c(pressures * self._pressure_values)
 
     def full(
         self, u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float = 0.0

@@ -173,9 +173,10 @@ def describe_type(t: Any) -> Any:
     if isinstance(t, types.Float):
         return ("float", as_dtype(t).str)
     if isinstance(t, types.BaseNamedTuple):
-        return ("named", t.instance_class.__qualname__, tuple(describe_type(v) for v in t.types))
+        cls, items = t.instance_class, t.types  # type: ignore[attr-defined]
+        return ("named", cls.__qualname__, tuple(describe_type(v) for v in items))
     if isinstance(t, types.BaseTuple):
-        return ("tuple", tuple(describe_type(v) for v in t.types))
+        return ("tuple", tuple(describe_type(v) for v in t.types))  # type: ignore[attr-defined]
     return ("numba", str(t))  # never equal to a describe(): such a call runs on the JIT
 
 

@@ -1417,7 +1417,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         qu = fa.state  # without quadratic rows: unused
         hist = fa.state
         if bodies:
-            qu = unpack_quadratic(fa.state[2:].view(np.int64))  # type: ignore[assignment]
+            qu = unpack_quadratic(fa.state[2:].view(np.int64))
         u, v, a, qdd, t = state
         qdd_prev = qdd
         start = guess

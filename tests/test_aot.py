@@ -142,3 +142,19 @@ def test_ahead_of_time_runs_are_the_jit_runs(tmp_path):
     assert sorted(a.files) == sorted(j.files) and len(a.files) > 6
     for name in a.files:
         assert np.array_equal(a[name], j[name]), name
+
+
+def test_a_failed_build_leaves_the_jit(monkeypatch, capsys):
+    """Without a C compiler (or numba.pycc) the installation's warm-up still succeeds:
+    the JIT's cache serves, and it says so."""
+
+    def fail() -> dict:
+        raise RuntimeError("beam: error: command 'gcc' failed: No such file or directory")
+
+    monkeypatch.setenv(aot.AOT_ENV, "1")
+    monkeypatch.setattr(warm, "warm", lambda: {"bezier": 0.1})
+    monkeypatch.setattr(warm, "build_ahead", fail)
+    assert warm.main([]) == 0
+    err = capsys.readouterr().err
+    assert "ahead-of-time kernels not built (beam: error: command 'gcc' failed" in err
+    assert "numba's JIT runs" in err

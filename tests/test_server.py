@@ -71,6 +71,13 @@ def test_a_served_run_writes_the_files_of_a_local_run(server, tmp_path):
     assert a.returncode == b.returncode == 0, a.stderr + b.stderr
     assert served(log) == 1
     assert a.stdout == b.stdout
+    deadline = time.monotonic() + HANG_LIMIT  # the worker's memory at its exit, in the log
+    while " at exit: RSS " not in log.read_text() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    memory = [line for line in log.read_text().splitlines() if " at exit: RSS " in line]
+    assert len(memory) == 1, log.read_text()
+    rss, pss, uss = (int(part.split()[1]) for part in memory[0].split("at exit: ", 1)[1].split(","))
+    assert 0 < uss <= pss <= rss, memory[0]
     for name in ("sensors.csv",):
         assert (tmp_path / "served" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
     sa, sb = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("served", "local"))

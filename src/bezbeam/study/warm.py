@@ -10,6 +10,10 @@ its first step. :func:`warm` runs a two-element pendulum for two steps with each
 argument types of a real run, and a pendulum hung from a rigid link (the step of problems with rigid bodies and
 joints), so every kernel a dynamic run dispatches from Python (the steps and the strain
 energy) is compiled. Nothing is written but the cache.
+
+Then :func:`build_ahead` compiles the same kernels ahead of time into extension modules
+(:mod:`bezbeam.solver.dynamics.compiled.aot`), which later runs load without numba;
+``BEZBEAM_AOT=0`` skips it, and a build that fails leaves the JIT's cache serving.
 """
 
 from __future__ import annotations
@@ -68,7 +72,8 @@ def build_ahead() -> dict[str, float]:
     """Compile the ahead-of-time extensions (:mod:`bezbeam.solver.dynamics.compiled.aot`)
     of every part, each in a process of its own that runs :func:`warm` on numba's JIT
     first (the signatures to export); the seconds each took. Nothing to do when the
-    extensions of the current sources are there."""
+    extensions of the current sources are there. A build that fails (no C compiler, a
+    numba without ``pycc``) raises :class:`RuntimeError` with its last line of stderr."""
     import os
     import subprocess
 
@@ -80,9 +85,15 @@ def build_ahead() -> dict[str, float]:
     env = {**os.environ, aot.AOT_ENV: "0"}  # the JIT in the builder: its signatures
     for part in aot.PARTS:
         start = time.perf_counter()
-        subprocess.run(
-            [sys.executable, "-m", "bezbeam.study.warm", "--ahead-part", part], env=env, check=True
+        done = subprocess.run(
+            [sys.executable, "-m", "bezbeam.study.warm", "--ahead-part", part],
+            env=env,
+            capture_output=True,
+            text=True,
         )
+        if done.returncode != 0:
+            lines = done.stderr.strip().splitlines() or [f"exit {done.returncode}"]
+            raise RuntimeError(f"{part}: {lines[-1]}")
         seconds[part] = time.perf_counter() - start
     return seconds
 
@@ -106,7 +117,11 @@ def main(argv: list[str] | None = None) -> int:
     spent = ", ".join(f"{name} {s:.1f} s" for name, s in seconds.items())
     print(f"bezbeam: numba kernels cached in {cache_dir()} ({spent})", file=sys.stderr)
     if aot.enabled():
-        built = build_ahead()
+        try:
+            built = build_ahead()
+        except RuntimeError as exc:  # the JIT's cache serves: an installation goes on
+            print(f"bezbeam: ahead-of-time kernels not built ({exc}); numba's JIT runs", file=sys.stderr)
+            return 0
         spent = ", ".join(f"{name} {s:.1f} s" for name, s in built.items()) or "already built"
         print(f"bezbeam: ahead-of-time kernels in {aot.folder()} ({spent})", file=sys.stderr)
     return 0

@@ -126,9 +126,13 @@ def load() -> Exported | None:
 
 
 def _tuples(x: Any) -> Any:
-    """JSON's lists back to the tuples of :func:`describe`."""
+    """JSON's lists back to the tuples of :func:`describe` (an array's dtype a NumPy dtype)."""
+    import numpy as np
+
     if isinstance(x, dict):
         return {k: [_tuples(v) for v in vs] for k, vs in x.items()}
+    if isinstance(x, list) and x[:1] == ["array"]:
+        return ("array", np.dtype(x[1]), *x[2:])
     return tuple(_tuples(v) for v in x) if isinstance(x, list) else x
 
 
@@ -137,12 +141,14 @@ def _tuples(x: Any) -> Any:
 
 def describe(x: Any) -> Any:
     """The type of an argument as numba's ``typeof`` would give it, in plain tuples
-    (NumPy only): arrays by dtype, dimensions, layout, writability and alignment."""
+    (NumPy only): arrays by dtype, dimensions, layout, writability and alignment (the
+    dtype as the object: NumPy's built-in ones are singletons, compared by identity)."""
     import numpy as np
 
     if isinstance(x, np.ndarray):
-        layout = "C" if x.flags.c_contiguous else "F" if x.flags.f_contiguous else "A"
-        return ("array", x.dtype.str, x.ndim, layout, bool(x.flags.writeable), bool(x.flags.aligned))
+        f = x.flags
+        layout = "C" if f.c_contiguous else "F" if f.f_contiguous else "A"
+        return ("array", x.dtype, x.ndim, layout, f.writeable, f.aligned)
     if isinstance(x, (bool, np.bool_)):
         return ("bool",)
     if isinstance(x, int) and -(2**63) <= x < 2**63:
@@ -165,7 +171,7 @@ def describe_type(t: Any) -> Any:
     from numba.np.numpy_support import as_dtype
 
     if isinstance(t, types.Array):
-        return ("array", as_dtype(t.dtype).str, t.ndim, t.layout, bool(t.mutable), bool(t.aligned))
+        return ("array", as_dtype(t.dtype), t.ndim, t.layout, bool(t.mutable), bool(t.aligned))
     if isinstance(t, types.Boolean):
         return ("bool",)
     if isinstance(t, types.Integer):
@@ -193,23 +199,26 @@ class Deferred:
         self.name = func.__name__
         self.namespace: dict[str, Any] | None = None
         self.exported: list[tuple[Callable[..., Any], Any]] = []
-        self._known: dict[int, tuple[Any, Any]] = {}  # id -> (tuple, its description)
+        self._last: list[tuple[Any, Any]] = []  # per argument: the last one and its description
 
-    def _describe(self, x: Any) -> Any:
-        if isinstance(x, tuple) and len(x) > 5:  # the arguments fixed for an engine: once
-            seen = self._known.get(id(x))
-            if seen is not None and seen[0] is x:
-                return seen[1]
-            if len(self._known) > 256:
-                self._known.clear()
-            described = describe(x)
-            self._known[id(x)] = (x, described)
-            return described
-        return describe(x)
+    def _described(self, args: tuple[Any, ...]) -> tuple[Any, ...]:
+        """The arguments' descriptions; an argument that is the very object of the last
+        call (an engine's fixed tuples of arrays) is not described again."""
+        last = self._last
+        if len(last) != len(args):
+            last[:] = [(None, None)] * len(args)
+        out = []
+        for i, a in enumerate(args):
+            seen, described = last[i]
+            if seen is not a or not isinstance(a, tuple):  # a tuple's items are fixed
+                described = describe(a)
+                last[i] = (a, described) if isinstance(a, tuple) else (None, None)
+            out.append(described)
+        return tuple(out)
 
     def __call__(self, *args: Any) -> Any:
         if self.exported:
-            described = tuple(self._describe(a) for a in args)
+            described = self._described(args)
             for function, expected in self.exported:
                 if described == expected:
                     return function(*args)
@@ -282,7 +291,7 @@ def compile_part(part: str, dispatchers: dict[str, Any], digest: str | None = No
         built = next(Path(tmp).glob(name + "*"))
         target = where / (name + EXTENSION_SUFFIXES[0])
         os.replace(built, target)
-        (where / (name + ".json.tmp")).write_text(json.dumps(described))
+        (where / (name + ".json.tmp")).write_text(json.dumps(described, default=lambda dtype: dtype.str))
         os.replace(where / (name + ".json.tmp"), where / (name + ".json"))
     for old in where.glob(f"bezbeam_kernels_{part}_*"):
         if not old.name.startswith(name):

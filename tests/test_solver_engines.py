@@ -32,6 +32,7 @@ LAYERS = [
     "ivp",
     "compiled",
     "compiled.layout",
+    "compiled.aot",
     "compiled.kernels",
     "compiled.model",
     "compiled.stepper",

@@ -1,8 +1,8 @@
 """Hand a ``bezbeam`` command to a running warm server (``bezbeam serve``), if there is one.
 
 A command run in a fresh process spends most of a short run starting up: the imports of
-numpy, SciPy, numba and matplotlib and the load of the compiled kernels from numba's
-cache (README, performance). ``bezbeam serve`` keeps one process with all of that
+numpy, SciPy and matplotlib and the load of the compiled kernels (ahead of time, or
+numba's from its cache; README, performance). ``bezbeam serve`` keeps one process with all of that
 loaded; :func:`delegate` sends it the command line, the working folder, the
 environment, the resource limits and the terminal's file descriptors (``SCM_RIGHTS``),
 and the server forks a worker that runs the command exactly as this process would, on

@@ -109,15 +109,24 @@ for name, scenario in (
     out[name + "_end"] = s.sensors["end"]
     for k, v in s.energies.items():
         out[f"{name}_{k}"] = v
+loaded = ("numba" in sys.modules, "llvmlite" in sys.modules)
+# a kernel the extensions do not export (the engine's diagnostics): the JIT takes over
+from bezbeam.study.simulate import prepare
+setup = prepare(warm.scenario("bezier").with_overrides(elements=4))
+q = setup.problem.q0 * 1.001
+before = setup.stepper.strain_energy(q)
+energy, force = setup.stepper.internal(np.full(setup.stepper.n_free, 1e-3))
+out["fallback_force"], out["fallback_energy"] = force, np.array([energy, before])
 np.savez(sys.argv[1], **out)
-print("numba" in sys.modules, "llvmlite" in sys.modules)
+print(*loaded, "numba" in sys.modules, setup.stepper.strain_energy(q) == before)
 """
 
 
 def test_ahead_of_time_runs_are_the_jit_runs(tmp_path):
     """``python -m bezbeam.study.warm`` into an empty cache builds the extensions; runs
     of both elements and of a mechanism on them import no numba and give the JIT's
-    states, sensors and energies bit for bit."""
+    states, sensors and energies bit for bit; a kernel they do not export (the engine's
+    ``internal``) runs on the JIT, which then also serves the exported ones, alike."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(SRC))
     env.pop(aot.AOT_ENV, None)
     done = subprocess.run(
@@ -136,8 +145,9 @@ def test_ahead_of_time_runs_are_the_jit_runs(tmp_path):
             check=True,
         )
         results[mode] = run.stdout.split()
-    assert results["aot"] == ["False", "False"]  # neither numba nor LLVM loaded
-    assert results["jit"] == ["True", "True"]
+    # neither numba nor LLVM loaded, until a kernel not exported is called
+    assert results["aot"] == ["False", "False", "True", "True"]
+    assert results["jit"] == ["True", "True", "True", "True"]
     a, j = np.load(tmp_path / "aot.npz"), np.load(tmp_path / "jit.npz")
     assert sorted(a.files) == sorted(j.files) and len(a.files) > 6
     for name in a.files:

@@ -17,8 +17,9 @@ $(STAMP): $(PY) pyproject.toml
 
 install: $(STAMP)
 
-# Compile the numba kernels into their cache (install does it once): the first run after
-# an installation then loads them instead of compiling (benchmarks/time_to_result.py).
+# Compile the numba kernels into their cache and, with numba.pycc, ahead of time into
+# extension modules (install does it once): the first run after an installation then
+# loads them instead of compiling, without numba (benchmarks/time_to_result.py).
 warm: $(STAMP)
 	$(PY) -m bezbeam.study.warm
 

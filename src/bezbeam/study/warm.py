@@ -10,6 +10,10 @@ its first step. :func:`warm` runs a two-element pendulum for two steps with each
 argument types of a real run, and a pendulum hung from a rigid link (the step of problems with rigid bodies and
 joints), so every kernel a dynamic run dispatches from Python (the steps and the strain
 energy) is compiled. Nothing is written but the cache.
+
+Then :func:`build_ahead` compiles the same kernels ahead of time into extension modules
+(:mod:`bezbeam.solver.dynamics.compiled.aot`), which later runs load without numba;
+``BEZBEAM_AOT=0`` skips it, and a build that fails leaves the JIT's cache serving.
 """
 
 from __future__ import annotations
@@ -64,12 +68,62 @@ def warm() -> dict[str, float]:
     return seconds
 
 
-def main() -> int:
-    from ..solver.dynamics.compiled import cache_dir
+def build_ahead() -> dict[str, float]:
+    """Compile the ahead-of-time extensions (:mod:`bezbeam.solver.dynamics.compiled.aot`)
+    of every part, each in a process of its own that runs :func:`warm` on numba's JIT
+    first (the signatures to export); the seconds each took. Nothing to do when the
+    extensions of the current sources are there. A build that fails (no C compiler, a
+    numba without ``pycc``) raises :class:`RuntimeError` with its last line of stderr."""
+    import os
+    import subprocess
 
+    from ..solver.dynamics.compiled import aot
+
+    seconds: dict[str, float] = {}
+    if aot.load() is not None:
+        return seconds
+    env = {**os.environ, aot.AOT_ENV: "0"}  # the JIT in the builder: its signatures
+    for part in aot.PARTS:
+        start = time.perf_counter()
+        done = subprocess.run(
+            [sys.executable, "-m", "bezbeam.study.warm", "--ahead-part", part],
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+        if done.returncode != 0:
+            lines = done.stderr.strip().splitlines() or [f"exit {done.returncode}"]
+            raise RuntimeError(f"{part}: {lines[-1]}")
+        seconds[part] = time.perf_counter() - start
+    return seconds
+
+
+def _build_part(part: str) -> None:
+    """One extension: the warm-up on the JIT, then numba.pycc with its signatures."""
+    from ..solver.dynamics.compiled import aot, kernels
+
+    warm()
+    aot.compile_part(part, {name: getattr(kernels, name) for name in aot.PARTS[part]})
+
+
+def main(argv: list[str] | None = None) -> int:
+    from ..solver.dynamics.compiled import aot, cache_dir
+
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--ahead-part"]:
+        _build_part(argv[1])
+        return 0
     seconds = warm()
     spent = ", ".join(f"{name} {s:.1f} s" for name, s in seconds.items())
     print(f"bezbeam: numba kernels cached in {cache_dir()} ({spent})", file=sys.stderr)
+    if aot.enabled():
+        try:
+            built = build_ahead()
+        except RuntimeError as exc:  # the JIT's cache serves: an installation goes on
+            print(f"bezbeam: ahead-of-time kernels not built ({exc}); numba's JIT runs", file=sys.stderr)
+            return 0
+        spent = ", ".join(f"{name} {s:.1f} s" for name, s in built.items()) or "already built"
+        print(f"bezbeam: ahead-of-time kernels in {aot.folder()} ({spent})", file=sys.stderr)
     return 0
 
 

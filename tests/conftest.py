@@ -76,7 +76,7 @@ SLOW = {
     "test_spin_up_generalized_alpha_agrees_with_radau": "the Radau cross-check of a drive (a stiff implicit solve)",
     "test_scenario_fuzz": "3,000 mutated scenarios, each set up",
     "test_interrupt_at_random_moments_keeps_files_consistent": "20 runs signalled at random moments",
-    "test_interrupts_aimed_at_the_set_up": "40 runs signalled in their first 1.5 s",
+    "test_interrupts_aimed_at_the_set_up": "20 runs signalled in their first 1.5 s",
     "test_two_runs_into_one_folder_at_once": "two runs of the pendulum in subprocesses",
     "test_a_full_tmpfs_is_an_output_error_naming_the_file": "a run into a 64 kB tmpfs (subprocess)",
     "test_file_size_limit_is_an_output_error": "a run under ulimit -f (subprocess)",
@@ -86,6 +86,30 @@ SLOW = {
     "test_double_pendulum_energy_is_conserved_with_rho_inf_1": "the double pendulum over 1 s at two steps (about 30 s)",
     "test_ahead_of_time_runs_are_the_jit_runs": "compiles the JIT and the ahead-of-time kernels into an empty cache",
 }
+
+
+@pytest.fixture(scope="session")
+def cold_warm_up(tmp_path_factory):
+    """``python -m bezbeam.study.warm`` (what ``make install`` runs) once into an empty
+    numba cache, the ahead-of-time extensions built too: ``(environment with that
+    cache, the warm-up's stderr)``, shared by the tests of the cold start (one
+    compile of every kernel, about a minute, instead of one a test)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from bezbeam.solver.dynamics.compiled import aot
+
+    cache = tmp_path_factory.mktemp("cold") / "cache"
+    env = dict(
+        os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src")
+    )
+    env.pop(aot.AOT_ENV, None)
+    done = subprocess.run(
+        [sys.executable, "-m", "bezbeam.study.warm"], env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    return env, done.stderr
 
 
 def pytest_configure(config):

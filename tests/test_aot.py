@@ -2,7 +2,6 @@
 checked in Python are numba's, a call of other types runs on the JIT, and a run on the
 extensions, without numba, is the JIT's run bit for bit."""
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -122,18 +121,14 @@ print(*loaded, "numba" in sys.modules, setup.stepper.strain_energy(q) == before)
 """
 
 
-def test_ahead_of_time_runs_are_the_jit_runs(tmp_path):
+def test_ahead_of_time_runs_are_the_jit_runs(tmp_path, cold_warm_up):
     """``python -m bezbeam.study.warm`` into an empty cache builds the extensions; runs
     of both elements and of a mechanism on them import no numba and give the JIT's
     states, sensors and energies bit for bit; a kernel they do not export (the engine's
     ``internal``) runs on the JIT, which then also serves the exported ones, alike."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(SRC))
-    env.pop(aot.AOT_ENV, None)
-    done = subprocess.run(
-        [sys.executable, "-m", "bezbeam.study.warm"], env=env, capture_output=True, text=True, check=True
-    )
-    assert "ahead-of-time kernels in" in done.stderr, done.stderr
-    built = sorted(p.name for p in (tmp_path / "cache" / "aot").iterdir())
+    env, stderr = cold_warm_up
+    assert "ahead-of-time kernels in" in stderr, stderr
+    built = sorted(p.name for p in (Path(env["NUMBA_CACHE_DIR"]) / "aot").iterdir())
     assert len([n for n in built if n.endswith(".json")]) == len(aot.PARTS), built
     results = {}
     for mode, extra in (("aot", {}), ("jit", {aot.AOT_ENV: "0"})):

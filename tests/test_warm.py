@@ -1,6 +1,5 @@
 """`python -m bezbeam.study.warm` (what `make install` runs): the kernels of a run in the cache."""
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -41,13 +40,19 @@ def bezbeam_simulate(scenario):
     return simulate(scenario)
 
 
-def test_warm_cache_serves_a_run(tmp_path):
-    """After the warm-up into an empty cache, a run of another size compiles nothing."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(SRC))
-    done = subprocess.run(
-        [sys.executable, "-m", "bezbeam.study.warm"], env=env, capture_output=True, text=True, check=True
-    )
-    assert "numba kernels cached in" in done.stderr and str(tmp_path / "cache") in done.stderr
+def test_warm_cache_serves_a_run(cold_warm_up):
+    """After the warm-up into an empty cache, a run of another size compiles nothing
+    (on the JIT: the suite runs with ``BEZBEAM_AOT=0``)."""
+    from bezbeam.solver.dynamics.compiled import aot
+
+    env, stderr = cold_warm_up
+    assert "numba kernels cached in" in stderr and env["NUMBA_CACHE_DIR"] in stderr
     code = "import bezbeam.study.warm\n" + RUN
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env={**env, aot.AOT_ENV: "0"},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert out.stdout.split()[0] == "0", out.stdout

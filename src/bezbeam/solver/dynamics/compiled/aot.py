@@ -252,9 +252,16 @@ def jit(namespace: dict[str, Any]) -> dict[str, Any]:
             os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
         from numba import njit
 
-        for name, value in list(namespace.items()):
-            if isinstance(value, Deferred):
-                namespace[name] = njit(**value.options)(value.py_func)
+        deferred = [(name, value) for name, value in namespace.items() if isinstance(value, Deferred)]
+        dispatchers = {id(value): njit(**value.options)(value.py_func) for _, value in deferred}
+        for name, value in deferred:
+            namespace[name] = dispatchers[id(value)]
+        for _, value in deferred:  # a function with globals of its own (kernels._entry_kernel's copy)
+            own = value.py_func.__globals__
+            if own is not namespace:
+                for name, kernel in list(own.items()):
+                    if isinstance(kernel, Deferred) and id(kernel) in dispatchers:
+                        own[name] = dispatchers[id(kernel)]
     return namespace
 
 

@@ -58,10 +58,6 @@ class CompiledModel:
         self.dofs = element_dofs(index)
         self.n_elements = n
         self.work = work(n)
-        # the model's arrays one by one: from Python numba types a named tuple's fields
-        # slowly (a third of energy()'s time at 8 elements)
-        m = self.model
-        self._arrays = (m.Sx, m.Sy, m.Sn, m.ds, m.dv, m.gamma0, m.legendre, m.elem, m.stiff, m.correct)
 
     def forces(
         self, q: np.ndarray, tangent: bool = True, v: np.ndarray | None = None, rate_scale: float = 0.0
@@ -78,4 +74,7 @@ class CompiledModel:
     def energy(self, q: np.ndarray) -> float:
         """Strain energy at the global coordinates ``q``."""
         w = self.work
-        return float(kernels._structural_forces(q[self.dofs], w.evd, *self._arrays, False, 1.0, w.fe, w.Ke))
+        # the exported kernel, the model as one named tuple: the ahead-of-time extension
+        # checks an argument that is the last call's very tuple at no cost (the JIT's
+        # dispatcher types its fields each call, about 1 us at 8 elements)
+        return float(kernels.structural_forces(q[self.dofs], w.evd, self.model, False, 1.0, w.fe, w.Ke))

@@ -17,14 +17,15 @@ $(STAMP): $(PY) pyproject.toml
 
 install: $(STAMP)
 
-# Compile the numba kernels into their cache (install does it once): the first run after
-# an installation then loads them instead of compiling (benchmarks/time_to_result.py).
+# Compile the numba kernels into their cache and, with numba.pycc, ahead of time into
+# extension modules (install does it once): the first run after an installation then
+# loads them instead of compiling, without numba (benchmarks/time_to_result.py).
 warm: $(STAMP)
 	$(PY) -m bezbeam.study.warm
 
 # The test suite, with line coverage of isogeo and solver (>= 90 %, pyproject.toml).
 test: $(STAMP)
-	$(PY) -m pytest -q --cov --cov-report=term
+	$(PY) -m pytest -q --cov --cov-report=term --durations=15
 
 # The inner loop: everything but the tests marked slow in tests/conftest.py (fuzz volumes,
 # the Radau cross-check, Dask clusters, the cold numba compile); no coverage.

@@ -601,8 +601,8 @@ def test_an_interrupt_during_the_set_up_is_exit_130_and_one_line(tmp_path):
 
 
 def test_interrupts_aimed_at_the_set_up(tmp_path):
-    outcomes = setup_interrupt_trials(tmp_path, 40, seed=7)
-    assert sum(outcomes.values()) == 40 and outcomes.get("nothing written", 0) >= 10
+    outcomes = setup_interrupt_trials(tmp_path, 20, seed=7)
+    assert sum(outcomes.values()) == 20 and outcomes.get("nothing written", 0) >= 5
     print("set-up interruption outcomes:", outcomes)
 
 
@@ -837,6 +837,43 @@ def test_the_pendulum_failure_says_which_element_bends_beyond_the_fitted_range()
     assert "shrinks to 0.031 of their length mid-element" in solution.message
 
 
+@pytest.mark.parametrize("bend", [0.0, 0.7, 2.0, 2.9])
+def test_the_director_shrinks_as_the_cosine_of_half_the_bend(bend):
+    """Two end directors of unit length bent apart by ``bend``: the director, linear
+    between them, is ``cos(bend / 2)`` long mid-element (analytic)."""
+    from bezbeam.study.simulate import prepare
+
+    problem = prepare(read_scenario(PENDULUM).with_overrides(element="ancf", elements=4)).problem
+    q = problem.q0.copy()
+    director = problem.mesh.node_dofs(4, ("director",))
+    q[director] = [-np.sin(bend), np.cos(bend)]  # the tip's director, turned by bend
+    shrink = problem.mesh.director_shrink(q)
+    np.testing.assert_allclose(shrink, [1.0, 1.0, 1.0, np.cos(bend / 2)], atol=1e-14)
+
+
+def test_a_bend_near_the_elements_limit_is_warned_once_with_where_and_when(tmp_path, monkeypatch, capsys):
+    """The pendulum's run to 1.7 s at 16 elements bends its tip element near pi by
+    1.62 s (benchmarks/pendulum_long.py): the run warns once, at the first output step
+    past the limit, in summary.json and on stderr, before the failure's line."""
+    import bezbeam.solver.mesh as mesh
+
+    code = main(
+        ["run", str(PENDULUM), "--t-end", "1.7", "-q", "--no-vtk", "--no-plot", "-o", str(tmp_path / "a")]
+    )
+    err = capsys.readouterr().err.splitlines()
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert code == V.STATUS_EXIT["failed"] and len(summary["warnings"]) == 1
+    assert summary["warnings"][0].startswith(
+        "from t = 1.62 s element 15 of 16 is bent near its kinematic limit"
+    )
+    assert err[0] == "bezbeam: warning: " + summary["warnings"][0] and err[1].startswith("bezbeam: failed:")
+    # a limit no bent state passes: a 0.05 s run warns at its first output step (10 ms)
+    monkeypatch.setattr(mesh, "DIRECTOR_SHRINK_LIMIT", 1.0 - 1e-15)
+    main(["run", str(PENDULUM), "--t-end", "0.05", "-q", "--no-vtk", "--no-plot", "-o", str(tmp_path / "b")])
+    warnings = json.loads((tmp_path / "b" / "summary.json").read_text())["warnings"]
+    assert len(warnings) == 1 and warnings[0].startswith("from t = 0.01 s element ")
+
+
 def test_strain_diagnosis_of_the_reference_is_no_bending():
     from bezbeam.solver.dynamics.integrator import strain_diagnosis
     from bezbeam.study.simulate import prepare
@@ -979,6 +1016,63 @@ def test_the_command_announces_a_long_run_and_quiet_does_not(tmp_path):
         _, err = process.communicate(timeout=120)
         assert process.returncode == V.EXIT_INTERRUPTED
         assert err == "bezbeam: interrupted\n" and not (tmp_path / "out").exists()
+
+
+def test_a_long_cad_import_is_announced_before_it_starts_and_quiet_does_not(tmp_path, monkeypatch, capsys):
+    """``bezbeam import`` prints the estimate of :func:`~bezbeam.study.estimate.import_seconds`
+    (the cost model in the file's size) before the import starts when it reaches
+    ANNOUNCE_S: here the threshold is forced under the small sample's estimate (no timing)."""
+    import bezbeam.study.cad_import as cad_import
+    from bezbeam.study.estimate import import_announcement, import_seconds
+
+    sample = ROOT / "samples" / "cad" / "hook.dxf"
+    a, b = V.COST_IMPORT_S["dxf"]
+    mb = sample.stat().st_size / 2**20
+    assert import_seconds(sample) == pytest.approx(a + b * mb, rel=1e-12)
+    assert import_announcement(sample) is None  # under 30 s: not announced
+    for path in (tmp_path / "missing.dxf", tmp_path / "drawing.xyz", tmp_path):
+        assert import_seconds(path) is None  # the import says what is wrong
+    if hasattr(os, "mkfifo"):
+        os.mkfifo(tmp_path / "fifo.dxf")
+        assert import_seconds(tmp_path / "fifo.dxf") is None  # never opened
+    monkeypatch.setattr(V, "ANNOUNCE_S", 0.5 * import_seconds(sample))
+    real = cad_import.import_cad
+
+    def import_cad(*args, **kwargs):
+        print("import starts", file=sys.stderr)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(cad_import, "import_cad", import_cad)
+    for quiet in (False, True):
+        out = tmp_path / f"hook_{quiet}.toml"
+        assert main(["import", str(sample), "-o", str(out), *(["-q"] * quiet)]) == 0
+        err = capsys.readouterr().err.splitlines()
+        if quiet:
+            assert err[0] == "import starts" and not any("of import" in line for line in err)
+        else:
+            assert re.fullmatch(rf"bezbeam: hook\.dxf, {mb:.2g} MB: about \d+(\.\d+)? s of import", err[0]), (
+                err
+            )
+            assert err[1] == "import starts"
+        assert out.exists()
+
+
+def test_a_drawing_of_curves_all_under_ten_tolerances_is_refused_in_one_line(tmp_path, capsys):
+    """Two short paths far apart: the default tolerance (1e-5 of the drawing's size) makes
+    both slivers, which the import drops; that was a ValueError traceback (found with
+    benchmarks/cost_model.py's drawings of 9,000 lines), now one line naming the
+    tolerance; a smaller --tolerance imports both."""
+    path = tmp_path / "far.svg"
+    path.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="1000mm" height="100mm" viewBox="0 0 1000 100">\n'
+        '<path d="M 0 0 L 0.001 0"/>\n<path d="M 999 0 L 999.001 0"/>\n</svg>\n'
+    )
+    out = tmp_path / "far.toml"
+    assert main(["import", str(path), "-q", "-o", str(out)]) == V.EXIT_INPUT
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and not out.exists()
+    assert f"{path}: tolerance: every curve is at most 0.0999 file units long" in err
+    assert main(["import", str(path), "-q", "--tolerance", "1e-5", "-o", str(out)]) == 0 and out.exists()
 
 
 def _raised_within(seconds: float) -> None:

@@ -126,20 +126,21 @@ def generalized_alpha(
             guess = 2 * qdd - qdd_prev if qdd_prev is not None and h_prev == hs[0] else None
             done = runner(state, np.array(hs), ts, newton, guess)
             out, full, its = done.out, done.full, done.its
+            counts, qs, vs, qdds = its.tolist(), full[:, 0], full[:, 1], full[:, 2]  # views of the rows
             for j in range(done.accepted):
                 step += 1
                 if not problem.bodies:
-                    yield DynamicState(ts[j], full[j, 0], full[j, 1], full[j, 2], int(its[j]), step, hs[j])
+                    yield DynamicState(ts[j], qs[j], vs[j], qdds[j], counts[j], step, hs[j])
                     continue
                 yield DynamicState(
                     ts[j],
-                    full[j, 0],
-                    full[j, 1],
-                    full[j, 2],
-                    int(its[j]),
+                    qs[j],
+                    vs[j],
+                    qdds[j],
+                    counts[j],
                     step,
                     hs[j],
-                    problem.constraint_error(full[j, 0], ts[j]),
+                    problem.constraint_error(qs[j], ts[j]),
                     done.multipliers[j].copy(),
                 )
             if done.accepted:
@@ -231,10 +232,7 @@ def strain_diagnosis(problem: Problem, q: np.ndarray) -> str:
     )
     # The director is interpolated linearly between the element's ends: bent by nearly pi,
     # the element's mid director vanishes (the kinematic limit of the element).
-    e = problem.mesh.element_dofs(q)
-    directors = np.einsum("eqi,eic->eqc", problem.mesh.shapes(np.array([0.0, 0.5, 1.0]), np.zeros(3)).Sy, e)
-    size = np.linalg.norm(directors, axis=-1)
-    shrink = size[k, 1] / max(0.5 * (size[k, 0] + size[k, 2]), 1e-300)
+    shrink = problem.mesh.director_shrink(q)[k]
     if shrink < 0.5:
         note += (
             f" (its director, linear between the ends, shrinks to {shrink:.2g} of their length"

@@ -1,7 +1,9 @@
 """numba kernels of the compiled engine (:mod:`bezbeam.solver.dynamics.compiled`).
 
 Importing this module imports numba, with ``NUMBA_CACHE_DIR`` set first to
-:func:`bezbeam.solver.dynamics.compiled.cache_dir` unless the user chose one. The
+:func:`bezbeam.solver.dynamics.compiled.cache_dir` unless the user chose one; where the
+ahead-of-time extensions of these sources are installed (:mod:`.aot`), it imports no
+numba and the kernels called from Python run those extensions. The
 formulas are those of :class:`bezbeam.solver.elastic.StructuralModel` (default
 options: mean curvature, nodal penalty, optional arc-strain correction), written
 point by point; the tests hold the two implementations equal to round-off.
@@ -23,6 +25,7 @@ import inspect
 import math
 import os
 import sys
+import types
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -31,12 +34,18 @@ import scipy.sparse as sp
 from ... import loads
 from .. import alpha as ga
 from ..alpha import AlphaParameters, Newton, StepState
-from . import cache_dir
+from . import aot, cache_dir
 
-if "numba" not in sys.modules:  # numba reads its cache directory when it is imported
-    os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
-
-from numba import njit  # noqa: E402
+# With ahead-of-time extensions of these very sources (:mod:`.aot`), the kernels are
+# Deferred: a call runs the extension, and numba is imported only if a call's types are
+# not among those exported (then the whole module is compiled by the JIT, as without).
+_EXPORTED = aot.load()
+if _EXPORTED is not None:
+    njit = aot.deferred_njit
+else:
+    if "numba" not in sys.modules:  # numba reads its cache directory when it is imported
+        os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
+    from numba import njit
 
 # -- the arrays the kernels take, as named tuples -----------------------------------------
 # Inside compiled code a named tuple is a struct read by field name, at no cost. From
@@ -1360,7 +1369,6 @@ step_bodies = _step_kernel(SOURCE_KEY, True)
 
 
 def _entry_kernel(source_key: str, bodies: bool) -> Any:
-    @njit(cache=True)
     def ga_run(
         state: tuple,
         guess: np.ndarray,
@@ -1409,7 +1417,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         qu = fa.state  # without quadratic rows: unused
         hist = fa.state
         if bodies:
-            qu = unpack_quadratic(fa.state[2:].view(np.int64))  # type: ignore[assignment]
+            qu = unpack_quadratic(fa.state[2:].view(np.int64))
         u, v, a, qdd, t = state
         qdd_prev = qdd
         start = guess
@@ -1419,55 +1427,30 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
                 start = 2 * qdd - qdd_prev if h == hs[j - 1] else qdd
             if bodies:
                 hist = qu.history[j]  # type: ignore[attr-defined]
-                n = step_bodies(
-                    StepState(u, v, a, qdd, t),
-                    start,
-                    h,
-                    al,
-                    nw,
-                    f_in[j],
-                    torques[j],
-                    pvalues[j],
-                    ml,
-                    mo,
-                    pr,
-                    sg,
-                    em,
-                    ma,
-                    ne,
-                    fa,
-                    wo,
-                    ex,
-                    qu,
-                    out[j],
-                    full[j],
-                    hist,
-                )
-            else:
-                n = step(
-                    StepState(u, v, a, qdd, t),
-                    start,
-                    h,
-                    al,
-                    nw,
-                    f_in[j],
-                    torques[j],
-                    pvalues[j],
-                    ml,
-                    mo,
-                    pr,
-                    sg,
-                    em,
-                    ma,
-                    ne,
-                    fa,
-                    wo,
-                    ex,
-                    qu,
-                    out[j],
-                    full[j],
-                    hist,
-                )
+            n = step(
+                StepState(u, v, a, qdd, t),
+                start,
+                h,
+                al,
+                nw,
+                f_in[j],
+                torques[j],
+                pvalues[j],
+                ml,
+                mo,
+                pr,
+                sg,
+                em,
+                ma,
+                ne,
+                fa,
+                wo,
+                ex,
+                qu,
+                out[j],
+                full[j],
+                hist,
+            )
             if n < 0:
                 return j
             its[j] = n
@@ -1475,9 +1458,20 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
             u, v, a, qdd, t = out[j, 0], out[j, 1], out[j, 2], out[j, 3], t + h
         return hs.size
 
-    return ga_run
+    # The step is picked once, here: ``step`` in a copy of the function whose globals
+    # name step_bodies so when ``bodies``. Not through the closure: numba's cache key
+    # hashes its contents, and a dispatcher there pickles with a fresh uuid in every
+    # process (never a cache hit); nor through a local alias, which numba calls instead
+    # of inlining.
+    picked = {**globals(), "step": step_bodies if bodies else step}
+    function = types.FunctionType(ga_run.__code__, picked, None, None, ga_run.__closure__)
+    function.__qualname__, function.__doc__ = ga_run.__qualname__, ga_run.__doc__
+    return njit(cache=True)(function)
 
 
 ga_run = _entry_kernel(SOURCE_KEY, False)
 ga_run_bodies = _entry_kernel(SOURCE_KEY, True)
 """``ga_run`` with quadratic constraints (rigid bodies): :func:`step` compiled with them."""
+
+if _EXPORTED is not None:
+    aot.bind(globals(), _EXPORTED)

@@ -74,4 +74,7 @@ class CompiledModel:
     def energy(self, q: np.ndarray) -> float:
         """Strain energy at the global coordinates ``q``."""
         w = self.work
+        # the exported kernel, the model as one named tuple: the ahead-of-time extension
+        # checks an argument that is the last call's very tuple at no cost (the JIT's
+        # dispatcher types its fields each call, about 1 us at 8 elements)
         return float(kernels.structural_forces(q[self.dofs], w.evd, self.model, False, 1.0, w.fe, w.Ke))

@@ -12,9 +12,13 @@ $(PY):
 $(STAMP): $(PY) pyproject.toml
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m compileall -q src
 	$(PY) -m bezbeam.study.warm
 	touch $(STAMP)
 
+# Byte-compiled once here: an editable install writes no .pyc files, and where
+# PYTHONDONTWRITEBYTECODE is set no run would either (each would compile about 70 modules,
+# 0.12 s, benchmarks/time_to_result.py).
 install: $(STAMP)
 
 # Compile the numba kernels into their cache and, with numba.pycc, ahead of time into

@@ -92,7 +92,9 @@ scenario = read_scenario({pendulum!r}).with_overrides(elements={n}, vtk=False)
 from bezbeam.study.build import build_problem
 problem = build_problem(scenario)
 t3 = T()
-import numba
+import sys
+from bezbeam.solver.dynamics.compiled import kernels
+kind = "numba's JIT" if "numba" in sys.modules else "the ahead-of-time extensions, no numba"
 t4 = T()
 setup = prepare(scenario)
 t5 = T()
@@ -114,16 +116,17 @@ rows = [
     ("numpy, scipy.sparse", t1 - t0),
     ("bezbeam's modules (scenario, study, solver; scipy.sparse.linalg, scipy.linalg)", t2 - t1),
     ("read the scenario, build the problem", t3 - t2),
-    ("import numba", t4 - t3),
+    (f"the kernels module: {{kind}}", t4 - t3),
     ("prepare again: problem + compiled engine (the kernels module)", t5 - t4),
-    ("first two steps: load the step kernel from the cache", t6 - t5),
-    ("first strain energy: load the energy kernel", t7 - t6),
+    ("first two steps (a JIT loads the step kernel from its cache here)", t6 - t5),
+    ("first strain energy (a JIT loads the energy kernel here)", t7 - t6),
     ("a whole run without the plot (build, engine, 1000 steps, energies, sensors.csv, summary)", t8 - t7),
     ("  of it summary.json's wall_time_s (the solve loop)", result.summary["wall_time_s"]),
     ("import Pillow, draw and write sensors.png (viz.chart)", t10 - t8),
 ]
 for label, seconds in rows:
     print(f"| {{label}} | {{seconds:.3f}} s |")
+print(f"| numba imported at the end | {{'numba' in sys.modules}} |")
 """
 
 

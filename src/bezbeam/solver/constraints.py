@@ -11,11 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 from ..isogeo import GeometryError
+from .graph import components
 from .mesh import BeamMesh
 
 SUPPORTS = {
@@ -98,9 +97,7 @@ def eliminate(ndof: int, constraints: list[LinearConstraint], tol: float = 1e-12
     cols, cc = np.unique(dofs, return_inverse=True)
     b = np.array([c.rhs for c in constraints])
     # Groups: connected components of the bipartite graph rows <-> columns.
-    A = sp.csr_matrix((np.ones(len(rr)), (rr, cc)), shape=(n_rows, len(cols)))
-    graph = sp.bmat([[None, A], [A.T, None]], format="csr")
-    n_groups, label = connected_components(graph, directed=False)
+    n_groups, label = components(n_rows + len(cols), rr, n_rows + cc)
     row_label, col_label = label[:n_rows], label[n_rows:]
     # Local row and column numbers within each group, and the entries sorted by group.
     order_r = np.argsort(row_label, kind="stable")
@@ -159,7 +156,23 @@ def _eliminate_group(
     A: np.ndarray, b: np.ndarray, tol: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One group ``A q = b``: its dependent and independent local columns, and ``X``,
-    ``Y`` with ``q_dep = X b - Y q_ind`` (least squares over consistent rows)."""
+    ``Y`` with ``q_dep = X b - Y q_ind`` (least squares over consistent rows).
+
+    A group of one row on one coordinate (a support, a slider on one coordinate: most
+    groups) needs no QR: the pivoted QR of ``[[a]]`` is ``Q = [[1]]``, ``R = [[a]]``, so
+    ``X = [[1 / a]]`` and ``Y`` is empty, exactly what the QR path gives.
+    """
+    if A.shape == (1, 1):
+        a = float(A[0, 0])
+        if abs(a) > tol * max(abs(a), 1.0):
+            return (
+                np.zeros(1, dtype=np.int32),
+                np.zeros(0, dtype=np.int32),
+                np.array([[1.0 / a]]),
+                np.zeros((1, 0)),
+            )
+    import scipy.linalg  # lazy: most runs have no group that needs it (8 MB of memory)
+
     Q, R, piv = scipy.linalg.qr(A, pivoting=True, check_finite=False)
     diag = np.abs(np.diag(R)) if R.size else np.zeros(0)
     rank = int(np.sum(diag > tol * max(diag.max(initial=0.0), 1.0)))

@@ -39,6 +39,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .bodies import BodyJoint
+from .graph import components
 
 WITH_MOMENT = ("fixed", "prismatic")
 """Joint kinds whose reaction includes a moment (a revolute joint's only when driven)."""
@@ -213,14 +214,12 @@ class JointReactions:
 def _groups(A: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
     """Group labels of the rows and columns of ``A`` (connected through shared columns;
     a column no row touches: -1)."""
-    from scipy.sparse.csgraph import connected_components
-
     n_rows, n_cols = A.shape
     if not n_rows:
         return np.zeros(0, dtype=int), np.full(n_cols, -1)
     pattern = sp.csr_matrix((np.ones(A.nnz), A.indices, A.indptr), shape=A.shape)
-    graph = sp.bmat([[None, pattern], [pattern.T, None]], format="csr")
-    _, label = connected_components(graph, directed=False)
+    rows = np.repeat(np.arange(n_rows), np.diff(pattern.indptr))
+    _, label = components(n_rows + n_cols, rows, n_rows + pattern.indices)
     cols = label[n_rows:].copy()
     cols[np.diff(pattern.tocsc().indptr) == 0] = -1
     return label[:n_rows], cols

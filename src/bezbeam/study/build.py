@@ -15,6 +15,7 @@ from ..isogeo import as_chain, mesh_chains
 from ..solver import loads as solver_loads
 from ..solver.bodies import BodyTorque
 from ..solver.drives import Motion, rigid_velocity
+from ..solver.graph import components
 from ..solver.mass import PointMass
 from ..solver.problem import Problem, Support
 from ..solver.section import Material, Section
@@ -187,8 +188,6 @@ def check_static(scenario: Scenario, problem: Problem) -> None:
     """Refuse, before any step, a static problem the supports do not hold: parts (beams
     joined by joints) that no support reaches, named; then a mechanism (the tangent at
     the reference is singular, e.g. a single pin lets the structure turn)."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
     from scipy.sparse.linalg import splu
 
     file = str(scenario.path)
@@ -212,8 +211,7 @@ def check_static(scenario: Scenario, problem: Problem) -> None:
     links += [(part_of(j.a), part_of(j.b)) for j in getattr(problem, "springs", ())]
     links += [(beam_of(s.node), ground) for s in problem.supports]
     pairs = np.array(links, dtype=int).reshape(-1, 2)
-    graph = sp.csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(ground + 1, ground + 1))
-    parts, label = connected_components(graph, directed=False)
+    parts, label = components(ground + 1, pairs[:, 0], pairs[:, 1])
     held = {int(label[ground])}
     free = [b for b in range(ground) if int(label[b]) not in held]
     if free:
@@ -290,9 +288,6 @@ def find_joints(scenario: Scenario, reference: Any) -> list[tuple[int, int, str]
     ``[[joint]]`` that is at no meeting of beams is an error. Several beams meeting at
     one point are all joined to the first.
     """
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
-
     file = str(scenario.path)
     positions = reference.node_positions
     size = float(np.ptp(positions, axis=0).max()) or 1.0
@@ -300,8 +295,7 @@ def find_joints(scenario: Scenario, reference: Any) -> list[tuple[int, int, str]
     first = np.r_[0, np.cumsum(counts + 1)[:-1]]
     ends = np.stack([first, first + counts], axis=1).reshape(-1)
     pairs = _close_pairs(positions[ends], 1e-9 * size)
-    graph = sp.csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(ends), len(ends)))
-    _, label = connected_components(graph, directed=False)
+    _, label = components(len(ends), pairs[:, 0], pairs[:, 1])
     by_label: dict[int, list[int]] = {}
     for i, g in enumerate(label.tolist()):  # in order: the first end of a meeting holds the others
         by_label.setdefault(g, []).append(int(ends[i]))

@@ -6,7 +6,6 @@ from collections.abc import Iterator
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ...errors import SolverError
 from ..problem import Problem
@@ -30,6 +29,7 @@ def solve_ivp_states(
     ``[[0, I], [M^-1 dg/du, 0]]`` is handed over as a sparse matrix.
     """
     from scipy.integrate import solve_ivp
+    from scipy.sparse.linalg import splu
 
     if problem.quadratic.count:
         raise ValueError(
@@ -37,7 +37,7 @@ def solve_ivp_states(
         )
     elim = problem.elimination
     forces = ReducedForces(problem)
-    lu = spla.splu(problem.M_free)
+    lu = splu(problem.M_free)
     n = elim.n_free
     u0 = elim.reduce(problem.q0 if q0 is None else q0)
     w0 = np.zeros(n) if v0 is None else elim.reduce(v0)

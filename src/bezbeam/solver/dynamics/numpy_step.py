@@ -9,9 +9,10 @@ steps of the same size. The formulas are those of :mod:`.alpha`.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..problem import Problem
 from .alpha import (
@@ -26,6 +27,9 @@ from .alpha import (
     velocity,
 )
 from .system import ReducedForces
+
+if TYPE_CHECKING:
+    import scipy.sparse.linalg as spla
 
 
 class NumpyEngine:
@@ -93,7 +97,7 @@ class NumpyEngine:
                 assert K is not None
                 S = (M + c * K).tocsc()
                 try:
-                    self.lu = spla.splu(S)
+                    self.lu = _splu(S)
                 except RuntimeError:
                     return None
                 self.lu_h = h
@@ -170,7 +174,7 @@ class ConstrainedEngine(NumpyEngine):
                 assert K is not None
                 S = sp.bmat([[M + c * (K + quad.hessian(lam)), G.T], [G, None]], format="csc")
                 try:
-                    self.lu = spla.splu(S)
+                    self.lu = _splu(S)
                 except RuntimeError:
                     return None
                 self.lu_h = h
@@ -202,3 +206,11 @@ def numpy_engine(problem: Problem, alpha: AlphaParameters, note: str | None = No
     if problem.quadratic.count:
         return ConstrainedEngine(problem, alpha, note)
     return NumpyEngine(problem, alpha, note)
+
+
+def _splu(S: sp.csc_matrix) -> spla.SuperLU:
+    """SuperLU of ``S``; scipy.sparse.linalg imported here, not with the module: a run on
+    the compiled engine imports this module but never factorises here."""
+    from scipy.sparse.linalg import splu
+
+    return splu(S)

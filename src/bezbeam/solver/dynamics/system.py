@@ -14,7 +14,6 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..problem import Problem
 
@@ -96,8 +95,10 @@ def initial_acceleration(
     problem: Problem, u: np.ndarray, t: float = 0.0, v: np.ndarray | None = None
 ) -> np.ndarray:
     """Consistent ``qdd0`` from ``M qdd = f - Q(q, q') - Z^T M h''`` at the initial state."""
+    from scipy.sparse.linalg import splu  # lazy: 10 MB with scipy.linalg, not every run
+
     g, _ = ReducedForces(problem)(u, t, tangent=False, v=v)
-    return spla.splu(problem.M_free).solve(g)
+    return splu(problem.M_free).solve(g)
 
 
 def consistent_start(
@@ -112,7 +113,9 @@ def consistent_start(
     q = Z @ u + h
     Gq = quad.full_gradient(q)
     G = sp.csr_matrix(Gq) @ Z
-    S = spla.splu(sp.bmat([[M, G.T], [G, None]], format="csc"))
+    from scipy.sparse.linalg import splu
+
+    S = splu(sp.bmat([[M, G.T], [G, None]], format="csc"))
     n = M.shape[0]
     v = S.solve(np.concatenate([M @ v, -(Gq @ hd)]))[:n]
     g, _ = ReducedForces(problem)(u, t, tangent=False, v=v)

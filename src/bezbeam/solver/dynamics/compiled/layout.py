@@ -76,8 +76,6 @@ def band_layout(problem: Problem, index: np.ndarray) -> Layout:
     """The free coordinates numbered for a narrow band: as they are, or reversed
     Cuthill-McKee when that is narrower (joints couple the ends of beams numbered far
     apart). ``index`` is the node-vector index of :func:`element_vectors`."""
-    from scipy.sparse.csgraph import reverse_cuthill_mckee
-
     dofs = element_dofs(index)
     Z = problem.elimination.Z.tocsr()
     Zel = Z[dofs.ravel()].tocsr()
@@ -98,12 +96,17 @@ def band_layout(problem: Problem, index: np.ndarray) -> Layout:
 
     identity = np.arange(Z.shape[1])
     w0 = width(None)
-    # No numbering is narrower than half the most neighbours a coordinate has: at that
-    # bound the numbering as it is stays, without trying reversed Cuthill-McKee.
+    # No numbering is narrower than half the most neighbours a coordinate has, nor than
+    # one element's coordinates less one (they couple each other: k of them span k
+    # places): at that bound the numbering as it is stays, without trying reversed
+    # Cuthill-McKee (and without importing csgraph). A single beam is at the second.
     neighbours = int(np.diff(pattern.indptr).max(initial=1)) - 1
-    if w0 <= (neighbours + 1) // 2:
+    clique = int(np.diff(incidence.indptr).max(initial=1))
+    if w0 <= max((neighbours + 1) // 2, clique - 1):
         perm, w = identity, w0
-    else:
+    else:  # csgraph imported only here: it brings scipy.linalg (10 MB) into the run
+        from scipy.sparse.csgraph import reverse_cuthill_mckee
+
         rcm = np.asarray(reverse_cuthill_mckee(pattern, symmetric_mode=True), dtype=np.int64)
         w1 = width(rcm)
         perm, w = (identity, w0) if w0 <= w1 else (rcm, w1)

@@ -171,6 +171,13 @@ def _eliminate_group(
                 np.array([[1.0 / a]]),
                 np.zeros((1, 0)),
             )
+    return _eliminate_qr(A, b, tol)
+
+
+def _eliminate_qr(
+    A: np.ndarray, b: np.ndarray, tol: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_eliminate_group` by a QR with column pivoting (any group)."""
     import scipy.linalg  # lazy: most runs have no group that needs it (8 MB of memory)
 
     Q, R, piv = scipy.linalg.qr(A, pivoting=True, check_finite=False)

@@ -28,6 +28,7 @@ from bezbeam.io.results import read_sensors
 from bezbeam.io.scenario import parse_scenario, read_document, read_scenario
 from bezbeam.io.vtk import read_pvd
 from bezbeam.study.run import clean_outputs, run
+from conftest import HANG_LIMIT
 
 ROOT = Path(__file__).resolve().parents[1]
 PENDULUM = ROOT / "samples" / "pendulum.toml"
@@ -567,19 +568,34 @@ def test_one_interrupt_keeps_files_consistent(tmp_path):
     interrupt_trials(tmp_path, 1, seed=3)
 
 
+def time_to_the_folder(scenario: Path, out: Path) -> float:
+    """Seconds from the command's handler to its output folder, in one run left alone."""
+    process = start_run(scenario, out, ready=True)
+    start = time.perf_counter()
+    while not out.exists() and process.poll() is None and time.perf_counter() - start < HANG_LIMIT:
+        time.sleep(0.005)
+    seconds = time.perf_counter() - start
+    process.communicate(timeout=120)
+    assert process.returncode == 0
+    return seconds
+
+
 def setup_interrupt_trials(tmp_path: Path, trials: int, seed: int = 1805) -> dict[str, int]:
-    """Runs signalled (SIGINT or SIGTERM) a random time in [0, 1.5] s after the command's
-    handler is installed: in parsing, the first imports of scipy, numba and meshio, the
-    set-up, the numba cache load, opening the files, the first steps. Every trial ends
-    with exit 130 and one line on stderr, no traceback; either nothing is written (the
-    folder does not exist) or the folder holds an interrupted run whose files agree."""
+    """Runs signalled (SIGINT or SIGTERM) a random time after the command's handler is
+    installed, up to 1.5 times what a run left alone takes to create its folder (so that
+    many land before it on any machine): in parsing, the first imports of scipy, numba
+    and meshio, the set-up, the numba cache load, opening the files, the first steps.
+    Every trial ends with exit 130 and one line on stderr, no traceback; either nothing
+    is written (the folder does not exist) or the folder holds an interrupted run whose
+    files agree."""
     rng = np.random.default_rng(seed)
     scenario = short_pendulum(tmp_path, 1.0)
+    window = 1.5 * time_to_the_folder(scenario, tmp_path / "alone")
     outcomes: dict[str, int] = {}
     for trial in range(trials):
         out = tmp_path / f"setup{trial}"
         process = start_run(scenario, out, ready=True)
-        time.sleep(float(rng.uniform(0.0, 1.5)))
+        time.sleep(float(rng.uniform(0.0, window)))
         process.send_signal([signal.SIGINT, signal.SIGTERM][trial % 2])
         _, err = process.communicate(timeout=120)
         assert "Traceback" not in err and "Exception" not in err, err
@@ -602,7 +618,8 @@ def test_an_interrupt_during_the_set_up_is_exit_130_and_one_line(tmp_path):
 
 def test_interrupts_aimed_at_the_set_up(tmp_path):
     outcomes = setup_interrupt_trials(tmp_path, 20, seed=7)
-    assert sum(outcomes.values()) == 20 and outcomes.get("nothing written", 0) >= 5
+    # 40-50 % before the folder here: fewer than 2 of 20 has a chance under 1e-3
+    assert sum(outcomes.values()) == 20 and outcomes.get("nothing written", 0) >= 2
     print("set-up interruption outcomes:", outcomes)
 
 

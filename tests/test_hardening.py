@@ -521,18 +521,19 @@ def interrupt_trials(tmp_path: Path, trials: int, seed: int = 18) -> dict[str, i
     checked. Returns how many ended in each way."""
     rng = np.random.default_rng(seed)
     scenario = short_pendulum(tmp_path, 1.0)
+    folder, total = times_alone(scenario, tmp_path / "alone")
     outcomes: dict[str, int] = {}
     for trial in range(trials):
         out = tmp_path / f"out{trial}"
         sig = [signal.SIGINT, signal.SIGINT, signal.SIGTERM, signal.SIGKILL][trial % 4]
         process = start_run(scenario, out, ready=True)
         if trial % 2:  # somewhere in parsing, set-up, compiling
-            time.sleep(float(rng.uniform(0.0, 4.0)))
+            time.sleep(float(rng.uniform(0.0, total)))  # the whole run, as a run left alone takes
         else:  # somewhere in stepping or the pictures
             deadline = time.monotonic() + 120
             while not (out / "sensors.csv").exists() and time.monotonic() < deadline:
                 time.sleep(0.01)
-            time.sleep(float(rng.uniform(0.0, 3.0)))
+            time.sleep(float(rng.uniform(0.0, max(total - folder, 0.05))))
         process.send_signal(sig)
         _, err = process.communicate(timeout=120)
         assert "Traceback" not in err, err
@@ -568,16 +569,19 @@ def test_one_interrupt_keeps_files_consistent(tmp_path):
     interrupt_trials(tmp_path, 1, seed=3)
 
 
-def time_to_the_folder(scenario: Path, out: Path) -> float:
-    """Seconds from the command's handler to its output folder, in one run left alone."""
+def times_alone(scenario: Path, out: Path) -> tuple[float, float]:
+    """Seconds from the command's handler to its output folder, and to its exit, in one
+    run left alone: the windows the signals of the trials below are drawn in."""
     process = start_run(scenario, out, ready=True)
-    start = time.perf_counter()
-    while not out.exists() and process.poll() is None and time.perf_counter() - start < HANG_LIMIT:
+    start, folder = time.perf_counter(), None
+    while process.poll() is None and time.perf_counter() - start < HANG_LIMIT:
+        if folder is None and out.exists():
+            folder = time.perf_counter() - start
         time.sleep(0.005)
-    seconds = time.perf_counter() - start
+    total = time.perf_counter() - start
     process.communicate(timeout=120)
     assert process.returncode == 0
-    return seconds
+    return (total if folder is None else folder), total
 
 
 def setup_interrupt_trials(tmp_path: Path, trials: int, seed: int = 1805) -> dict[str, int]:
@@ -590,7 +594,7 @@ def setup_interrupt_trials(tmp_path: Path, trials: int, seed: int = 1805) -> dic
     files agree."""
     rng = np.random.default_rng(seed)
     scenario = short_pendulum(tmp_path, 1.0)
-    window = 1.5 * time_to_the_folder(scenario, tmp_path / "alone")
+    window = 1.5 * times_alone(scenario, tmp_path / "alone")[0]
     outcomes: dict[str, int] = {}
     for trial in range(trials):
         out = tmp_path / f"setup{trial}"

@@ -628,7 +628,7 @@ def test_interrupts_aimed_at_the_set_up(tmp_path):
 
 
 def test_two_runs_into_one_folder_at_once(tmp_path):
-    scenario = short_pendulum(tmp_path, 1.0)
+    scenario = short_pendulum(tmp_path, 5.0)  # still running when the second starts; interrupted below
     out = tmp_path / "out"
     first = start_run(scenario, out)
     lock = out / ".bezbeam.lock"

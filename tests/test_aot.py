@@ -15,8 +15,8 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 
 
 def test_describe_is_numbas_typeof_of_the_kernels_arguments(monkeypatch):
-    """:func:`aot.describe` of every argument of ga_run, ga_run_bodies and
-    structural_forces in real runs equals :func:`aot.describe_type` of numba's typeof:
+    """:func:`aot.describe` of every argument of ga_run, ga_run_bodies, ldl_band,
+    ldl_solve and structural_forces in real runs equals :func:`aot.describe_type` of numba's typeof:
     the check in Python accepts exactly the calls of an exported signature."""
     import numba
 
@@ -24,11 +24,11 @@ def test_describe_is_numbas_typeof_of_the_kernels_arguments(monkeypatch):
     from bezbeam.study.simulate import prepare
 
     seen = []
-    for name in ("ga_run", "ga_run_bodies"):
+    for name in ("ga_run", "ga_run_bodies", "ldl_band", "ldl_solve"):
         real = getattr(kernels, name)
 
-        def spy(*args, real=real):
-            seen.append(args)
+        def spy(*args, real=real, name=name):
+            seen.append((name, args))
             return real(*args)
 
         monkeypatch.setattr(kernels, name, spy)
@@ -41,9 +41,10 @@ def test_describe_is_numbas_typeof_of_the_kernels_arguments(monkeypatch):
         model = setup.stepper.compiled
         w = model.work
         q = setup.problem.q0
-        seen.append((q[model.dofs], w.evd, model.model, False, 1.0, w.fe, w.Ke))
-    assert len(seen) >= 4
-    for args in seen:
+        seen.append(("structural_forces", (q[model.dofs], w.evd, model.model, False, 1.0, w.fe, w.Ke)))
+    # ldl_band and ldl_solve: the beam's initial acceleration (CompiledEngine.solve_mass)
+    assert {name for name, _ in seen} == {n for names in aot.PARTS.values() for n in names}
+    for _, args in seen:
         for a in args:
             assert aot.describe(a) == aot.describe_type(numba.typeof(a)), type(a)
     # what would not fit: another layout, dtype, writability, a list
@@ -102,6 +103,8 @@ for name, scenario in (
     ("ancf", warm.scenario("ancf").with_overrides(elements=3, t_end=0.02)),
     ("mechanism", warm.scenario("bezier", True).with_overrides(elements=4, t_end=0.03)),
 ):
+    if name == "mechanism":  # the beams' runs so far: no dense SciPy (the mechanism's SuperLU has it)
+        dense = [m for m in ("scipy.linalg", "scipy.sparse.linalg", "scipy.sparse.csgraph") if m in sys.modules]
     s = bezbeam.simulate(scenario)
     assert s.ok and s.engine == "compiled", s.message
     out[name + "_q"] = s.q
@@ -117,7 +120,7 @@ before = setup.stepper.strain_energy(q)
 energy, force = setup.stepper.internal(np.full(setup.stepper.n_free, 1e-3))
 out["fallback_force"], out["fallback_energy"] = force, np.array([energy, before])
 np.savez(sys.argv[1], **out)
-print(*loaded, "numba" in sys.modules, setup.stepper.strain_energy(q) == before)
+print(*loaded, "numba" in sys.modules, setup.stepper.strain_energy(q) == before, dense == [])
 """
 
 
@@ -141,8 +144,9 @@ def test_ahead_of_time_runs_are_the_jit_runs(tmp_path, cold_warm_up):
         )
         results[mode] = run.stdout.split()
     # neither numba nor LLVM loaded, until a kernel not exported is called
-    assert results["aot"] == ["False", "False", "True", "True"]
-    assert results["jit"] == ["True", "True", "True", "True"]
+    # and, on the extensions, the beams' runs import no scipy.linalg (numba itself does)
+    assert results["aot"] == ["False", "False", "True", "True", "True"]
+    assert results["jit"][:4] == ["True", "True", "True", "True"]
     a, j = np.load(tmp_path / "aot.npz"), np.load(tmp_path / "jit.npz")
     assert sorted(a.files) == sorted(j.files) and len(a.files) > 6
     for name in a.files:

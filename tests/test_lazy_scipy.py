@@ -84,7 +84,8 @@ def test_elimination_of_supports_is_the_qr_elimination_bitwise(monkeypatch, rng)
 def test_a_compiled_dynamic_set_up_imports_no_dense_scipy(sample):
     """Every module a dynamic run imports, the problem and the compiled engine's plan
     (its band numbering) without scipy.linalg, scipy.sparse.linalg or csgraph (11 MB of
-    memory): only the consistent initial acceleration factorises (SuperLU), as before."""
+    memory); the run itself neither (its initial acceleration on the engine's banded
+    factorisation): tests/test_mass_solve.py."""
     code = (
         "import sys\n"
         "import bezbeam.cli, bezbeam.study.run, bezbeam.study.simulate, bezbeam.solver.dynamics\n"

@@ -47,6 +47,11 @@ class Engine(Protocol):
         """Drop the matrix factors (the next step refactorises)."""
         ...
 
+    def solve_mass(self, b: np.ndarray) -> np.ndarray:
+        """``M_free^-1 b`` on the free coordinates (the consistent initial acceleration,
+        :func:`.system.initial_acceleration`); the mass matrix is factorised once."""
+        ...
+
     def strain_energy(self, q: np.ndarray) -> float:
         """Strain energy at the full coordinates ``q``."""
         ...

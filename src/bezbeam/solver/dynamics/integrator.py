@@ -85,7 +85,7 @@ def generalized_alpha(
         v, qdd, lam = consistent_start(problem, u, v, 0.0)
         stepper.multipliers = lam  # type: ignore[attr-defined]
     else:
-        qdd = initial_acceleration(problem, u, 0.0, v)
+        qdd = initial_acceleration(problem, u, 0.0, v, stepper.solve_mass)
     t, step = 0.0, 0
     state = StepState(u, v, qdd.copy(), qdd, t)
 

@@ -9,6 +9,7 @@ steps of the same size. The formulas are those of :mod:`.alpha`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -26,7 +27,7 @@ from .alpha import (
     refactorise,
     velocity,
 )
-from .system import ReducedForces
+from .system import ReducedForces, mass_solve
 
 if TYPE_CHECKING:
     import scipy.sparse.linalg as spla
@@ -48,10 +49,17 @@ class NumpyEngine:
         self.elimination = problem.elimination
         self.lu: spla.SuperLU | None = None
         self.lu_h: float | None = None
+        self._mass_solve: Callable[[np.ndarray], np.ndarray] | None = None
 
     def invalidate(self) -> None:
         """Drop the factors (the next step refactorises)."""
         self.lu = None
+
+    def solve_mass(self, b: np.ndarray) -> np.ndarray:
+        """``M_free^-1 b`` by SuperLU (:func:`.system.mass_solve`, factorised once)."""
+        if self._mass_solve is None:
+            self._mass_solve = mass_solve(self.problem)
+        return self._mass_solve(b)
 
     def strain_energy(self, q: np.ndarray) -> float:
         """Strain energy at the full coordinates ``q``."""

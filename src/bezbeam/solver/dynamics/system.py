@@ -10,11 +10,13 @@ acceleration, multipliers and the velocities projected onto ``G v = 0``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 
+from ...errors import SolverError
 from ..problem import Problem
 
 
@@ -92,13 +94,30 @@ def drive_inertia(problem: Problem) -> sp.csr_matrix:
 
 
 def initial_acceleration(
-    problem: Problem, u: np.ndarray, t: float = 0.0, v: np.ndarray | None = None
+    problem: Problem,
+    u: np.ndarray,
+    t: float = 0.0,
+    v: np.ndarray | None = None,
+    solve: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> np.ndarray:
-    """Consistent ``qdd0`` from ``M qdd = f - Q(q, q') - Z^T M h''`` at the initial state."""
+    """Consistent ``qdd0`` from ``M qdd = f - Q(q, q') - Z^T M h''`` at the initial state.
+
+    ``solve(g)`` is ``M_free^-1 g``: the engine's (:meth:`.engines.Engine.solve_mass`;
+    the compiled engine's banded ``L D L^T`` needs no scipy.linalg), by default
+    :func:`mass_solve` (SuperLU)."""
+    g, _ = ReducedForces(problem)(u, t, tangent=False, v=v)
+    return (mass_solve(problem) if solve is None else solve)(g)
+
+
+def mass_solve(problem: Problem) -> Callable[[np.ndarray], np.ndarray]:
+    """``g -> M_free^-1 g`` by SuperLU (the NumPy engine's); ``SolverError`` if the mass
+    matrix is singular."""
     from scipy.sparse.linalg import splu  # lazy: 10 MB with scipy.linalg, not every run
 
-    g, _ = ReducedForces(problem)(u, t, tangent=False, v=v)
-    return splu(problem.M_free).solve(g)
+    try:
+        return splu(problem.M_free).solve
+    except RuntimeError as exc:  # "Factor is exactly singular"
+        raise SolverError(f"the mass matrix of the free coordinates is singular ({exc})") from None
 
 
 def consistent_start(

@@ -43,8 +43,9 @@ from . import cache_dir
 AOT_ENV = "BEZBEAM_AOT"
 """``BEZBEAM_AOT=0``: neither build nor load ahead-of-time kernels (numba's JIT only)."""
 
-PARTS = {"beam": ("ga_run", "structural_forces"), "bodies": ("ga_run_bodies",)}
-"""The extensions and the kernels each exports (with every signature the warm-up saw).
+PARTS = {"beam": ("ga_run", "structural_forces", "ldl_band", "ldl_solve"), "bodies": ("ga_run_bodies",)}
+"""The extensions and the kernels each exports (with every signature the warm-up saw;
+``ldl_band``, ``ldl_solve``: the consistent initial acceleration, ``CompiledEngine.solve_mass``).
 One extension per entry kernel: numba.pycc types the second closure of the same code
 (``ga_run_bodies`` after ``ga_run``) wrongly when both are in one build."""
 

@@ -7,6 +7,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
+from ....errors import SolverError
 from ...loads import Constant, constant
 from ...problem import Problem
 from ..alpha import AlphaParameters, Newton, StepState
@@ -97,6 +98,7 @@ class CompiledEngine:
         low = Mc.row >= Mc.col
         np.add.at(band, (Mc.col[low], Mc.row[low] - Mc.col[low]), Mc.data[low])
         self.mass = Mass(csr(M), band)
+        self._mass_factors: np.ndarray | None = None  # L D L^T of the band (solve_mass)
         self.nets = csr((problem.newton_map @ elim.Z).tocsr()[:, perm].tocsr())
         self.work = work(n)
         Zt = elim.Z.T.tocsr()
@@ -178,6 +180,23 @@ class CompiledEngine:
     def invalidate(self) -> None:
         """Drop the factors (the next step refactorises)."""
         self.factors.state[0] = 0.0
+
+    def solve_mass(self, b: np.ndarray) -> np.ndarray:
+        """``M_free^-1 b`` in the free coordinates' order (the consistent initial
+        acceleration: :func:`..system.initial_acceleration`) by the banded ``L D L^T`` of
+        the mass band (:func:`.kernels.ldl_band`, once; symmetric positive definite, no
+        pivoting needed) and :func:`.kernels.ldl_solve`, the steps' kernels: no SuperLU,
+        hence no scipy.linalg in the run. ``SolverError`` for a zero or non-finite pivot."""
+        if self._mass_factors is None:
+            factors = self.mass.band.copy()
+            if not kernels.ldl_band(factors):
+                raise SolverError("the mass matrix of the free coordinates is singular (a zero pivot)")
+            self._mass_factors = factors
+        pos = self.expansion.pos
+        r, x = np.empty(self.n_free), np.empty(self.n_free)
+        r[pos] = b  # into the banded numbering (free coordinate i is row pos[i])
+        kernels.ldl_solve(self._mass_factors, r, x)
+        return x[pos]
 
     @property
     def multipliers(self) -> np.ndarray:

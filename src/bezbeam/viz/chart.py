@@ -17,6 +17,8 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
+import struct
+import zlib
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -39,6 +41,7 @@ COLOURS: tuple[RGB, ...] = (
 )  # matplotlib's default cycle (tab10)
 DPI = 110
 SCALE = 2  # drawn at twice the resolution, then reduced: antialiased lines
+WHITE = (255, 255, 255)  # a tuple: Pillow turns "white" into one through three regular expressions
 GRID = (231, 231, 231)  # matplotlib's grid colour #b0b0b0 at alpha 0.3 on white
 LOCATIONS = (  # matplotlib's order of legend places for loc="best"
     "upper right",
@@ -53,6 +56,8 @@ LOCATIONS = (  # matplotlib's order of legend places for loc="best"
     "center",
 )
 MINUS = "\u2212"
+JOINT_TURN = 10.0  # degrees: a polyline gets round joints where it turns by more
+PNG_LEVEL = 1  # zlib level of the PNG files
 
 
 def colour(i: int) -> RGB:
@@ -209,7 +214,7 @@ class _Canvas:
         from PIL import Image, ImageDraw
 
         self.px_per_in = dpi * SCALE
-        self.image = Image.new("RGB", (round(width * dpi) * SCALE, round(height * dpi) * SCALE), "white")
+        self.image = Image.new("RGB", (round(width * dpi) * SCALE, round(height * dpi) * SCALE), WHITE)
         self.draw = ImageDraw.Draw(self.image)
 
     def pt(self, points: float) -> float:
@@ -264,8 +269,33 @@ def _dense(points: np.ndarray, spacing: float) -> np.ndarray:
     if len(points) < 2:
         return points
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
-    grid = np.union1d(s, np.arange(0.0, s[-1], spacing))
+    grid = np.sort(np.concatenate([s, np.arange(0.0, s[-1], spacing)]))
+    grid = grid[np.concatenate([[True], grid[1:] != grid[:-1]])]  # np.union1d, without its numpy.ma import
     return np.column_stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])])
+
+
+def _turns(points: np.ndarray) -> np.ndarray:
+    """The inner vertices of a polyline where it turns by more than :data:`JOINT_TURN`
+    degrees (measured as Pillow measures its joints' angles)."""
+    d = np.diff(points, axis=0)
+    angle = np.degrees(np.arctan2(d[:, 0], -d[:, 1])) % 360.0
+    turn = np.abs(angle[1:] - angle[:-1])
+    return np.flatnonzero(np.minimum(turn, 360.0 - turn) > JOINT_TURN) + 1
+
+
+def _polyline(draw: Any, points: np.ndarray, fill: RGB, width: int) -> None:
+    """A wide polyline with round joints where it turns by more than :data:`JOINT_TURN`.
+
+    Pillow draws every segment as its own quadrilateral and, with ``joint="curve"``, a pie
+    slice at every vertex from Python: 5-6 ms for a curve of 1000 points, most of the
+    picture. A joint only fills the wedge between two segments' ends, ``width`` times the
+    sine of the turn wide, so on a smooth curve sampled a pixel or two apart it is below a
+    pixel; the sharp vertices get Pillow's own joint (their two segments drawn again, with
+    it: the same pixels as a joint drawn along the whole line)."""
+    draw.line(points.ravel().tolist(), fill=fill, width=width)
+    if width > 4:  # Pillow draws no joints on thinner lines
+        for i in _turns(points).tolist():
+            draw.line(points[i - 1 : i + 2].ravel().tolist(), fill=fill, width=width, joint="curve")
 
 
 def _marker(draw: Any, x: float, y: float, kind: str, size: float, fill: RGB) -> None:
@@ -296,45 +326,72 @@ class _Axes:
         return np.column_stack([px, py])
 
     def draw(self, panel: Panel, xticks: np.ndarray, yticks: np.ndarray) -> list[np.ndarray]:
-        """Grid, reference lines and data, clipped to the box; the data's pixel points."""
-        from PIL import Image, ImageDraw
+        """Grid, reference lines and data, clipped to the box; the data's pixel points.
 
+        Drawn in the box's own coordinates, on a layer of the box's size pasted over the
+        canvas, which clips them; when every stroke keeps a few pixels inside the box (the
+        5 % data margins: nearly always), straight onto the canvas, shifted by the box's
+        corner, which gives the same pixels without a layer's allocation and paste."""
         c = self.canvas
         x0, y0, x1, y1 = (int(round(v)) for v in self.box)
-        layer = Image.new("RGB", (x1 - x0, y1 - y0), "white")
-        draw = ImageDraw.Draw(layer)
+        w, h = x1 - x0, y1 - y0
         shift = np.array([x0, y0], dtype=float)
         thin = max(1, round(c.pt(0.8)))
-        for t in xticks:
-            px = self.to_px(np.array([t]), np.array([0.0]))[0, 0] - x0
-            draw.line([(px, 0), (px, y1 - y0)], fill=GRID, width=thin)
-        for t in yticks:
-            py = self.to_px(np.array([0.0]), np.array([t]))[0, 1] - y0
-            draw.line([(0, py), (x1 - x0, py)], fill=GRID, width=thin)
-        for h in panel.hlines:
-            py = self.to_px(np.array([0.0]), np.array([h]))[0, 1] - y0
-            draw.line([(0, py), (x1 - x0, py)], fill=(153, 153, 153), width=thin)
+        rules: list[tuple[float, bool, RGB]] = [  # (position, vertical, colour) in the box
+            (float(self.to_px(np.array([t]), np.array([0.0]))[0, 0] - x0), True, GRID) for t in xticks
+        ]
+        rules += [(float(self.to_px(np.array([0.0]), np.array([t]))[0, 1] - y0), False, GRID) for t in yticks]
+        rules += [
+            (float(self.to_px(np.array([0.0]), np.array([v]))[0, 1] - y0), False, (153, 153, 153))
+            for v in panel.hlines
+        ]
+        strokes: list[tuple[np.ndarray, Line, float]] = []  # (box points, line, reach in pixels)
         seen = []
         for line in panel.lines:
             pts = self.to_px(line.x, line.y) - shift
             if line.marker:
-                for x, y in pts[np.isfinite(pts).all(axis=1)]:
-                    _marker(draw, x, y, line.marker, c.pt(line.size), line.colour)
-                seen.append(pts[np.isfinite(pts).all(axis=1)] + shift)
+                finite = pts[np.isfinite(pts).all(axis=1)]
+                strokes.append((finite, line, c.pt(line.size) / 2))
+                seen.append(finite + shift)
                 continue
             width = max(1, round(c.pt(line.width)))
             for piece in _pieces(pts):
                 seen.append(_dense(piece, c.pt(3.0)) + shift)
-                strokes = (
+                pieces = (
                     _dashes(piece, c.pt(3.7 * line.width), c.pt(1.6 * line.width)) if line.dashed else [piece]
                 )
-                for stroke in strokes:
-                    if len(stroke) == 1:
-                        stroke = np.vstack([stroke, stroke])
-                    draw.line(
-                        [tuple(p) for p in stroke.tolist()], fill=line.colour, width=width, joint="curve"
-                    )
-        c.image.paste(layer, (x0, y0))
+                for stroke in pieces:
+                    strokes.append((np.vstack([stroke, stroke]) if len(stroke) == 1 else stroke, line, width))
+        margin = 2.0 + thin
+        inside = all(margin <= r <= (w if vertical else h) - 1 - margin for r, vertical, _ in rules) and all(
+            len(p) == 0
+            or (
+                p[:, 0].min() - reach >= margin
+                and p[:, 0].max() + reach <= w - 1 - margin
+                and p[:, 1].min() - reach >= margin
+                and p[:, 1].max() + reach <= h - 1 - margin
+            )
+            for p, _, reach in strokes
+        )
+        if inside:
+            draw, at = c.draw, shift
+        else:
+            from PIL import Image, ImageDraw
+
+            layer = Image.new("RGB", (w, h), WHITE)
+            draw, at = ImageDraw.Draw(layer), np.zeros(2)
+        ax, ay = float(at[0]), float(at[1])
+        for r, vertical, fill in rules:
+            ends = [(r + ax, ay), (r + ax, ay + h - 1)] if vertical else [(ax, r + ay), (ax + w - 1, r + ay)]
+            draw.line(ends, fill=fill, width=thin)
+        for p, line, _ in strokes:
+            if line.marker:
+                for x, y in (p + at).tolist():
+                    _marker(draw, x, y, line.marker, c.pt(line.size), line.colour)
+            else:
+                _polyline(draw, p + at, line.colour, max(1, round(c.pt(line.width))))
+        if not inside:
+            c.image.paste(layer, (x0, y0))
         return seen
 
     def frame(self, xticks: np.ndarray, yticks: np.ndarray, xlabels: bool) -> float:
@@ -452,13 +509,36 @@ def render(
     return c.image.reduce(SCALE)
 
 
+def png(image: Any, level: int = PNG_LEVEL) -> bytes:
+    """The PNG file of an RGB ``image``: rows unfiltered, deflated at zlib ``level``.
+
+    Pillow's own writer (adaptive row filters) first imports its BMP, GIF, JPEG, PPM and
+    PNG plugins (``Image.preinit``, 10-15 ms) and encodes the pendulum's sensors.png in
+    10-15 ms; unfiltered rows of a chart (white runs, few colours) deflate in 4-5 ms to
+    about the same size."""
+    rgb = image if image.mode == "RGB" else image.convert("RGB")
+    w, h = rgb.size
+    rows = np.zeros((h, 3 * w + 1), np.uint8)  # each row: filter type 0 (none), then RGB
+    rows[:, 1:] = np.frombuffer(rgb.tobytes(), np.uint8).reshape(h, 3 * w)
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)  # 8 bits, truecolour, no interlace
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(rows, level))
+        + chunk(b"IEND", b"")
+    )
+
+
 def save(image: Any, path: str | os.PathLike[str]) -> None:
-    """Write the PNG atomically (zlib level 1: sensors.png of the pendulum encodes in 10 ms
-    against 14 ms at Pillow's default level 6, files 1.2 times the size)."""
+    """Write the PNG (:func:`png`) atomically."""
     path = Path(path)
     temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
     try:
-        image.save(temporary, format="PNG", compress_level=1)
+        temporary.write_bytes(png(image))
         os.replace(temporary, path)
     except BaseException:
         temporary.unlink(missing_ok=True)

@@ -119,7 +119,7 @@ def warm() -> None:
     for panel in panels:
         panel.plot(t, t, chart.colour(0), label="warm-up", dashed=True)
         panel.plot(t, t, chart.colour(1), marker="^", label="warm-up")
-    chart.render(panels, 7, 6.4, "t [s]", "warm-up").save(io.BytesIO(), format="PNG", compress_level=1)
+    chart.png(chart.render(panels, 7, 6.4, "t [s]", "warm-up"))
     fig = _figure(6, 4)
     ax = fig.subplots()
     ax.plot(t, t, label="warm-up")

@@ -4,7 +4,7 @@ gaps at NaN, the legend away from the data, and the files of a run."""
 
 import numpy as np
 import pytest
-from PIL import Image
+from PIL import Image, ImageDraw
 
 from bezbeam.viz import chart, plots
 
@@ -175,3 +175,82 @@ def test_degenerate_data_still_gives_a_picture(tmp_path, columns):
     plots.plot_load_path(columns["t"], sensors, tmp_path / "load_path.png", limit_rows=np.array([0]))
     assert Image.open(tmp_path / "sensors.png").size == (770, 352)
     assert Image.open(tmp_path / "load_path.png").size == (704, 484)
+
+
+def test_png_writer_round_trips_through_pillows_reader(tmp_path):
+    """chart.png (unfiltered rows, zlib) read back by Pillow's own PNG decoder gives the
+    pixels written, and the file holds only IHDR, IDAT and IEND, as Pillow's writer did."""
+    rng = np.random.default_rng(3)
+    noise = Image.fromarray(rng.integers(0, 256, (37, 53, 3), dtype=np.uint8))
+    panel = chart.Panel("y", legend_size=8)
+    panel.plot(np.linspace(0, 1, 101), np.sin(np.linspace(0, 6, 101)), chart.colour(0), label="sin")
+    for image in (noise, chart.render([panel], 6, 4, "x", "a title"), Image.new("L", (5, 3), 7)):
+        path = tmp_path / "a.png"
+        chart.save(image, path)
+        back = Image.open(path)
+        assert back.format == "PNG" and back.mode == "RGB" and back.size == image.size
+        assert np.array_equal(np.asarray(back), np.asarray(image.convert("RGB")))
+        data, kinds, i = path.read_bytes(), [], 8
+        while i < len(data):
+            (n,) = np.frombuffer(data[i : i + 4], ">u4")
+            kinds.append(data[i + 4 : i + 8])
+            i += 12 + int(n)
+        assert kinds == [b"IHDR", b"IDAT", b"IEND"]
+
+
+def _stroke(points, width, joint):
+    image = Image.new("RGB", (200, 120), chart.WHITE)
+    draw = ImageDraw.Draw(image)
+    if joint == "mine":
+        chart._polyline(draw, np.asarray(points, float), chart.colour(0), width)
+    else:
+        draw.line([tuple(p) for p in points], fill=chart.colour(0), width=width, joint=joint)
+    return np.asarray(image)
+
+
+def test_a_polyline_gets_pillows_joints_at_its_sharp_turns():
+    """A zigzag (every turn sharp) has exactly the pixels of Pillow's line with a joint at
+    every vertex; a smooth arc sampled every 1.5 px (turns of 1.3 degrees) loses only
+    slivers under a pixel wide: a few pixels of the thousands of the line's."""
+    zigzag = [(10 + 20 * i, 30 + 50 * (i % 2) + 3 * i) for i in range(9)]
+    assert np.array_equal(_stroke(zigzag, 5, "mine"), _stroke(zigzag, 5, "curve"))
+    assert not np.array_equal(_stroke(zigzag, 5, None), _stroke(zigzag, 5, "curve"))  # joints matter
+    a = np.linspace(0.0, np.pi, 101)
+    arc = np.column_stack([100 + 70 * np.cos(a), 110 - 70 * np.sin(a)])  # 1.5 px apart
+    mine, pillow = _stroke(arc, 5, "mine"), _stroke(arc, 5, "curve")
+    line = np.count_nonzero((pillow != 255).any(axis=2))
+    assert line > 1000 and np.count_nonzero((mine != pillow).any(axis=2)) < 0.01 * line
+
+
+def test_the_data_drawn_unclipped_or_on_a_clipping_layer_gives_the_same_pixels(monkeypatch):
+    """Lines, dashes, a gap, markers and a reference line, drawn straight onto the canvas
+    (they keep inside the box) and forced onto the clipping layer: the same picture; a
+    marker at the data's corner of a small panel reaches over the box and is clipped."""
+    panel = chart.Panel("y", hlines=[0.0])
+    t = np.linspace(0.0, 1.0, 301)
+    panel.plot(t, np.sin(7 * t), chart.colour(0), label="a")
+    panel.plot(t, np.cos(5 * t), chart.colour(1), dashed=True, label="b")
+    panel.plot([0.2, 0.5, np.nan, 0.7], [0.1, -0.5, 0.0, 0.9], chart.colour(2), width=1.8)
+    panel.plot([0.5], [0.5], (0, 0, 0), marker="D", label="c")
+    fits, original = [], chart._fits
+    monkeypatch.setattr(chart, "_fits", lambda *a: fits.append(original(*a)) or fits[-1])
+    direct = np.asarray(chart.render([panel], 6, 4, "x", "t"))
+    assert fits == [True]
+    monkeypatch.setattr(chart, "_fits", lambda *a: False)
+    assert np.array_equal(direct, np.asarray(chart.render([panel], 6, 4, "x", "t")))
+    monkeypatch.undo()
+    small = chart.Panel()
+    small.plot([0.0, 1.0], [0.0, 1.0], chart.colour(3), marker="^", size=30)
+    image = chart.render([small], 3, 1.2)
+    x0, y0, x1, y1 = _box(3, 1.2)
+    px, py = _pixels(image, chart.colour(3))
+    assert px.size and px.min() > x0 and px.max() < x1 and py.min() > y0 and py.max() < y1
+
+
+def test_dense_points_are_the_union_of_vertices_and_the_spacing():
+    rng = np.random.default_rng(4)
+    points = np.cumsum(rng.normal(size=(50, 2)) * 5, axis=0)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    grid = np.union1d(s, np.arange(0.0, s[-1], 2.0))
+    expected = np.column_stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])])
+    assert np.array_equal(chart._dense(points, 2.0), expected)

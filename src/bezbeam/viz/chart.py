@@ -287,15 +287,40 @@ def _polyline(draw: Any, points: np.ndarray, fill: RGB, width: int) -> None:
     """A wide polyline with round joints where it turns by more than :data:`JOINT_TURN`.
 
     Pillow draws every segment as its own quadrilateral and, with ``joint="curve"``, a pie
-    slice at every vertex from Python: 5-6 ms for a curve of 1000 points, most of the
-    picture. A joint only fills the wedge between two segments' ends, ``width`` times the
-    sine of the turn wide, so on a smooth curve sampled a pixel or two apart it is below a
-    pixel; the sharp vertices get Pillow's own joint (their two segments drawn again, with
-    it: the same pixels as a joint drawn along the whole line)."""
+    slice at every vertex from Python: 4 ms for a curve of 1001 points against 0.7 ms
+    without, most of the picture's drawing. A joint fills the wedge between two segments'
+    ends, ``width * sin(turn / 2)`` wide at the outer edge (0.4 px of the supersampled
+    canvas at 10 degrees and 5 px), so on a smooth curve sampled a pixel or two apart it
+    changes hardly a pixel; the sharp vertices get Pillow's own joint (their two segments
+    drawn again, with it: the same pixels as a joint drawn along the whole line)."""
     draw.line(points.ravel().tolist(), fill=fill, width=width)
     if width > 4:  # Pillow draws no joints on thinner lines
         for i in _turns(points).tolist():
             draw.line(points[i - 1 : i + 2].ravel().tolist(), fill=fill, width=width, joint="curve")
+
+
+def _fits(
+    rules: list[tuple[float, bool, RGB]],
+    strokes: list[tuple[np.ndarray, float]],
+    w: int,
+    h: int,
+    margin: float,
+) -> bool:
+    """Whether grid rules (``(position, vertical, colour)``) and strokes (``(points,
+    reach)``: reach the half width or marker radius) keep ``margin`` pixels inside a
+    ``w`` x ``h`` box, so that drawing them unclipped changes no pixel outside it."""
+    for r, vertical, _ in rules:
+        if not margin <= r <= (w if vertical else h) - 1 - margin:
+            return False
+    for p, reach in strokes:
+        if len(p) and not (
+            p[:, 0].min() - reach >= margin
+            and p[:, 0].max() + reach <= w - 1 - margin
+            and p[:, 1].min() - reach >= margin
+            and p[:, 1].max() + reach <= h - 1 - margin
+        ):
+            return False
+    return True
 
 
 def _marker(draw: Any, x: float, y: float, kind: str, size: float, fill: RGB) -> None:
@@ -361,18 +386,10 @@ class _Axes:
                     _dashes(piece, c.pt(3.7 * line.width), c.pt(1.6 * line.width)) if line.dashed else [piece]
                 )
                 for stroke in pieces:
-                    strokes.append((np.vstack([stroke, stroke]) if len(stroke) == 1 else stroke, line, width))
-        margin = 2.0 + thin
-        inside = all(margin <= r <= (w if vertical else h) - 1 - margin for r, vertical, _ in rules) and all(
-            len(p) == 0
-            or (
-                p[:, 0].min() - reach >= margin
-                and p[:, 0].max() + reach <= w - 1 - margin
-                and p[:, 1].min() - reach >= margin
-                and p[:, 1].max() + reach <= h - 1 - margin
-            )
-            for p, _, reach in strokes
-        )
+                    strokes.append(
+                        (np.vstack([stroke, stroke]) if len(stroke) == 1 else stroke, line, width / 2)
+                    )
+        inside = _fits(rules, [(p, reach) for p, _, reach in strokes], w, h, 2.0 + thin)
         if inside:
             draw, at = c.draw, shift
         else:
@@ -528,7 +545,7 @@ def png(image: Any, level: int = PNG_LEVEL) -> bytes:
     return (
         b"\x89PNG\r\n\x1a\n"
         + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(rows, level))
+        + chunk(b"IDAT", zlib.compress(rows.data, level))
         + chunk(b"IEND", b"")
     )
 

@@ -5,11 +5,19 @@ matplotlib a fresh process spends about 0.3 s importing it before the first line
 (``matplotlib.figure`` builds the property docs of every artist class; pyparsing, the
 font manager, mplot3d's registration) and 50-60 ms per figure drawing it; these charts
 need only lines, dashes, markers, ticks, a grid, a legend and labels, which Pillow
-(matplotlib's own image library) draws in 15-25 ms a figure, PNG encoding included. The look follows
-matplotlib's defaults (its tab10 colours, its DejaVu Sans font, 5 % data margins,
-"nice" ticks with steps 1, 2, 2.5, 5, 10, the legend where it covers the fewest data
-points); lines are drawn at twice the resolution and reduced, so they are
-antialiased. The other plots (comparisons, convergence, curves) stay on matplotlib.
+(matplotlib's own image library) draws. The look follows matplotlib's defaults (its
+tab10 colours, its DejaVu Sans font, 5 % data margins, "nice" ticks with steps 1, 2,
+2.5, 5, 10, the legend where it covers the fewest data points); everything is drawn at
+twice the resolution and reduced, so lines are antialiased. The other plots
+(comparisons, convergence, curves) stay on matplotlib.
+
+What the pendulum's sensors.png costs inside a run (CPU, a load of 2-3): Pillow's
+import 11-14 ms (``PIL.ExifTags``' enums a third of it), the supersampled canvas 3 ms,
+its reduction 3 ms, the 6 curves of 1001 points 2.5 ms, 30 texts 5 ms, the PNG 7 ms.
+Kept cheap: no joint computed in Python at every vertex (:func:`_polyline`), the PNG
+written here with zlib (:func:`png`: none of Pillow's image plugins imported), the
+data drawn straight onto the canvas when no clipping layer is needed (``_Axes.draw``),
+no ``np.union1d`` (which imports ``numpy.ma``, 8 ms), colours as tuples.
 """
 
 from __future__ import annotations
@@ -57,7 +65,7 @@ LOCATIONS = (  # matplotlib's order of legend places for loc="best"
 )
 MINUS = "\u2212"
 JOINT_TURN = 10.0  # degrees: a polyline gets round joints where it turns by more
-PNG_LEVEL = 1  # zlib level of the PNG files
+PNG_LEVEL = 3  # zlib level of the PNG files: as fast as 1 on these charts, the size of Pillow's level 1
 
 
 def colour(i: int) -> RGB:
@@ -529,10 +537,11 @@ def render(
 def png(image: Any, level: int = PNG_LEVEL) -> bytes:
     """The PNG file of an RGB ``image``: rows unfiltered, deflated at zlib ``level``.
 
-    Pillow's own writer (adaptive row filters) first imports its BMP, GIF, JPEG, PPM and
-    PNG plugins (``Image.preinit``, 10-15 ms) and encodes the pendulum's sensors.png in
-    10-15 ms; unfiltered rows of a chart (white runs, few colours) deflate in 4-5 ms to
-    about the same size."""
+    Pillow's own writer first imports its BMP, GIF, JPEG, PPM and PNG plugins
+    (``Image.preinit``: 12-22 ms CPU at a load of 2-3) and then encodes the pendulum's
+    sensors.png with adaptive row filters in 10-20 ms; unfiltered rows of a chart (white
+    runs, few colours) deflate at level 3 in 3-4 ms, and the seven pictures of the samples
+    checked come to 292 KB, as with Pillow at its level 1."""
     rgb = image if image.mode == "RGB" else image.convert("RGB")
     w, h = rgb.size
     rows = np.zeros((h, 3 * w + 1), np.uint8)  # each row: filter type 0 (none), then RGB

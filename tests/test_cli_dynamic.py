@@ -147,16 +147,20 @@ def test_injected_newton_failure_mid_run(tmp_path, monkeypatch, capsys):
 
 
 def test_interrupt_keeps_rows_and_exits_130(tmp_path, monkeypatch, capsys):
-    original = runner.SensorLog.write
+    """The rows go to sensors.csv in blocks, written whole at each output step (every =
+    10): an interrupt while the third block (rows 11-20) is written keeps rows 0-10, and
+    the summary counts their steps."""
+    original = runner.SensorLog.flush
     calls = {"n": 0}
 
-    def write(self, *args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 10:
-            raise KeyboardInterrupt
+    def flush(self, *args, **kwargs):
+        if self._pending:
+            calls["n"] += 1
+            if calls["n"] == 3:
+                raise KeyboardInterrupt
         return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(runner.SensorLog, "write", write)
+    monkeypatch.setattr(runner.SensorLog, "flush", flush)
     out = tmp_path / "out"
     code = main(["run", str(PENDULUM), "--t-end", "0.05", "--elements", "4", "-q", "-o", str(out)])
     assert code == 130
@@ -164,9 +168,9 @@ def test_interrupt_keeps_rows_and_exits_130(tmp_path, monkeypatch, capsys):
     summary = summary_of(out)
     assert summary["status"] == "interrupted"
     data = read_sensors(out / "sensors.csv")
-    assert len(data["t"]) == 9  # rows 1..9 written, the 10th interrupted
-    np.testing.assert_allclose(data["t"], np.arange(9) * 1e-3, rtol=0, atol=1e-12)
-    assert summary["steps"] == 8
+    assert len(data["t"]) == 11  # rows 0..10 written, the block of 11..20 interrupted
+    np.testing.assert_allclose(data["t"], np.arange(11) * 1e-3, rtol=0, atol=1e-12)
+    assert summary["steps"] == 10
 
 
 def test_engine_is_reported_and_checked(tmp_path, capsys):

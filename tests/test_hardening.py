@@ -318,15 +318,19 @@ def test_disk_full_mid_run_is_an_output_error_and_the_files_stay_whole(tmp_path,
     calls = {"n": 0}
     write = os.write
 
-    def full_after_ten(fd, data):
+    # sensors.csv: the header, then its rows in blocks, each written whole at an output
+    # step (every = 5 here): row 0, rows 1-5, then rows 6-10 meet the full disk
+    def full_after_three(fd, data):
+        if not os.readlink(f"/proc/self/fd/{fd}").endswith("sensors.csv"):
+            return write(fd, data)
         calls["n"] += 1
-        if calls["n"] > 10:
+        if calls["n"] > 3:
             written = write(fd, data[: len(data) // 2])  # a short write, then the disk is full
             if written:
                 raise OSError(errno.ENOSPC, "No space left on device")
         return write(fd, data)
 
-    monkeypatch.setattr(files.os, "write", full_after_ten)
+    monkeypatch.setattr(files.os, "write", full_after_three)
     status = main(["run", str(scenario), "-o", str(tmp_path / "out"), "-q"])
     monkeypatch.undo()
     err = capsys.readouterr().err

@@ -16,9 +16,11 @@ from .files import AppendFile, atomic_write
 class SensorLog:
     """``sensors.csv``: ``t,<name>_x,<name>_y,<name>_ux,<name>_uy`` (+ optional extra columns).
 
-    Every row goes to the disk whole as it is written (one ``write`` call; a failed one is
-    cut back), so a crash or a full disk keeps all rows written so far and no half row.
-    A failed write is an :class:`~bezbeam.errors.OutputError` naming the file.
+    Rows go to the disk whole (one ``write`` call; a failed one is cut back), so a crash
+    or a full disk keeps all rows written so far and no half row: :meth:`write` writes
+    one at once; :meth:`add` holds rows until :meth:`flush` writes them in one call (a
+    solve loop's block of states), :meth:`discard` drops them. A failed write is an
+    :class:`~bezbeam.errors.OutputError` naming the file (its rows are dropped).
     """
 
     def __init__(self, path: str | os.PathLike[str], names: list[str], extra: tuple[str, ...] = ()) -> None:
@@ -28,17 +30,38 @@ class SensorLog:
         header = ["t"] + [f"{n}_{c}" for n in names for c in ("x", "y", "ux", "uy")] + list(extra)
         self._file.write(",".join(header) + "\r\n")
         self.rows = 0
+        """Rows on the disk."""
+        self._pending: list[str] = []
 
     def write(
         self, t: float, positions: np.ndarray, reference: np.ndarray, extra: dict[str, float] | None = None
     ) -> None:
-        """One row: time (or load factor), current positions and displacements of the sensors."""
+        """One row: time (or load factor), current positions and displacements of the
+        sensors; written at once (with the rows :meth:`add` held)."""
+        self.add(t, positions, reference, extra)
+        self.flush()
+
+    def add(
+        self, t: float, positions: np.ndarray, reference: np.ndarray, extra: dict[str, float] | None = None
+    ) -> None:
+        """The row of :meth:`write`, held until :meth:`flush`."""
         values = [repr(float(t))]
-        for p, p0 in zip(positions, reference):
-            values += [repr(float(v)) for v in (p[0], p[1], p[0] - p0[0], p[1] - p0[1])]
+        for (x, y), (x0, y0) in zip(np.asarray(positions).tolist(), np.asarray(reference).tolist()):
+            values += [repr(x), repr(y), repr(x - x0), repr(y - y0)]  # Python floats: the same IEEE sums
         values += [repr(float((extra or {})[k])) for k in self.extra]
-        self._file.write(",".join(values) + "\r\n")
-        self.rows += 1
+        self._pending.append(",".join(values) + "\r\n")
+
+    def flush(self) -> None:
+        """Write the rows held, in one call."""
+        if not self._pending:
+            return
+        rows, self._pending = self._pending, []
+        self._file.write("".join(rows))
+        self.rows += len(rows)
+
+    def discard(self) -> None:
+        """Drop the rows held (not written)."""
+        self._pending = []
 
     def close(self) -> None:
         self._file.close()

@@ -418,14 +418,20 @@ class Problem:
 
     def positions(self, q: np.ndarray, sensors: list[Sensor]) -> np.ndarray:
         """Axis positions ``(len(sensors), 2)`` of the sensors at ``q``."""
+        return self.positions_of(q[None], sensors)[0]
+
+    def positions_of(self, qs: np.ndarray, sensors: list[Sensor]) -> np.ndarray:
+        """Axis positions ``(m, len(sensors), 2)`` of the sensors at the rows of ``qs``
+        (``(m, ndof)``): one sparse product on the matrix of states, the same sums as one
+        per state (each row of the operator summed in its order, a column at a time)."""
         if not sensors:
-            return np.zeros((0, 2))
+            return np.zeros((len(qs), 0, 2))
         keys = tuple((s.element, s.xi) for s in sensors)
         stacked = self._operators_of.get(keys)
         if stacked is None:  # the sensors' rows in one matrix: one product a call, the same sums
             stacked = sp.vstack([self._position_operator(*key) for key in keys], format="csr")
             self._operators_of[keys] = stacked
-        return (stacked @ q[: self.mesh.ndof]).reshape(len(sensors), 2)
+        return np.asarray(stacked @ qs[:, : self.mesh.ndof].T).T.reshape(len(qs), len(sensors), 2)
 
     def _position_operator(self, element: int, xi: float) -> sp.csr_matrix:
         """The point operator of an axis point, built once (sensors are read every step)."""
@@ -444,12 +450,32 @@ class Problem:
         """Kinetic, gravitational (zero at the reference) and strain energy; ``strain``
         computes the strain energy instead of :meth:`internal` (e.g.
         :meth:`bezbeam.solver.dynamics.Engine.strain_energy`)."""
-        strain_energy = self.internal(q, tangent=False)[0] if strain is None else strain(q)
-        kinetic = 0.0 if v is None else 0.5 * float(v @ (self.M @ v))
-        gravity = -float(self.gravity_force @ (q - self.q0))
-        return {
-            "kinetic": kinetic,
-            "gravitational": gravity,
-            "strain": float(strain_energy),
-            "total": kinetic + gravity + float(strain_energy),
-        }
+        strains = None if strain is None else (lambda qs: [strain(q) for q in qs])
+        return self.energies_of(q[None], None if v is None else v[None], strains)[0]
+
+    def energies_of(
+        self,
+        qs: np.ndarray,
+        vs: np.ndarray | None = None,
+        strains: Callable[[np.ndarray], list[float]] | None = None,
+    ) -> list[dict[str, float]]:
+        """:meth:`energies` of the rows of ``qs`` (and ``vs``), ``(m, ndof)``; ``strains``
+        the strain energies of the rows (e.g.
+        :meth:`bezbeam.solver.dynamics.Engine.strain_energies`). The mass times the
+        velocities is one sparse product on the matrix of states (the same sums as one
+        per state); each state's dot products are its own, of contiguous rows."""
+        if strains is None:
+            strain = [float(self.internal(q, tangent=False)[0]) for q in qs]
+        else:
+            strain = [float(e) for e in strains(qs)]
+        if vs is None:
+            kinetic = [0.0] * len(qs)
+        else:
+            mv = np.ascontiguousarray(np.asarray(self.M @ vs.T).T)
+            kinetic = [0.5 * float(v @ m) for v, m in zip(vs, mv)]
+        g = self.gravity_force
+        gravity = [-float(g @ d) for d in qs - self.q0]
+        return [
+            {"kinetic": k, "gravitational": w, "strain": e, "total": k + w + e}
+            for k, w, e in zip(kinetic, gravity, strain)
+        ]

@@ -46,16 +46,23 @@ class Result:
 
 class _SensorRows:
     """The ``sensors.csv`` sink (with the bodies' positions and unwrapped angles, and the
-    energies when asked)."""
+    energies when asked): its rows are held until the solve loop calls :meth:`flush`
+    (written in one call) or :meth:`discard`."""
 
     def __init__(self, log: SensorLog, reference: np.ndarray, tracker: AngleTracker | None = None) -> None:
         self.log, self.reference, self.tracker = log, reference, tracker
 
     def record(self, step, t, q, v, positions, energies) -> None:
-        extra = dict(energies or {}) if self.log.extra else None
+        extra = energies if self.log.extra else None
         if self.tracker is not None:
             extra = {**(extra or {}), **self.tracker.columns(q)}
-        self.log.write(t, positions, self.reference, extra)
+        self.log.add(t, positions, self.reference, extra)
+
+    def flush(self) -> None:
+        self.log.flush()
+
+    def discard(self) -> None:
+        self.log.discard()
 
 
 class _ReactionRows:

@@ -19,7 +19,14 @@ import numpy as np
 from .. import vocabulary as V
 from ..errors import InputError, OutputError, SolverError
 from ..io.scenario import Scenario
-from ..solver.dynamics import AlphaParameters, Engine, generalized_alpha, make_engine, solve_ivp_states
+from ..solver.dynamics import (
+    AlphaParameters,
+    Engine,
+    StateBlock,
+    generalized_alpha_blocks,
+    make_engine,
+    solve_ivp_states,
+)
 from ..solver.problem import Problem
 from ..viz.progress import Progress
 from .build import build_problem, check_initial_motion, check_static, initial_velocity
@@ -349,19 +356,66 @@ def solve(
 
 
 class _Feed:
-    """Hands an accepted state, with its sensor positions, to the recorder and every sink."""
+    """Hands accepted states, with their sensor positions, to every sink and then to the
+    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`)."""
 
     def __init__(self, problem: Problem, recorder: _Recorder, sinks: Sequence[Sink]) -> None:
         # the recorder last: a sink that fails to write leaves the arrays (and so the
         # summary) at the last state the files hold
-        self.problem, self.recorder, self.sinks = problem, recorder, [*sinks, recorder]
+        self.problem, self.recorder, self.sinks = problem, recorder, list(sinks)
+        self._flushing = [sink for sink in self.sinks if hasattr(sink, "flush")]  # rows held
 
     def __call__(self, step, t, q, v, energies, state: Any = None) -> None:
+        """One state, recorded at once."""
         positions = self.problem.positions(q, self.problem.sensors)
+        self._give(step, t, q, v, positions, energies, state)
+        self._flush()
+        self.recorder.record(step, t, q, v, positions, energies)
+
+    def block(self, block: StateBlock, energies: list, every: int, commit: Any) -> None:
+        """The states of ``block`` (``energies[j]`` the dict of state ``j``), their sensor
+        positions computed at once. The sinks may hold what they write (rows of
+        ``sensors.csv``) until the block's last state or a state of an output step
+        (``step % every == 0``); there what they hold is written, and the states since the
+        last such point go to the recorder and to ``commit(state)``. A sink that fails
+        drops what is held: the files, the arrays and the counts stay at that point."""
+        positions = self.problem.positions_of(block.q, self.problem.sensors)
+        held: list[tuple[Any, tuple]] = []
+        last = len(block) - 1
+        try:
+            for j, state in enumerate(block):
+                args = (state.step, state.t, state.q, state.v, positions[j], energies[j])
+                self._give(*args, state)
+                held.append((state, args))
+                if j == last or state.step % every == 0:
+                    self._flush()
+                    for done, given in held:
+                        self.recorder.record(*given)
+                        commit(done)
+                    held = []
+        except BaseException:
+            for sink in self._flushing:
+                getattr(sink, "discard", lambda: None)()
+            raise
+
+    def _give(
+        self,
+        step: int,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray | None,
+        positions: np.ndarray,
+        energies: dict[str, float] | None,
+        state: Any,
+    ) -> None:
         for sink in self.sinks:
             sink.record(step, t, q, v, positions, energies)
             if state is not None and hasattr(sink, "record_state"):  # e.g. the joints' reactions
                 sink.record_state(state)
+
+    def _flush(self) -> None:
+        for sink in self._flushing:
+            sink.flush()
 
 
 def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> None:
@@ -476,29 +530,50 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
         q0 = equilibrium.q
     if sc.integrator == "generalized-alpha":
         assert stepper is not None
-        states = generalized_alpha(problem, sc.t_end, sc.dt, sc.rho_inf, q0=q0, v0=setup.v0, engine=stepper)
+        blocks: Any = generalized_alpha_blocks(
+            problem, sc.t_end, sc.dt, sc.rho_inf, q0=q0, v0=setup.v0, engine=stepper
+        )
     else:
         method = {"radau": "Radau", "bdf": "BDF"}[sc.integrator]
         states = solve_ivp_states(problem, sc.t_end, sc.dt, method, q0=q0, v0=setup.v0)
+        blocks = (StateBlock([state]) for state in states)
     strain = None if stepper is None else stepper.strain_energy
+    strains = None if stepper is None else stepper.strain_energies
     bar = Progress(sc.t_end, not progress)
     watch = _BendWatch(problem, solution, "t", " s")
     energies = problem.energies(problem.q0, strain=strain)
     last = None
+
+    def commit(state: Any) -> None:  # a state recorded: the counts follow
+        nonlocal last
+        if state.step % sc.every == 0:
+            watch(state.t, state.q)
+        drift = getattr(state, "constraint_error", None)
+        if drift is not None:
+            solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
+        solution.steps = state.step
+        solution.newton_iterations += state.iterations
+        last = state
+
     try:
-        for state in states:
-            with critical():  # a state is recorded whole: arrays, files and counts agree
-                if sc.energies or state.step % sc.every == 0:
-                    energies = problem.energies(state.q, state.v, strain)
-                feed(state.step, state.t, state.q, state.v, energies, state)
-                if state.step % sc.every == 0:
-                    watch(state.t, state.q)
-                drift = getattr(state, "constraint_error", None)
-                if drift is not None:
-                    solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
-                solution.steps = state.step
-                solution.newton_iterations += state.iterations
-                last = state
+        for block in blocks:
+            with critical():  # a block is recorded whole: arrays, files and counts agree
+                # the energies of the states that show them, at once (the same dict is
+                # handed on to the states between: see _Recorder)
+                due = [j for j, state in enumerate(block) if sc.energies or state.step % sc.every == 0]
+                if len(due) == len(block):
+                    computed = problem.energies_of(block.q, block.v, strains)
+                elif due:
+                    computed = problem.energies_of(block.q[due], block.v[due], strains)
+                else:
+                    computed = []
+                shown, k = [], 0
+                for j in range(len(block)):
+                    if k < len(due) and due[k] == j:
+                        energies, k = computed[k], k + 1
+                    shown.append(energies)
+                feed.block(block, shown, sc.every, commit)
+            state = block.states[-1]
             bar.update(state.t, f"t = {state.t:.4g} s")
         assert last is not None
         energies = problem.energies(last.q, last.v, strain)

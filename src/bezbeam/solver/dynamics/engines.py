@@ -56,6 +56,10 @@ class Engine(Protocol):
         """Strain energy at the full coordinates ``q``."""
         ...
 
+    def strain_energies(self, qs: np.ndarray) -> list[float]:
+        """:meth:`strain_energy` of each row of ``qs`` (``(m, ndof)``)."""
+        ...
+
 
 def make_engine(problem: Problem, name: str = ENGINE, alpha: AlphaParameters | None = None) -> Engine:
     """The engine ``name`` (:data:`bezbeam.vocabulary.ENGINES`) for ``problem``.

@@ -11,7 +11,9 @@ it returns are yielded one by one, and at the first step that fails the halving 
 from the last converged state as above. Same steps, same states, fewer calls.
 
 The integrator is a generator of :class:`.system.DynamicState` so that writers and
-progress bars consume states as they come.
+progress bars consume states as they come; :func:`generalized_alpha_blocks` yields them
+in the blocks they come in (a run's steps at once), for consumers that do a block's
+work at once (the solve loop: sensor positions and energies).
 """
 
 from __future__ import annotations
@@ -41,9 +43,32 @@ def generalized_alpha(
     modified: bool = True,
     engine: str | Engine = ENGINE,
 ) -> Iterator[DynamicState]:
-    """Yield the state after every accepted step from ``t = 0`` to ``t_end``.
+    """Yield the state after every accepted step from ``t = 0`` to ``t_end``: the states
+    of :func:`generalized_alpha_blocks` one by one (its arguments and contract)."""
+    for block in generalized_alpha_blocks(
+        problem, t_end, dt, rho_inf, q0, v0, tol, max_iter, max_halvings, modified, engine
+    ):
+        yield from block
 
-    The first state yielded is the initial one (``step = 0``). Newton stops when the
+
+def generalized_alpha_blocks(
+    problem: Problem,
+    t_end: float,
+    dt: float,
+    rho_inf: float = RHO_INF,
+    q0: np.ndarray | None = None,
+    v0: np.ndarray | None = None,
+    tol: float = NEWTON_TOL,
+    max_iter: int = NEWTON_MAX_ITER,
+    max_halvings: int = MAX_HALVINGS,
+    modified: bool = True,
+    engine: str | Engine = ENGINE,
+) -> Iterator[StateBlock]:
+    """Yield the states after every accepted step from ``t = 0`` to ``t_end``, in blocks:
+    the steps of one engine run at a time (:class:`StateBlock`; a single step's block
+    holds one state).
+
+    The first state yielded is the initial one (``step = 0``, a block of its own). Newton stops when the
     correction moves no control point by more than ``tol`` times the structure's size:
     measured on the Bézier nets whatever the element, so the test does not depend on
     the basis (ANCF gradients are not lengths) and both elements take the same
@@ -108,7 +133,7 @@ def generalized_alpha(
             None if multipliers is None else multipliers.copy(),
         )
 
-    yield record(u, v, qdd, t, 0, 0, dt)
+    yield StateBlock([record(u, v, qdd, t, 0, 0, dt)])
     n_steps = int(round(t_end / dt))
     if abs(n_steps * dt - t_end) > 1e-9 * t_end:
         n_steps = int(np.ceil(t_end / dt - 1e-9))
@@ -127,22 +152,27 @@ def generalized_alpha(
             done = runner(state, np.array(hs), ts, newton, guess)
             out, full, its = done.out, done.full, done.its
             counts, qs, vs, qdds = its.tolist(), full[:, 0], full[:, 1], full[:, 2]  # views of the rows
+            block = []
             for j in range(done.accepted):
                 step += 1
                 if not problem.bodies:
-                    yield DynamicState(ts[j], qs[j], vs[j], qdds[j], counts[j], step, hs[j])
+                    block.append(DynamicState(ts[j], qs[j], vs[j], qdds[j], counts[j], step, hs[j]))
                     continue
-                yield DynamicState(
-                    ts[j],
-                    qs[j],
-                    vs[j],
-                    qdds[j],
-                    counts[j],
-                    step,
-                    hs[j],
-                    problem.constraint_error(qs[j], ts[j]),
-                    done.multipliers[j].copy(),
+                block.append(
+                    DynamicState(
+                        ts[j],
+                        qs[j],
+                        vs[j],
+                        qdds[j],
+                        counts[j],
+                        step,
+                        hs[j],
+                        problem.constraint_error(qs[j], ts[j]),
+                        done.multipliers[j].copy(),
+                    )
                 )
+            if block:
+                yield StateBlock(block, qs[: len(block)], vs[: len(block)])
             if done.accepted:
                 last = done.accepted - 1
                 qdd_prev, h_prev = (out[last - 1, 3] if last else qdd), hs[last]
@@ -188,7 +218,38 @@ def generalized_alpha(
         state = trial
         u, v, _, qdd, t = state
         step += 1
-        yield record(u, v, qdd, t, total_its, step, h_nominal)
+        yield StateBlock([record(u, v, qdd, t, total_its, step, h_nominal)])
+
+
+class StateBlock:
+    """Accepted states in order (``states``) with their full coordinates and velocities
+    as ``(m, ndof)`` arrays (``q``, ``v``: row ``j`` is ``states[j].q``, ``.v``; views of
+    an engine run's array, or stacked from the states)."""
+
+    __slots__ = ("states", "_q", "_v")
+
+    def __init__(
+        self, states: list[DynamicState], q: np.ndarray | None = None, v: np.ndarray | None = None
+    ) -> None:
+        self.states, self._q, self._v = states, q, v
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    def __iter__(self) -> Iterator[DynamicState]:
+        return iter(self.states)
+
+    @property
+    def q(self) -> np.ndarray:
+        if self._q is None:
+            self._q = np.stack([s.q for s in self.states])
+        return self._q
+
+    @property
+    def v(self) -> np.ndarray:
+        if self._v is None:
+            self._v = np.stack([s.v for s in self.states])
+        return self._v
 
 
 def schedule(

@@ -65,6 +65,10 @@ class NumpyEngine:
         """Strain energy at the full coordinates ``q``."""
         return float(self.problem.internal(q, tangent=False)[0])
 
+    def strain_energies(self, qs: np.ndarray) -> list[float]:
+        """:meth:`strain_energy` of each row of ``qs``."""
+        return [self.strain_energy(q) for q in qs]
+
     def full(
         self, u: np.ndarray, v: np.ndarray, qdd: np.ndarray, t: float = 0.0
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -22,7 +22,8 @@ CPython extension modules, which need only NumPy when they are loaded (under 1 M
 
 The types are checked in Python before every call (:func:`describe`; the extension's
 own argument conversion does not check them: an array of another layout or dtype would
-be read as if it had the compiled one).
+be read as if it had the compiled one), or once for a series of calls with arguments of
+the same types (:func:`resolve`: the strain energies of a run's states).
 """
 
 from __future__ import annotations
@@ -218,13 +219,25 @@ class Deferred:
         return tuple(out)
 
     def __call__(self, *args: Any) -> Any:
+        return self.resolve(*args)(*args)
+
+    def resolve(self, *args: Any) -> Callable[..., Any]:
+        """The function a call with ``args`` runs: the exported one of their types, else
+        the JIT's dispatcher (compiling the module). For a caller that makes many calls
+        with arguments of these very types (e.g. the rows of one array): checked once."""
         if self.exported:
             described = self._described(args)
             for function, expected in self.exported:
                 if described == expected:
-                    return function(*args)
+                    return function
         assert self.namespace is not None, f"{self.name}: not bound to its module"
-        return jit(self.namespace)[self.name](*args)
+        return jit(self.namespace)[self.name]
+
+
+def resolve(kernel: Any, *args: Any) -> Callable[..., Any]:
+    """The function a call of ``kernel`` (a :class:`Deferred` or numba's dispatcher) with
+    ``args`` runs: :meth:`Deferred.resolve`, or the dispatcher itself."""
+    return kernel.resolve(*args) if isinstance(kernel, Deferred) else kernel
 
 
 def deferred_njit(*args: Any, **options: Any) -> Any:

@@ -6,7 +6,7 @@ import numpy as np
 
 from ...elastic import StructuralModel
 from ...mesh import BeamMesh
-from . import kernels
+from . import aot, kernels
 from .kernels import ModelArrays, work
 from .layout import element_dofs, element_vectors, model_unsupported
 
@@ -78,3 +78,13 @@ class CompiledModel:
         # checks an argument that is the last call's very tuple at no cost (the JIT's
         # dispatcher types its fields each call, about 1 us at 8 elements)
         return float(kernels.structural_forces(q[self.dofs], w.evd, self.model, False, 1.0, w.fe, w.Ke))
+
+    def energies(self, qs: np.ndarray) -> list[float]:
+        """Strain energies at the rows of ``qs`` (``(m, ndof)``), each :meth:`energy`'s: the
+        kernel's arguments have the same types in every call (a row's element vectors are
+        a fresh array of ``qs``' dtype), so the function they run is looked up once."""
+        if not len(qs):
+            return []
+        w, dofs, model = self.work, self.dofs, self.model
+        call = aot.resolve(kernels.structural_forces, qs[0][dofs], w.evd, model, False, 1.0, w.fe, w.Ke)
+        return [float(call(q[dofs], w.evd, model, False, 1.0, w.fe, w.Ke)) for q in qs]

@@ -216,6 +216,15 @@ class CompiledEngine:
             energy += float(self.problem._spring_forces(q, None, tangent=False)[0])
         return energy
 
+    def strain_energies(self, qs: np.ndarray) -> list[float]:
+        """:meth:`strain_energy` of each row of ``qs`` (the kernel's function looked up
+        once: :meth:`.model.CompiledModel.energies`)."""
+        energies = self.compiled.energies(qs)
+        if self._spring_rows is not None:
+            springs = self.problem._spring_forces
+            energies = [e + float(springs(q, None, tangent=False)[0]) for e, q in zip(energies, qs)]
+        return energies
+
     def external(self, t: float) -> np.ndarray:
         """Reduced external force at ``t`` (computed once when no load varies in time)."""
         if self._constant is not None:

@@ -71,10 +71,17 @@ def test_a_call_of_other_types_runs_on_the_jit():
     deferred = namespace["add_one"]
     assert isinstance(deferred, aot.Deferred) and deferred.name == "add_one"
     assert deferred(np.zeros(5)) == "extension"
+    # looked up once for calls of these types (aot.resolve): the same choice
+    assert aot.resolve(deferred, np.zeros(2))(np.zeros(2)) == "extension"
+    frozen = np.zeros(3)
+    frozen.flags.writeable = False
+    dispatcher = aot.resolve(deferred, frozen)  # another writability: the JIT
+    assert not isinstance(dispatcher, aot.Deferred) and dispatcher.py_func is _add_one
     out = deferred(np.zeros(3, dtype=np.int64))  # another dtype: the JIT
     assert out.dtype == np.float64 and np.all(out == 1.0)
     assert not isinstance(namespace["add_one"], aot.Deferred)
     assert namespace["add_one"].py_func is _add_one
+    assert aot.resolve(namespace["add_one"], np.zeros(3)) is namespace["add_one"]
 
 
 def test_key_follows_the_sources(tmp_path, monkeypatch):

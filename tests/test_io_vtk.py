@@ -6,7 +6,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import bezbeam.study.run as runner
 from bezbeam.cli import main
 from bezbeam.io.results import read_sensors
 from bezbeam.io.scenario import read_scenario
@@ -186,24 +185,29 @@ def test_static_run_series_in_load_factor(tmp_path):
 
 
 def test_interrupted_run_leaves_a_readable_series(tmp_path, monkeypatch, capsys):
-    calls = {"n": 0}
-    original = runner.SensorLog.write
+    """A signal during the engine's first call of 64 steps is taken after that block is
+    recorded (where the progress bar is updated): the series ends with its last state,
+    which is no output step, as the last row of sensors.csv."""
+    from bezbeam.viz.progress import Progress
 
-    def write(self, *args, **kwargs):
+    calls = {"n": 0}
+    original = Progress.update
+
+    def update(self, *args, **kwargs):
         calls["n"] += 1
-        if calls["n"] == 30:
+        if calls["n"] == 2:  # after the block of steps 1..64 (the first: the initial state)
             raise KeyboardInterrupt
         return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(runner.SensorLog, "write", write)
+    monkeypatch.setattr(Progress, "update", update)
     out = tmp_path / "out"
-    assert run(out) == 130
+    assert run(out, "--t-end", "0.1") == 130
     assert "interrupted" in capsys.readouterr().err
-    t = read_sensors(out / "sensors.csv")["t"]  # steps 0..28; step 29 was interrupted
-    assert len(t) == 29
+    t = read_sensors(out / "sensors.csv")["t"]  # steps 0..64
+    assert len(t) == 65
     for name in ("beam", "control"):
         times, meshes = series(out / f"{name}.pvd")
-        assert times == [t[0], t[10], t[20], t[28]]  # the last converged state is kept
+        assert times == [*t[:61:10], t[64]]  # the last converged state is kept
         assert all(mesh.n_points > 0 for mesh in meshes)
 
 

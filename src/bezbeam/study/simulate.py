@@ -357,65 +357,62 @@ def solve(
 
 class _Feed:
     """Hands accepted states, with their sensor positions, to every sink and then to the
-    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`)."""
+    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`).
+
+    Sinks with a ``flush`` method hold what they write (``sensors.csv``'s rows): they
+    see a segment of states first and write it in one call, then the other sinks (the
+    VTK series, the joints' reactions) and the recorder see its states one by one. A
+    holding sink that fails drops the segment, which no other sink has seen: the files,
+    the arrays and the counts stay at the segment's start."""
 
     def __init__(self, problem: Problem, recorder: _Recorder, sinks: Sequence[Sink]) -> None:
         # the recorder last: a sink that fails to write leaves the arrays (and so the
         # summary) at the last state the files hold
-        self.problem, self.recorder, self.sinks = problem, recorder, list(sinks)
-        self._flushing = [sink for sink in self.sinks if hasattr(sink, "flush")]  # rows held
+        self.problem, self.recorder = problem, recorder
+        self._holding = [sink for sink in sinks if hasattr(sink, "flush")]
+        self._direct = [sink for sink in sinks if not hasattr(sink, "flush")]
 
     def __call__(self, step, t, q, v, energies, state: Any = None) -> None:
         """One state, recorded at once."""
         positions = self.problem.positions(q, self.problem.sensors)
-        self._give(step, t, q, v, positions, energies, state)
-        self._flush()
-        self.recorder.record(step, t, q, v, positions, energies)
+        self._segment([(state, (step, t, q, v, positions, energies))], None)
 
     def block(self, block: StateBlock, energies: list, every: int, commit: Any) -> None:
         """The states of ``block`` (``energies[j]`` the dict of state ``j``), their sensor
-        positions computed at once. The sinks may hold what they write (rows of
-        ``sensors.csv``) until the block's last state or a state of an output step
-        (``step % every == 0``); there what they hold is written, and the states since the
-        last such point go to the recorder and to ``commit(state)``. A sink that fails
-        drops what is held: the files, the arrays and the counts stay at that point."""
+        positions computed at once, in segments that end at an output step (``step %
+        every == 0``) or at the block's end; ``commit(state)`` after the recorder took
+        ``state``."""
         positions = self.problem.positions_of(block.q, self.problem.sensors)
-        held: list[tuple[Any, tuple]] = []
+        segment: list[tuple[Any, tuple]] = []
         last = len(block) - 1
+        for j, state in enumerate(block):
+            segment.append((state, (state.step, state.t, state.q, state.v, positions[j], energies[j])))
+            if j == last or state.step % every == 0:
+                self._segment(segment, commit)
+                segment = []
+
+    def _segment(self, segment: list[tuple[Any, tuple]], commit: Any) -> None:
         try:
-            for j, state in enumerate(block):
-                args = (state.step, state.t, state.q, state.v, positions[j], energies[j])
-                self._give(*args, state)
-                held.append((state, args))
-                if j == last or state.step % every == 0:
-                    self._flush()
-                    for done, given in held:
-                        self.recorder.record(*given)
-                        commit(done)
-                    held = []
+            for state, args in segment:
+                self._give(self._holding, args, state)
+            for sink in self._holding:
+                sink.flush()
         except BaseException:
-            for sink in self._flushing:
+            for sink in self._holding:
                 getattr(sink, "discard", lambda: None)()
             raise
+        for state, args in segment:
+            self._give(self._direct, args, state)
+            self.recorder.record(*args)
+            if commit is not None:
+                commit(state)
 
-    def _give(
-        self,
-        step: int,
-        t: float,
-        q: np.ndarray,
-        v: np.ndarray | None,
-        positions: np.ndarray,
-        energies: dict[str, float] | None,
-        state: Any,
-    ) -> None:
-        for sink in self.sinks:
-            sink.record(step, t, q, v, positions, energies)
+    @staticmethod
+    def _give(sinks: list, args: tuple, state: Any) -> None:
+        for sink in sinks:
+            sink.record(*args)
             if state is not None and hasattr(sink, "record_state"):  # e.g. the joints' reactions
                 sink.record_state(state)
-
-    def _flush(self) -> None:
-        for sink in self._flushing:
-            sink.flush()
 
 
 def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> None:

@@ -3,7 +3,10 @@
 The solve loop is shared with :func:`bezbeam.study.run.run`, which adds the writers:
 every accepted state (a load step or a time step) goes to each *sink* as it comes
 (``sink.record(step, t, q, v, positions, energies)``), so files are written while the
-solver runs and a failed or interrupted run keeps every converged step.
+solver runs and a failed or interrupted run keeps every converged step. A dynamic run
+takes the states in the blocks the integrator gives (an engine call's steps:
+:func:`~bezbeam.solver.dynamics.generalized_alpha_blocks`) and computes a block's sensor
+positions and energies at once (the numbers of one state at a time, bit for bit).
 """
 
 from __future__ import annotations
@@ -37,7 +40,11 @@ ENERGY_NAMES = ("kinetic", "gravitational", "strain", "total")
 
 
 class Sink(Protocol):
-    """Receives every accepted state of a static or dynamic solve, in order."""
+    """Receives every accepted state of a static or dynamic solve, in order.
+
+    A sink may also have ``flush()`` and ``discard()``: it then holds what ``record``
+    is given until ``flush`` writes it (in one call), and sees a segment of states
+    before the other sinks do (:class:`_Feed`)."""
 
     def record(
         self,

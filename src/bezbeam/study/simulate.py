@@ -3,7 +3,10 @@
 The solve loop is shared with :func:`bezbeam.study.run.run`, which adds the writers:
 every accepted state (a load step or a time step) goes to each *sink* as it comes
 (``sink.record(step, t, q, v, positions, energies)``), so files are written while the
-solver runs and a failed or interrupted run keeps every converged step.
+solver runs and a failed or interrupted run keeps every converged step. A dynamic run
+takes the states in the blocks the integrator gives (an engine call's steps:
+:func:`~bezbeam.solver.dynamics.generalized_alpha_blocks`) and computes a block's sensor
+positions and energies at once (the numbers of one state at a time, bit for bit).
 """
 
 from __future__ import annotations
@@ -19,7 +22,14 @@ import numpy as np
 from .. import vocabulary as V
 from ..errors import InputError, OutputError, SolverError
 from ..io.scenario import Scenario
-from ..solver.dynamics import AlphaParameters, Engine, generalized_alpha, make_engine, solve_ivp_states
+from ..solver.dynamics import (
+    AlphaParameters,
+    Engine,
+    StateBlock,
+    generalized_alpha_blocks,
+    make_engine,
+    solve_ivp_states,
+)
 from ..solver.problem import Problem
 from ..viz.progress import Progress
 from .build import build_problem, check_initial_motion, check_static, initial_velocity
@@ -30,7 +40,11 @@ ENERGY_NAMES = ("kinetic", "gravitational", "strain", "total")
 
 
 class Sink(Protocol):
-    """Receives every accepted state of a static or dynamic solve, in order."""
+    """Receives every accepted state of a static or dynamic solve, in order.
+
+    A sink may also have ``flush()`` and ``discard()``: it then holds what ``record``
+    is given until ``flush`` writes it (in one call), and sees a segment of states
+    before the other sinks do (:class:`_Feed`)."""
 
     def record(
         self,
@@ -349,17 +363,61 @@ def solve(
 
 
 class _Feed:
-    """Hands an accepted state, with its sensor positions, to the recorder and every sink."""
+    """Hands accepted states, with their sensor positions, to every sink and then to the
+    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`).
+
+    Sinks with a ``flush`` method hold what they write (``sensors.csv``'s rows): they
+    see a segment of states first and write it in one call, then the other sinks (the
+    VTK series, the joints' reactions) and the recorder see its states one by one. A
+    holding sink that fails drops the segment, which no other sink has seen: the files,
+    the arrays and the counts stay at the segment's start."""
 
     def __init__(self, problem: Problem, recorder: _Recorder, sinks: Sequence[Sink]) -> None:
         # the recorder last: a sink that fails to write leaves the arrays (and so the
         # summary) at the last state the files hold
-        self.problem, self.recorder, self.sinks = problem, recorder, [*sinks, recorder]
+        self.problem, self.recorder = problem, recorder
+        self._holding = [sink for sink in sinks if hasattr(sink, "flush")]
+        self._direct = [sink for sink in sinks if not hasattr(sink, "flush")]
 
     def __call__(self, step, t, q, v, energies, state: Any = None) -> None:
+        """One state, recorded at once."""
         positions = self.problem.positions(q, self.problem.sensors)
-        for sink in self.sinks:
-            sink.record(step, t, q, v, positions, energies)
+        self._segment([(state, (step, t, q, v, positions, energies))], None)
+
+    def block(self, block: StateBlock, energies: list, every: int, commit: Any) -> None:
+        """The states of ``block`` (``energies[j]`` the dict of state ``j``), their sensor
+        positions computed at once, in segments that end at an output step (``step %
+        every == 0``) or at the block's end; ``commit(state)`` after the recorder took
+        ``state``."""
+        positions = self.problem.positions_of(block.q, self.problem.sensors)
+        segment: list[tuple[Any, tuple]] = []
+        last = len(block) - 1
+        for j, state in enumerate(block):
+            segment.append((state, (state.step, state.t, state.q, state.v, positions[j], energies[j])))
+            if j == last or state.step % every == 0:
+                self._segment(segment, commit)
+                segment = []
+
+    def _segment(self, segment: list[tuple[Any, tuple]], commit: Any) -> None:
+        try:
+            for state, args in segment:
+                self._give(self._holding, args, state)
+            for sink in self._holding:
+                sink.flush()
+        except BaseException:
+            for sink in self._holding:
+                getattr(sink, "discard", lambda: None)()
+            raise
+        for state, args in segment:
+            self._give(self._direct, args, state)
+            self.recorder.record(*args)
+            if commit is not None:
+                commit(state)
+
+    @staticmethod
+    def _give(sinks: list, args: tuple, state: Any) -> None:
+        for sink in sinks:
+            sink.record(*args)
             if state is not None and hasattr(sink, "record_state"):  # e.g. the joints' reactions
                 sink.record_state(state)
 
@@ -476,29 +534,50 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
         q0 = equilibrium.q
     if sc.integrator == "generalized-alpha":
         assert stepper is not None
-        states = generalized_alpha(problem, sc.t_end, sc.dt, sc.rho_inf, q0=q0, v0=setup.v0, engine=stepper)
+        blocks: Any = generalized_alpha_blocks(
+            problem, sc.t_end, sc.dt, sc.rho_inf, q0=q0, v0=setup.v0, engine=stepper
+        )
     else:
         method = {"radau": "Radau", "bdf": "BDF"}[sc.integrator]
         states = solve_ivp_states(problem, sc.t_end, sc.dt, method, q0=q0, v0=setup.v0)
+        blocks = (StateBlock([state]) for state in states)
     strain = None if stepper is None else stepper.strain_energy
+    strains = None if stepper is None else stepper.strain_energies
     bar = Progress(sc.t_end, not progress)
     watch = _BendWatch(problem, solution, "t", " s")
     energies = problem.energies(problem.q0, strain=strain)
     last = None
+
+    def commit(state: Any) -> None:  # a state recorded: the counts follow
+        nonlocal last
+        if state.step % sc.every == 0:
+            watch(state.t, state.q)
+        drift = getattr(state, "constraint_error", None)
+        if drift is not None:
+            solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
+        solution.steps = state.step
+        solution.newton_iterations += state.iterations
+        last = state
+
     try:
-        for state in states:
-            with critical():  # a state is recorded whole: arrays, files and counts agree
-                if sc.energies or state.step % sc.every == 0:
-                    energies = problem.energies(state.q, state.v, strain)
-                feed(state.step, state.t, state.q, state.v, energies, state)
-                if state.step % sc.every == 0:
-                    watch(state.t, state.q)
-                drift = getattr(state, "constraint_error", None)
-                if drift is not None:
-                    solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
-                solution.steps = state.step
-                solution.newton_iterations += state.iterations
-                last = state
+        for block in blocks:
+            with critical():  # a block is recorded whole: arrays, files and counts agree
+                # the energies of the states that show them, at once (the same dict is
+                # handed on to the states between: see _Recorder)
+                due = [j for j, state in enumerate(block) if sc.energies or state.step % sc.every == 0]
+                if len(due) == len(block):
+                    computed = problem.energies_of(block.q, block.v, strains)
+                elif due:
+                    computed = problem.energies_of(block.q[due], block.v[due], strains)
+                else:
+                    computed = []
+                shown, k = [], 0
+                for j in range(len(block)):
+                    if k < len(due) and due[k] == j:
+                        energies, k = computed[k], k + 1
+                    shown.append(energies)
+                feed.block(block, shown, sc.every, commit)
+            state = block.states[-1]
             bar.update(state.t, f"t = {state.t:.4g} s")
         assert last is not None
         energies = problem.energies(last.q, last.v, strain)

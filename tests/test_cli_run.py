@@ -355,3 +355,32 @@ def test_compare_writes_figure_series_and_wall_times(tmp_path, capsys):
     assert lines[0] == "t,pendulum_uy,pendulum_ancf_uy" and len(lines) == 52
     assert (out / "compare.png").stat().st_size > 10_000
     assert "wall" in capsys.readouterr().out
+
+
+def test_the_commands_own_process_freezes_the_imports_and_main_from_python_does_not(tmp_path):
+    """``bezbeam.cli.settle``: the console command's process moves the objects of its
+    imports into the collector's permanent generation (``gc.freeze``) before the run and
+    again before it exits; :func:`main` called from Python leaves the collector alone."""
+    import gc
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    sample = Path(__file__).resolve().parents[1] / "samples" / "pendulum.toml"
+    args = [str(sample), "-q", "--no-vtk", "--no-plot", "--t-end", "0.01", "--elements", "4"]
+    code = (
+        "import atexit, gc, sys\n"
+        "atexit.register(lambda: print('frozen', gc.get_freeze_count()))\n"  # runs last
+        f"sys.argv = ['bezbeam', 'run', *{args!r}, '-o', {str(tmp_path / 'own')!r}]\n"
+        "from bezbeam.cli import entry\n"
+        "entry()\n"
+    )
+    env = {**os.environ, "BEZBEAM_SERVER": "0"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert int(done.stdout.split()[-1]) > 10_000  # numpy's, SciPy's and bezbeam's objects
+    before = gc.get_freeze_count()
+    assert main(["run", *args, "-o", str(tmp_path / "api")]) == 0
+    assert gc.get_freeze_count() == before
+    assert read_sensors(tmp_path / "own" / "sensors.csv")["t"].size == 11

@@ -118,6 +118,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         return V.EXIT_INPUT
 
 
+_OWN_PROCESS = {"own": False}
+
+
+def settle() -> None:
+    """The command's modules are imported: in the ``bezbeam`` console command's own
+    process (:func:`entry`), every object the collector tracks so far goes into its
+    permanent generation (:func:`gc.freeze`). Those objects (the modules of numpy, SciPy
+    and bezbeam: some 10^5) live as long as the process, and the cyclic collector would
+    otherwise walk them in every full collection of the run and once more while the
+    interpreter shuts down: 0.05-0.07 s of a pendulum run of 0.5 s on this machine
+    (README, performance). :func:`main` called from Python (tests, a served worker)
+    leaves the collector alone: there the process is not the command's."""
+    if _OWN_PROCESS["own"]:
+        import gc
+
+        gc.freeze()
+
+
 def entry() -> None:
     """The ``bezbeam`` console command: :func:`main`, with SIGINT and SIGTERM handled from
     its first line to the process's end (:mod:`bezbeam.study.interrupts`): held while the
@@ -130,9 +148,11 @@ def entry() -> None:
     from .client import delegate
 
     interrupts.install()
+    _OWN_PROCESS["own"] = True
     served = delegate(sys.argv[1:])  # with a warm server (bezbeam serve), the command runs there
     if served is not None:
         sys.exit(served)
     status = main()
     interrupts.ignore()
+    settle()  # the interpreter's last collections skip the objects of the command
     sys.exit(status)

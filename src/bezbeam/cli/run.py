@@ -92,6 +92,9 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
     from ..io.scenario import read_scenario
     from ..study.run import run as run_scenario
+    from . import settle
+
+    settle()  # the imports' objects out of the run's collections
 
     scenario = read_scenario(args.scenario)
     if args.element == "ancf" and scenario.continuity == "C0":

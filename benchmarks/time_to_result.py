@@ -114,7 +114,7 @@ plot_sensors(runner._columns(result.solution), out / "sensors.png", title=scenar
 t10 = T()
 rows = [
     ("numpy, scipy.sparse", t1 - t0),
-    ("bezbeam's modules (scenario, study, solver; scipy.sparse.linalg, scipy.linalg)", t2 - t1),
+    ("bezbeam's modules (scenario, study, solver)", t2 - t1),
     ("read the scenario, build the problem", t3 - t2),
     (f"the kernels module: {{kind}}", t4 - t3),
     ("prepare again: problem + compiled engine (the kernels module)", t5 - t4),
@@ -166,7 +166,7 @@ mark("import numpy")
 from bezbeam.io.scenario import read_scenario
 mark("bezbeam.io.scenario (scipy.sparse)")
 from bezbeam.study import run as runner
-mark("bezbeam.study.run (the solver: scipy.sparse.csgraph, scipy.linalg)")
+mark("bezbeam.study.run (the solver)")
 scenario = read_scenario({pendulum!r}).with_overrides(elements={n}, vtk=False)
 from bezbeam.study.simulate import prepare
 setup = prepare(scenario)

@@ -713,7 +713,7 @@ def scatter_force(fe: np.ndarray, emap: ElementMap, g: np.ndarray) -> None:
                     g[idx[p]] -= w[p] * fe[e, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _scatter_row(
     Ke: np.ndarray, e: int, a: int, i: int, wa: float, emap: ElementMap, band: np.ndarray
 ) -> None:
@@ -764,9 +764,8 @@ def ldl_band(band: np.ndarray) -> bool:
             if a_i == 0.0:
                 continue
             l_i = a_i / d
-            row = band[j + i]
             for k in range(i, m + 1):  # A[j + k, j + i] -= L[j + i, j] A[j + k, j]
-                row[k - i] -= l_i * band[j, k]
+                band[j + i, k - i] -= l_i * band[j, k]
         inv = 1.0 / d
         for i in range(1, m + 1):
             band[j, i] *= inv
@@ -781,24 +780,22 @@ def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
     n, w = band.shape
     for i in range(n):
         x[i] = r[i]
-    for j in range(n):  # L y = r
+    for j in range(n):  # L y = r (the rows read in place: a view of each costs more)
         xj = x[j]
-        row = band[j]
         for k in range(1, min(w, n - j)):
-            x[j + k] -= row[k] * xj
+            x[j + k] -= band[j, k] * xj
     for j in range(n - 1, -1, -1):  # D L^T x = y
-        row = band[j]
         m = min(w, n - j)
-        s0, s1, s2, s3 = x[j] / row[0], 0.0, 0.0, 0.0
+        s0, s1, s2, s3 = x[j] / band[j, 0], 0.0, 0.0, 0.0
         k = 1
         while k + 3 < m:
-            s0 -= row[k] * x[j + k]
-            s1 -= row[k + 1] * x[j + k + 1]
-            s2 -= row[k + 2] * x[j + k + 2]
-            s3 -= row[k + 3] * x[j + k + 3]
+            s0 -= band[j, k] * x[j + k]
+            s1 -= band[j, k + 1] * x[j + k + 1]
+            s2 -= band[j, k + 2] * x[j + k + 2]
+            s3 -= band[j, k + 3] * x[j + k + 3]
             k += 4
         while k < m:
-            s0 -= row[k] * x[j + k]
+            s0 -= band[j, k] * x[j + k]
             k += 1
         x[j] = (s0 + s1) + (s2 + s3)
 
@@ -1218,6 +1215,7 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         out: np.ndarray,
         full: np.ndarray,
         lam_out: np.ndarray,
+        vec: np.ndarray,
     ) -> int:
         """One generalized-alpha step (the algorithm of :meth:`bezbeam.solver.dynamics.numpy_step.NumpyEngine.step`).
 
@@ -1235,7 +1233,9 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         :meth:`bezbeam.solver.dynamics.numpy_step.ConstrainedEngine.step`: Newton on
         ``(qdd+, lambda+)`` from ``quad.lam``, the bordered system by the Schur
         complement (:func:`quad_factor`, :func:`quad_solve`); on success ``quad.lam`` and
-        ``lam_out`` hold the step's multipliers.
+        ``lam_out`` hold the step's multipliers. ``vec`` ``(>= 14, nf)`` are work vectors, made once a run:
+        the step allocates nothing but in :func:`structural_forces` (without bodies), and its vector formulas of :mod:`..alpha` run entry by
+        entry, on floats (the same operations as on the arrays, without their temporaries).
         """
         _ = source_key
         tol, max_iter, modified = newton.tol, newton.max_iter, newton.modified
@@ -1244,29 +1244,29 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         pos, permuted = expand.pos, expand.permuted
         u_in, v_in, a_in, qdd_in = state.u, state.v, state.a, state.qdd
         nf = u_in.size
+        u1, qdd1, g, r, dq, du, vel = vec[0], vec[1], vec[2], vec[3], vec[4], vec[5], vec[6]
         if permuted:  # into the banded numbering
-            u, v, a, qdd = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
-            qdd1, f_ext = np.empty(nf), np.empty(nf)
+            u, v, a, qdd, f_ext = vec[9], vec[10], vec[11], vec[12], vec[13]
             for i in range(nf):
                 k = pos[i]
                 u[k], v[k], a[k], qdd[k] = u_in[i], v_in[i], a_in[i], qdd_in[i]
                 qdd1[k], f_ext[k] = qdd_guess[i], f_in[i]
         else:
-            u, v, a, qdd, qdd1, f_ext = u_in, v_in, a_in, qdd_in, qdd_guess.copy(), f_in
-        u1 = displacement(alpha, h, u, v, a, algorithmic_acceleration(alpha, a, qdd, qdd1))
+            u, v, a, qdd, f_ext = u_in, v_in, a_in, qdd_in, f_in
+            for i in range(nf):
+                qdd1[i] = qdd_guess[i]
+        for i in range(nf):
+            u1[i] = displacement(
+                alpha, h, u[i], v[i], a[i], algorithmic_acceleration(alpha, a[i], qdd[i], qdd1[i])
+            )
         c = iteration_scale(alpha, h)
         damped = model.stiff[4] > 0.0
         kmat = 1.0 + model.stiff[4] * alpha.gamma / (alpha.beta * h)  # d v+/d u+ = gamma/(beta h)
         spring = springs.par.shape[0] > 0
         spring_damped = springs.sizes[1] > 0
         rate_scale = alpha.gamma / (alpha.beta * h)
-        vel = u1  # the velocities v+ where something damps
         if factor[1] != h:
             factor[0] = 0.0
-        g = np.empty(nf)
-        r = np.empty(nf)
-        dq = np.empty(nf)
-        du = np.empty(nf)
         previous = np.inf
         its = -1
         nq, lam, error = 0, dq, 0.0  # (``bodies`` is a constant: numba prunes its branches)
@@ -1277,8 +1277,11 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         for it in range(1, max_iter + 1):
             refactor = factor[0] == 0.0 or not modified
             gather(u1, emap, ev)
-            if damped or spring_damped:
-                vel = velocity(alpha, h, v, a, algorithmic_acceleration(alpha, a, qdd, qdd1))
+            if damped or spring_damped:  # the velocities v+
+                for i in range(nf):
+                    vel[i] = velocity(
+                        alpha, h, v[i], a[i], algorithmic_acceleration(alpha, a[i], qdd[i], qdd1[i])
+                    )
                 if damped:
                     gather_rate(vel, emap, evd)
             structural_forces(ev, evd, model, refactor, kmat, fe, Ke)
@@ -1288,8 +1291,10 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
                 factor[0] = 0.0
                 band[:, :] = mass.band
                 scatter_band(Ke, emap, c, band)
-            moment_loads(u1, moments, torques, refactor, c, g, band)
-            pressure_loads(u1, pressure, pvalues, refactor, c, g, band)
+            if torques.size > 0:
+                moment_loads(u1, moments, torques, refactor, c, g, band)
+            if pvalues.size > 0:
+                pressure_loads(u1, pressure, pvalues, refactor, c, g, band)
             if spring:
                 spring_loads(u1, vel, spring_damped, springs, refactor, c, rate_scale, g, band)
             csr_matvec(mass.M, qdd1, r)
@@ -1347,14 +1352,19 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
             for i in range(nq):
                 quad.lam[i] = lam[i]
                 lam_out[i] = lam[i]
-        a1 = algorithmic_acceleration(alpha, a, qdd, qdd1)
-        v1 = velocity(alpha, h, v, a, a1)
         if permuted:  # back to the free coordinates' order
+            a1, v1 = vec[7], vec[8]
+            for i in range(nf):
+                a1[i] = algorithmic_acceleration(alpha, a[i], qdd[i], qdd1[i])
+                v1[i] = velocity(alpha, h, v[i], a[i], a1[i])
             for i in range(nf):
                 k = pos[i]
                 out[0, i], out[1, i], out[2, i], out[3, i] = u1[k], v1[k], a1[k], qdd1[k]
-        else:
-            out[0], out[1], out[2], out[3] = u1, v1, a1, qdd1
+        else:  # (entry i of the state is read before entry i of out is written)
+            for i in range(nf):
+                a1i = algorithmic_acceleration(alpha, a[i], qdd[i], qdd1[i])
+                out[1, i] = velocity(alpha, h, v[i], a[i], a1i)
+                out[0, i], out[2, i], out[3, i] = u1[i], a1i, qdd1[i]
         csr_matvec(expand.Z, out[0], full[0])
         csr_matvec(expand.Z, out[1], full[1])
         csr_matvec(expand.Z, out[3], full[2])
@@ -1419,12 +1429,20 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         if bodies:
             qu = unpack_quadratic(fa.state[2:].view(np.int64))
         u, v, a, qdd, t = state
+        nf = u.size
+        vec = np.empty((15, nf))  # the steps' work vectors; row 14 the extrapolated guess
+        extrapolated = vec[14]
         qdd_prev = qdd
         start = guess
         for j in range(hs.size):
             h = hs[j]
             if j > 0:
-                start = 2 * qdd - qdd_prev if h == hs[j - 1] else qdd
+                if h == hs[j - 1]:
+                    for i in range(nf):
+                        extrapolated[i] = 2 * qdd[i] - qdd_prev[i]
+                    start = extrapolated
+                else:
+                    start = qdd
             if bodies:
                 hist = qu.history[j]  # type: ignore[attr-defined]
             n = step(
@@ -1450,6 +1468,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
                 out[j],
                 full[j],
                 hist,
+                vec,
             )
             if n < 0:
                 return j

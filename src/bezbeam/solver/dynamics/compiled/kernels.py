@@ -627,13 +627,13 @@ def _structural_forces(
 # The element map ``emap``: :class:`ElementMap`.
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gather(u: np.ndarray, emap: ElementMap, ev: np.ndarray) -> None:
     """Element vectors ``ev (n, 6, 2)`` from free coordinates ``u`` (see ``emap`` above)."""
     _gather(u, emap.simple, emap.fixed, emap.ptr, emap.idx, emap.w, ev)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gather_rate(v: np.ndarray, emap: ElementMap, evd: np.ndarray) -> None:
     """Element velocities ``evd (n, 6, 2)`` from free velocities ``v``: :func:`gather`
     with the rates of the supported values (zero but where a support is driven)."""
@@ -697,7 +697,7 @@ def pressure_loads(
                     band[i, j] -= c * pk * bk[i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def scatter_force(fe: np.ndarray, emap: ElementMap, g: np.ndarray) -> None:
     """``g -= Z^T E^T fe`` (the map of :func:`gather`)."""
     simple, ptr, idx, w = emap.simple, emap.ptr, emap.idx, emap.w
@@ -731,7 +731,7 @@ def _scatter_row(
                     band[jj, i - jj] += wa * w[pb] * Ke[e, a, b]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def scatter_band(Ke: np.ndarray, emap: ElementMap, scale: float, band: np.ndarray) -> None:
     """``band += scale Z^T E^T blockdiag(Ke) E Z`` (lower band; the map of :func:`gather`)."""
     simple, ptr, idx, w = emap.simple, emap.ptr, emap.idx, emap.w
@@ -772,7 +772,7 @@ def ldl_band(band: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
     """``x = A^-1 r`` from the factors of :func:`ldl_band` (the back substitution sums
     with four accumulators: a single one makes each row wait for 11 dependent
@@ -800,7 +800,7 @@ def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
         x[j] = (s0 + s1) + (s2 + s3)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def csr_matvec(A: Csr, x: np.ndarray, y: np.ndarray) -> None:
     """``y = A x`` for a CSR matrix."""
     indptr, indices, data = A.indptr, A.indices, A.data
@@ -811,7 +811,7 @@ def csr_matvec(A: Csr, x: np.ndarray, y: np.ndarray) -> None:
         y[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def csr_absmax(A: Csr, x: np.ndarray) -> float:
     """``max |A x|`` for a CSR matrix (``nan`` if any entry is not finite)."""
     indptr, indices, data = A.indptr, A.indices, A.data

@@ -626,14 +626,23 @@ def _structural_forces(
 
 # The element map ``emap``: :class:`ElementMap`.
 
+# The kernels the Newton iteration calls that allocate nothing are compiled without
+# numba's reference counts: a compiled function counts a reference to each array it
+# takes (every array of a named tuple) on entry and drops it on return, two atomic
+# operations an array a call, which was a tenth of a step at 8 elements (``perf``: some
+# 400 NRT_incref/NRT_decref a step). Without them the machine code is the same
+# otherwise: the same floating-point operations in the same order. (A function without
+# them cannot allocate, nor call one that does.)
+_UNCOUNTED = {"_nrt": False}
 
-@njit(cache=True, inline="always")
+
+@njit(cache=True, **_UNCOUNTED)
 def gather(u: np.ndarray, emap: ElementMap, ev: np.ndarray) -> None:
     """Element vectors ``ev (n, 6, 2)`` from free coordinates ``u`` (see ``emap`` above)."""
     _gather(u, emap.simple, emap.fixed, emap.ptr, emap.idx, emap.w, ev)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, **_UNCOUNTED)
 def gather_rate(v: np.ndarray, emap: ElementMap, evd: np.ndarray) -> None:
     """Element velocities ``evd (n, 6, 2)`` from free velocities ``v``: :func:`gather`
     with the rates of the supported values (zero but where a support is driven)."""
@@ -697,7 +706,7 @@ def pressure_loads(
                     band[i, j] -= c * pk * bk[i, j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, **_UNCOUNTED)
 def scatter_force(fe: np.ndarray, emap: ElementMap, g: np.ndarray) -> None:
     """``g -= Z^T E^T fe`` (the map of :func:`gather`)."""
     simple, ptr, idx, w = emap.simple, emap.ptr, emap.idx, emap.w
@@ -731,7 +740,7 @@ def _scatter_row(
                     band[jj, i - jj] += wa * w[pb] * Ke[e, a, b]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, **_UNCOUNTED)
 def scatter_band(Ke: np.ndarray, emap: ElementMap, scale: float, band: np.ndarray) -> None:
     """``band += scale Z^T E^T blockdiag(Ke) E Z`` (lower band; the map of :func:`gather`)."""
     simple, ptr, idx, w = emap.simple, emap.ptr, emap.idx, emap.w
@@ -747,7 +756,7 @@ def scatter_band(Ke: np.ndarray, emap: ElementMap, scale: float, band: np.ndarra
                     _scatter_row(Ke, e, a, idx[pa], scale * w[pa], emap, band)
 
 
-@njit(cache=True)
+@njit(cache=True, **_UNCOUNTED)
 def ldl_band(band: np.ndarray) -> bool:
     """In-place ``A = L D L^T`` of a symmetric banded matrix, no pivoting (right-looking:
     each column updates the trailing block along contiguous rows). On return
@@ -772,7 +781,7 @@ def ldl_band(band: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, **_UNCOUNTED)
 def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
     """``x = A^-1 r`` from the factors of :func:`ldl_band` (the back substitution sums
     with four accumulators: a single one makes each row wait for 11 dependent
@@ -800,7 +809,7 @@ def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
         x[j] = (s0 + s1) + (s2 + s3)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, **_UNCOUNTED)
 def csr_matvec(A: Csr, x: np.ndarray, y: np.ndarray) -> None:
     """``y = A x`` for a CSR matrix."""
     indptr, indices, data = A.indptr, A.indices, A.data
@@ -811,7 +820,7 @@ def csr_matvec(A: Csr, x: np.ndarray, y: np.ndarray) -> None:
         y[i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, **_UNCOUNTED)
 def csr_absmax(A: Csr, x: np.ndarray) -> float:
     """``max |A x|`` for a CSR matrix (``nan`` if any entry is not finite)."""
     indptr, indices, data = A.indptr, A.indices, A.data

@@ -367,7 +367,7 @@ def structural_forces(
     )
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, _nrt=True)  # (counted when called from uncounted code)
 def _structural_forces(
     ev: np.ndarray,
     evd: np.ndarray,
@@ -626,13 +626,15 @@ def _structural_forces(
 
 # The element map ``emap``: :class:`ElementMap`.
 
-# The kernels the Newton iteration calls that allocate nothing are compiled without
-# numba's reference counts: a compiled function counts a reference to each array it
-# takes (every array of a named tuple) on entry and drops it on return, two atomic
-# operations an array a call, which was a tenth of a step at 8 elements (``perf``: some
-# 400 NRT_incref/NRT_decref a step). Without them the machine code is the same
-# otherwise: the same floating-point operations in the same order. (A function without
-# them cannot allocate, nor call one that does.)
+# The steps (``ga_steps``) and the kernels they call that allocate nothing are compiled
+# without numba's reference counts (its NRT): with them, a compiled function counts a
+# reference to every array it is given, or reads from a named tuple, or inlines a call
+# with, and drops it again, two atomic operations an array; at 8 elements some 400 a step,
+# about 12 % of its time (perf). Without them the code is otherwise the same: the same
+# floating-point operations in the same order. A function without them cannot allocate;
+# the two that do and are called from the steps (structural_forces' loops,
+# spring_loads) keep them explicitly (``_nrt=True``: the option is otherwise inherited
+# from the caller).
 _UNCOUNTED = {"_nrt": False}
 
 
@@ -1018,7 +1020,7 @@ def _block(
                         band[j, i - j] += s * w[pb]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=True)
 def spring_loads(
     u: np.ndarray,
     v: np.ndarray,
@@ -1199,7 +1201,7 @@ refactorise = njit(cache=True)(ga.refactorise)
 
 
 def _step_kernel(source_key: str, bodies: bool) -> Any:
-    # Inlined into ga_run by numba: a call would pass ~40 arrays and cost 1 µs a step.
+    # Inlined into ga_steps by numba: a call would pass ~40 arrays and cost 1 µs a step.
     @njit(cache=True, inline="always")
     def step(
         state: StepState,
@@ -1225,6 +1227,7 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         full: np.ndarray,
         lam_out: np.ndarray,
         vec: np.ndarray,
+        lam: np.ndarray,
     ) -> int:
         """One generalized-alpha step (the algorithm of :meth:`bezbeam.solver.dynamics.numpy_step.NumpyEngine.step`).
 
@@ -1242,9 +1245,11 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         :meth:`bezbeam.solver.dynamics.numpy_step.ConstrainedEngine.step`: Newton on
         ``(qdd+, lambda+)`` from ``quad.lam``, the bordered system by the Schur
         complement (:func:`quad_factor`, :func:`quad_solve`); on success ``quad.lam`` and
-        ``lam_out`` hold the step's multipliers. ``vec`` ``(>= 14, nf)`` are work vectors, made once a run:
-        the step allocates nothing but in :func:`structural_forces` (without bodies), and its vector formulas of :mod:`..alpha` run entry by
-        entry, on floats (the same operations as on the arrays, without their temporaries).
+        ``lam_out`` hold the step's multipliers. ``vec`` ``(>= 14, nf)`` and ``lam``
+        (the multipliers' size) are work vectors, made once a run (by :func:`ga_run`): the
+        step allocates nothing (it runs without reference counts, see ``_UNCOUNTED``),
+        and its vector formulas of :mod:`..alpha` run entry by entry, on floats (the same
+        operations as on the arrays, without their temporaries).
         """
         _ = source_key
         tol, max_iter, modified = newton.tol, newton.max_iter, newton.modified
@@ -1278,10 +1283,11 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
             factor[0] = 0.0
         previous = np.inf
         its = -1
-        nq, lam, error = 0, dq, 0.0  # (``bodies`` is a constant: numba prunes its branches)
+        nq, error = 0, 0.0  # (``bodies`` is a constant: numba prunes its branches)
         if bodies:
             nq = quad.lam.size
-            lam = quad.lam.copy()
+            for i in range(nq):
+                lam[i] = quad.lam[i]
             error = quad_terms(u1, quad, expand.q_p)
         for it in range(1, max_iter + 1):
             refactor = factor[0] == 0.0 or not modified
@@ -1294,11 +1300,15 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
                 if damped:
                     gather_rate(vel, emap, evd)
             structural_forces(ev, evd, model, refactor, kmat, fe, Ke)
-            g[:] = f_ext
+            for i in range(nf):
+                g[i] = f_ext[i]
             scatter_force(fe, emap, g)
             if refactor:  # M + c K_T, the load stiffness included (moment_loads)
                 factor[0] = 0.0
-                band[:, :] = mass.band
+                mband = mass.band
+                for i in range(mband.shape[0]):
+                    for k in range(mband.shape[1]):
+                        band[i, k] = mband[i, k]
                 scatter_band(Ke, emap, c, band)
             if torques.size > 0:
                 moment_loads(u1, moments, torques, refactor, c, g, band)
@@ -1377,7 +1387,9 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         csr_matvec(expand.Z, out[0], full[0])
         csr_matvec(expand.Z, out[1], full[1])
         csr_matvec(expand.Z, out[3], full[2])
-        full[0] += expand.q_p
+        q_p = expand.q_p
+        for i in range(q_p.size):
+            full[0, i] += q_p[i]
         return its
 
     return step
@@ -1388,6 +1400,87 @@ step_bodies = _step_kernel(SOURCE_KEY, True)
 
 
 def _entry_kernel(source_key: str, bodies: bool) -> Any:
+    def ga_steps(
+        state: StepState,
+        guess: np.ndarray,
+        hs: np.ndarray,
+        al: AlphaParameters,
+        nw: Newton,
+        f_in: np.ndarray,
+        torques: np.ndarray,
+        pvalues: np.ndarray,
+        ml: ModelArrays,
+        mo: Moments,
+        pr: Pressure,
+        sg: Springs,
+        em: ElementMap,
+        ma: Mass,
+        ne: Csr,
+        fa: Factors,
+        wo: Work,
+        ex: Expansion,
+        qu: Any,
+        out: np.ndarray,
+        full: np.ndarray,
+        its: np.ndarray,
+        vec: np.ndarray,
+        lam: np.ndarray,
+    ) -> int:
+        """The steps of :func:`ga_run` on its named tuples (``qu`` the :class:`Quadratic`
+        with bodies, else unused), with the work vectors ``vec`` ``(15, nf)`` (row 14 the
+        extrapolated guess) and ``lam`` (the multipliers' size); compiled without
+        reference counts (``_UNCOUNTED``), as the kernels it calls but two."""
+        _ = source_key
+        u, v, a, qdd, t = state
+        nf = u.size
+        extrapolated = vec[14]
+        qdd_prev = qdd
+        start = guess
+        hist = fa.state  # without quadratic rows: unused
+        for j in range(hs.size):
+            h = hs[j]
+            if j > 0:
+                if h == hs[j - 1]:
+                    for i in range(nf):
+                        extrapolated[i] = 2 * qdd[i] - qdd_prev[i]
+                    start = extrapolated
+                else:
+                    start = qdd
+            if bodies:
+                hist = qu.history[j]
+            n = step(
+                StepState(u, v, a, qdd, t),
+                start,
+                h,
+                al,
+                nw,
+                f_in[j],
+                torques[j],
+                pvalues[j],
+                ml,
+                mo,
+                pr,
+                sg,
+                em,
+                ma,
+                ne,
+                fa,
+                wo,
+                ex,
+                qu,
+                out[j],
+                full[j],
+                hist,
+                vec,
+                lam,
+            )
+            if n < 0:
+                return j
+            its[j] = n
+            qdd_prev = qdd
+            u, v, a, qdd, t = out[j, 0], out[j, 1], out[j, 2], out[j, 3], t + h
+        return hs.size
+
     def ga_run(
         state: tuple,
         guess: np.ndarray,
@@ -1424,7 +1517,8 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         from the linear extrapolation ``2 qdd - qdd_prev`` when the step size repeats,
         else from ``qdd``. The arguments are plain tuples (:func:`plain`): numba's
         dispatcher types a plain tuple in C but a named one in Python, which would cost
-        14 µs a call. The named tuples are rebuilt here, free.
+        14 µs a call. The named tuples are rebuilt here, free; the work vectors are made
+        here (the steps allocate nothing), and the steps run in ``ga_steps``.
         """
         _ = source_key
         al, nw, ml = AlphaParameters(*alpha), Newton(*newton), ModelArrays(*model)
@@ -1434,67 +1528,51 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         fa, wo = Factors(*factors), Work(*work)
         ex = Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3])
         qu = fa.state  # without quadratic rows: unused
-        hist = fa.state
+        nq = 0
         if bodies:
             qu = unpack_quadratic(fa.state[2:].view(np.int64))
-        u, v, a, qdd, t = state
-        nf = u.size
-        vec = np.empty((15, nf))  # the steps' work vectors; row 14 the extrapolated guess
-        extrapolated = vec[14]
-        qdd_prev = qdd
-        start = guess
-        for j in range(hs.size):
-            h = hs[j]
-            if j > 0:
-                if h == hs[j - 1]:
-                    for i in range(nf):
-                        extrapolated[i] = 2 * qdd[i] - qdd_prev[i]
-                    start = extrapolated
-                else:
-                    start = qdd
-            if bodies:
-                hist = qu.history[j]  # type: ignore[attr-defined]
-            n = step(
-                StepState(u, v, a, qdd, t),
-                start,
-                h,
-                al,
-                nw,
-                f_in[j],
-                torques[j],
-                pvalues[j],
-                ml,
-                mo,
-                pr,
-                sg,
-                em,
-                ma,
-                ne,
-                fa,
-                wo,
-                ex,
-                qu,
-                out[j],
-                full[j],
-                hist,
-                vec,
-            )
-            if n < 0:
-                return j
-            its[j] = n
-            qdd_prev = qdd
-            u, v, a, qdd, t = out[j, 0], out[j, 1], out[j, 2], out[j, 3], t + h
-        return hs.size
+            nq = qu.lam.size
+        vec = np.empty((15, state[0].size))  # the steps' work vectors; row 14 the extrapolated guess
+        lam = np.empty(nq)
+        return steps(
+            StepState(*state),
+            guess,
+            hs,
+            al,
+            nw,
+            f_in,
+            torques,
+            pvalues,
+            ml,
+            mo,
+            pr,
+            sg,
+            em,
+            ma,
+            ne,
+            fa,
+            wo,
+            ex,
+            qu,
+            out,
+            full,
+            its,
+            vec,
+            lam,
+        )
 
-    # The step is picked once, here: ``step`` in a copy of the function whose globals
-    # name step_bodies so when ``bodies``. Not through the closure: numba's cache key
-    # hashes its contents, and a dispatcher there pickles with a fresh uuid in every
-    # process (never a cache hit); nor through a local alias, which numba calls instead
-    # of inlining.
-    picked = {**globals(), "step": step_bodies if bodies else step}
-    function = types.FunctionType(ga_run.__code__, picked, None, None, ga_run.__closure__)
-    function.__qualname__, function.__doc__ = ga_run.__qualname__, ga_run.__doc__
-    return njit(cache=True)(function)
+    # The step is picked once, here: ``step`` in a copy of ga_steps whose globals name
+    # step_bodies so when ``bodies`` (and ``steps`` that copy in ga_run's). Not through
+    # the closure: numba's cache key hashes its contents, and a dispatcher there pickles
+    # with a fresh uuid in every process (never a cache hit); nor through a local alias,
+    # which numba calls instead of inlining.
+    def copy(f: Any, names: dict[str, Any]) -> Any:
+        function = types.FunctionType(f.__code__, {**globals(), **names}, None, None, f.__closure__)
+        function.__qualname__, function.__doc__ = f.__qualname__, f.__doc__
+        return function
+
+    steps = njit(cache=True, **_UNCOUNTED)(copy(ga_steps, {"step": step_bodies if bodies else step}))
+    return njit(cache=True)(copy(ga_run, {"steps": steps}))
 
 
 ga_run = _entry_kernel(SOURCE_KEY, False)

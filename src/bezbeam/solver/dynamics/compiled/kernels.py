@@ -1399,6 +1399,9 @@ step = _step_kernel(SOURCE_KEY, False)
 step_bodies = _step_kernel(SOURCE_KEY, True)
 
 
+_steps: Any = None  # each copy of ga_run finds its copy of ga_steps under this name
+
+
 def _entry_kernel(source_key: str, bodies: bool) -> Any:
     def ga_steps(
         state: StepState,
@@ -1534,7 +1537,7 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
             nq = qu.lam.size
         vec = np.empty((15, state[0].size))  # the steps' work vectors; row 14 the extrapolated guess
         lam = np.empty(nq)
-        return steps(
+        return _steps(
             StepState(*state),
             guess,
             hs,
@@ -1562,17 +1565,18 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         )
 
     # The step is picked once, here: ``step`` in a copy of ga_steps whose globals name
-    # step_bodies so when ``bodies`` (and ``steps`` that copy in ga_run's). Not through
-    # the closure: numba's cache key hashes its contents, and a dispatcher there pickles
-    # with a fresh uuid in every process (never a cache hit); nor through a local alias,
-    # which numba calls instead of inlining.
+    # step_bodies so when ``bodies`` (and ``_steps`` that copy in ga_run's globals). Not
+    # through the closure (no local of this function may carry either name): numba's
+    # cache key hashes its contents, and a dispatcher there pickles with a fresh uuid in
+    # every process (never a cache hit); nor through a local alias, which numba calls
+    # instead of inlining.
     def copy(f: Any, names: dict[str, Any]) -> Any:
         function = types.FunctionType(f.__code__, {**globals(), **names}, None, None, f.__closure__)
         function.__qualname__, function.__doc__ = f.__qualname__, f.__doc__
         return function
 
-    steps = njit(cache=True, **_UNCOUNTED)(copy(ga_steps, {"step": step_bodies if bodies else step}))
-    return njit(cache=True)(copy(ga_run, {"steps": steps}))
+    uncounted = njit(cache=True, **_UNCOUNTED)(copy(ga_steps, {"step": step_bodies if bodies else step}))
+    return njit(cache=True)(copy(ga_run, {"_steps": uncounted}))
 
 
 ga_run = _entry_kernel(SOURCE_KEY, False)

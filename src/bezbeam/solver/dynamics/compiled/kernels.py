@@ -367,7 +367,7 @@ def structural_forces(
     )
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, _nrt=True)  # (counted when called from uncounted code)
 def _structural_forces(
     ev: np.ndarray,
     evd: np.ndarray,
@@ -626,14 +626,25 @@ def _structural_forces(
 
 # The element map ``emap``: :class:`ElementMap`.
 
+# The steps (``ga_steps``) and the kernels they call that allocate nothing are compiled
+# without numba's reference counts (its NRT): with them, a compiled function counts a
+# reference to every array it is given, or reads from a named tuple, or inlines a call
+# with, and drops it again, two atomic operations an array; at 8 elements some 400 a step,
+# about 12 % of its time (perf). Without them the code is otherwise the same: the same
+# floating-point operations in the same order. A function without them cannot allocate;
+# the two that do and are called from the steps (structural_forces' loops,
+# spring_loads) keep them explicitly (``_nrt=True``: the option is otherwise inherited
+# from the caller).
+_UNCOUNTED = {"_nrt": False}
 
-@njit(cache=True)
+
+@njit(cache=True, **_UNCOUNTED)
 def gather(u: np.ndarray, emap: ElementMap, ev: np.ndarray) -> None:
     """Element vectors ``ev (n, 6, 2)`` from free coordinates ``u`` (see ``emap`` above)."""
     _gather(u, emap.simple, emap.fixed, emap.ptr, emap.idx, emap.w, ev)
 
 
-@njit(cache=True)
+@njit(cache=True, **_UNCOUNTED)
 def gather_rate(v: np.ndarray, emap: ElementMap, evd: np.ndarray) -> None:
     """Element velocities ``evd (n, 6, 2)`` from free velocities ``v``: :func:`gather`
     with the rates of the supported values (zero but where a support is driven)."""
@@ -697,7 +708,7 @@ def pressure_loads(
                     band[i, j] -= c * pk * bk[i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, **_UNCOUNTED)
 def scatter_force(fe: np.ndarray, emap: ElementMap, g: np.ndarray) -> None:
     """``g -= Z^T E^T fe`` (the map of :func:`gather`)."""
     simple, ptr, idx, w = emap.simple, emap.ptr, emap.idx, emap.w
@@ -713,7 +724,7 @@ def scatter_force(fe: np.ndarray, emap: ElementMap, g: np.ndarray) -> None:
                     g[idx[p]] -= w[p] * fe[e, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _scatter_row(
     Ke: np.ndarray, e: int, a: int, i: int, wa: float, emap: ElementMap, band: np.ndarray
 ) -> None:
@@ -731,7 +742,7 @@ def _scatter_row(
                     band[jj, i - jj] += wa * w[pb] * Ke[e, a, b]
 
 
-@njit(cache=True)
+@njit(cache=True, **_UNCOUNTED)
 def scatter_band(Ke: np.ndarray, emap: ElementMap, scale: float, band: np.ndarray) -> None:
     """``band += scale Z^T E^T blockdiag(Ke) E Z`` (lower band; the map of :func:`gather`)."""
     simple, ptr, idx, w = emap.simple, emap.ptr, emap.idx, emap.w
@@ -747,7 +758,7 @@ def scatter_band(Ke: np.ndarray, emap: ElementMap, scale: float, band: np.ndarra
                     _scatter_row(Ke, e, a, idx[pa], scale * w[pa], emap, band)
 
 
-@njit(cache=True)
+@njit(cache=True, **_UNCOUNTED)
 def ldl_band(band: np.ndarray) -> bool:
     """In-place ``A = L D L^T`` of a symmetric banded matrix, no pivoting (right-looking:
     each column updates the trailing block along contiguous rows). On return
@@ -764,16 +775,15 @@ def ldl_band(band: np.ndarray) -> bool:
             if a_i == 0.0:
                 continue
             l_i = a_i / d
-            row = band[j + i]
             for k in range(i, m + 1):  # A[j + k, j + i] -= L[j + i, j] A[j + k, j]
-                row[k - i] -= l_i * band[j, k]
+                band[j + i, k - i] -= l_i * band[j, k]
         inv = 1.0 / d
         for i in range(1, m + 1):
             band[j, i] *= inv
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, **_UNCOUNTED)
 def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
     """``x = A^-1 r`` from the factors of :func:`ldl_band` (the back substitution sums
     with four accumulators: a single one makes each row wait for 11 dependent
@@ -781,29 +791,27 @@ def ldl_solve(band: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
     n, w = band.shape
     for i in range(n):
         x[i] = r[i]
-    for j in range(n):  # L y = r
+    for j in range(n):  # L y = r (the rows read in place: a view of each costs more)
         xj = x[j]
-        row = band[j]
         for k in range(1, min(w, n - j)):
-            x[j + k] -= row[k] * xj
+            x[j + k] -= band[j, k] * xj
     for j in range(n - 1, -1, -1):  # D L^T x = y
-        row = band[j]
         m = min(w, n - j)
-        s0, s1, s2, s3 = x[j] / row[0], 0.0, 0.0, 0.0
+        s0, s1, s2, s3 = x[j] / band[j, 0], 0.0, 0.0, 0.0
         k = 1
         while k + 3 < m:
-            s0 -= row[k] * x[j + k]
-            s1 -= row[k + 1] * x[j + k + 1]
-            s2 -= row[k + 2] * x[j + k + 2]
-            s3 -= row[k + 3] * x[j + k + 3]
+            s0 -= band[j, k] * x[j + k]
+            s1 -= band[j, k + 1] * x[j + k + 1]
+            s2 -= band[j, k + 2] * x[j + k + 2]
+            s3 -= band[j, k + 3] * x[j + k + 3]
             k += 4
         while k < m:
-            s0 -= row[k] * x[j + k]
+            s0 -= band[j, k] * x[j + k]
             k += 1
         x[j] = (s0 + s1) + (s2 + s3)
 
 
-@njit(cache=True)
+@njit(cache=True, **_UNCOUNTED)
 def csr_matvec(A: Csr, x: np.ndarray, y: np.ndarray) -> None:
     """``y = A x`` for a CSR matrix."""
     indptr, indices, data = A.indptr, A.indices, A.data
@@ -814,7 +822,7 @@ def csr_matvec(A: Csr, x: np.ndarray, y: np.ndarray) -> None:
         y[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, **_UNCOUNTED)
 def csr_absmax(A: Csr, x: np.ndarray) -> float:
     """``max |A x|`` for a CSR matrix (``nan`` if any entry is not finite)."""
     indptr, indices, data = A.indptr, A.indices, A.data
@@ -1012,7 +1020,7 @@ def _block(
                         band[j, i - j] += s * w[pb]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=True)
 def spring_loads(
     u: np.ndarray,
     v: np.ndarray,
@@ -1193,7 +1201,7 @@ refactorise = njit(cache=True)(ga.refactorise)
 
 
 def _step_kernel(source_key: str, bodies: bool) -> Any:
-    # Inlined into ga_run by numba: a call would pass ~40 arrays and cost 1 µs a step.
+    # Inlined into ga_steps by numba: a call would pass ~40 arrays and cost 1 µs a step.
     @njit(cache=True, inline="always")
     def step(
         state: StepState,
@@ -1218,6 +1226,8 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         out: np.ndarray,
         full: np.ndarray,
         lam_out: np.ndarray,
+        vec: np.ndarray,
+        lam: np.ndarray,
     ) -> int:
         """One generalized-alpha step (the algorithm of :meth:`bezbeam.solver.dynamics.numpy_step.NumpyEngine.step`).
 
@@ -1235,7 +1245,11 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         :meth:`bezbeam.solver.dynamics.numpy_step.ConstrainedEngine.step`: Newton on
         ``(qdd+, lambda+)`` from ``quad.lam``, the bordered system by the Schur
         complement (:func:`quad_factor`, :func:`quad_solve`); on success ``quad.lam`` and
-        ``lam_out`` hold the step's multipliers.
+        ``lam_out`` hold the step's multipliers. ``vec`` ``(>= 14, nf)`` and ``lam``
+        (the multipliers' size) are work vectors, made once a run (by :func:`ga_run`): the
+        step allocates nothing (it runs without reference counts, see ``_UNCOUNTED``),
+        and its vector formulas of :mod:`..alpha` run entry by entry, on floats (the same
+        operations as on the arrays, without their temporaries).
         """
         _ = source_key
         tol, max_iter, modified = newton.tol, newton.max_iter, newton.modified
@@ -1244,52 +1258,62 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
         pos, permuted = expand.pos, expand.permuted
         u_in, v_in, a_in, qdd_in = state.u, state.v, state.a, state.qdd
         nf = u_in.size
+        u1, qdd1, g, r, dq, du, vel = vec[0], vec[1], vec[2], vec[3], vec[4], vec[5], vec[6]
         if permuted:  # into the banded numbering
-            u, v, a, qdd = np.empty(nf), np.empty(nf), np.empty(nf), np.empty(nf)
-            qdd1, f_ext = np.empty(nf), np.empty(nf)
+            u, v, a, qdd, f_ext = vec[9], vec[10], vec[11], vec[12], vec[13]
             for i in range(nf):
                 k = pos[i]
                 u[k], v[k], a[k], qdd[k] = u_in[i], v_in[i], a_in[i], qdd_in[i]
                 qdd1[k], f_ext[k] = qdd_guess[i], f_in[i]
         else:
-            u, v, a, qdd, qdd1, f_ext = u_in, v_in, a_in, qdd_in, qdd_guess.copy(), f_in
-        u1 = displacement(alpha, h, u, v, a, algorithmic_acceleration(alpha, a, qdd, qdd1))
+            u, v, a, qdd, f_ext = u_in, v_in, a_in, qdd_in, f_in
+            for i in range(nf):
+                qdd1[i] = qdd_guess[i]
+        for i in range(nf):
+            u1[i] = displacement(
+                alpha, h, u[i], v[i], a[i], algorithmic_acceleration(alpha, a[i], qdd[i], qdd1[i])
+            )
         c = iteration_scale(alpha, h)
         damped = model.stiff[4] > 0.0
         kmat = 1.0 + model.stiff[4] * alpha.gamma / (alpha.beta * h)  # d v+/d u+ = gamma/(beta h)
         spring = springs.par.shape[0] > 0
         spring_damped = springs.sizes[1] > 0
         rate_scale = alpha.gamma / (alpha.beta * h)
-        vel = u1  # the velocities v+ where something damps
         if factor[1] != h:
             factor[0] = 0.0
-        g = np.empty(nf)
-        r = np.empty(nf)
-        dq = np.empty(nf)
-        du = np.empty(nf)
         previous = np.inf
         its = -1
-        nq, lam, error = 0, dq, 0.0  # (``bodies`` is a constant: numba prunes its branches)
+        nq, error = 0, 0.0  # (``bodies`` is a constant: numba prunes its branches)
         if bodies:
             nq = quad.lam.size
-            lam = quad.lam.copy()
+            for i in range(nq):
+                lam[i] = quad.lam[i]
             error = quad_terms(u1, quad, expand.q_p)
         for it in range(1, max_iter + 1):
             refactor = factor[0] == 0.0 or not modified
             gather(u1, emap, ev)
-            if damped or spring_damped:
-                vel = velocity(alpha, h, v, a, algorithmic_acceleration(alpha, a, qdd, qdd1))
+            if damped or spring_damped:  # the velocities v+
+                for i in range(nf):
+                    vel[i] = velocity(
+                        alpha, h, v[i], a[i], algorithmic_acceleration(alpha, a[i], qdd[i], qdd1[i])
+                    )
                 if damped:
                     gather_rate(vel, emap, evd)
             structural_forces(ev, evd, model, refactor, kmat, fe, Ke)
-            g[:] = f_ext
+            for i in range(nf):
+                g[i] = f_ext[i]
             scatter_force(fe, emap, g)
             if refactor:  # M + c K_T, the load stiffness included (moment_loads)
                 factor[0] = 0.0
-                band[:, :] = mass.band
+                mband = mass.band
+                for i in range(mband.shape[0]):
+                    for k in range(mband.shape[1]):
+                        band[i, k] = mband[i, k]
                 scatter_band(Ke, emap, c, band)
-            moment_loads(u1, moments, torques, refactor, c, g, band)
-            pressure_loads(u1, pressure, pvalues, refactor, c, g, band)
+            if torques.size > 0:
+                moment_loads(u1, moments, torques, refactor, c, g, band)
+            if pvalues.size > 0:
+                pressure_loads(u1, pressure, pvalues, refactor, c, g, band)
             if spring:
                 spring_loads(u1, vel, spring_damped, springs, refactor, c, rate_scale, g, band)
             csr_matvec(mass.M, qdd1, r)
@@ -1347,18 +1371,25 @@ def _step_kernel(source_key: str, bodies: bool) -> Any:
             for i in range(nq):
                 quad.lam[i] = lam[i]
                 lam_out[i] = lam[i]
-        a1 = algorithmic_acceleration(alpha, a, qdd, qdd1)
-        v1 = velocity(alpha, h, v, a, a1)
         if permuted:  # back to the free coordinates' order
+            a1, v1 = vec[7], vec[8]
+            for i in range(nf):
+                a1[i] = algorithmic_acceleration(alpha, a[i], qdd[i], qdd1[i])
+                v1[i] = velocity(alpha, h, v[i], a[i], a1[i])
             for i in range(nf):
                 k = pos[i]
                 out[0, i], out[1, i], out[2, i], out[3, i] = u1[k], v1[k], a1[k], qdd1[k]
-        else:
-            out[0], out[1], out[2], out[3] = u1, v1, a1, qdd1
+        else:  # (entry i of the state is read before entry i of out is written)
+            for i in range(nf):
+                a1i = algorithmic_acceleration(alpha, a[i], qdd[i], qdd1[i])
+                out[1, i] = velocity(alpha, h, v[i], a[i], a1i)
+                out[0, i], out[2, i], out[3, i] = u1[i], a1i, qdd1[i]
         csr_matvec(expand.Z, out[0], full[0])
         csr_matvec(expand.Z, out[1], full[1])
         csr_matvec(expand.Z, out[3], full[2])
-        full[0] += expand.q_p
+        q_p = expand.q_p
+        for i in range(q_p.size):
+            full[0, i] += q_p[i]
         return its
 
     return step
@@ -1368,7 +1399,91 @@ step = _step_kernel(SOURCE_KEY, False)
 step_bodies = _step_kernel(SOURCE_KEY, True)
 
 
+_steps: Any = None  # each copy of ga_run finds its copy of ga_steps under this name
+
+
 def _entry_kernel(source_key: str, bodies: bool) -> Any:
+    def ga_steps(
+        state: StepState,
+        guess: np.ndarray,
+        hs: np.ndarray,
+        al: AlphaParameters,
+        nw: Newton,
+        f_in: np.ndarray,
+        torques: np.ndarray,
+        pvalues: np.ndarray,
+        ml: ModelArrays,
+        mo: Moments,
+        pr: Pressure,
+        sg: Springs,
+        em: ElementMap,
+        ma: Mass,
+        ne: Csr,
+        fa: Factors,
+        wo: Work,
+        ex: Expansion,
+        qu: Any,
+        out: np.ndarray,
+        full: np.ndarray,
+        its: np.ndarray,
+        vec: np.ndarray,
+        lam: np.ndarray,
+    ) -> int:
+        """The steps of :func:`ga_run` on its named tuples (``qu`` the :class:`Quadratic`
+        with bodies, else unused), with the work vectors ``vec`` ``(15, nf)`` (row 14 the
+        extrapolated guess) and ``lam`` (the multipliers' size); compiled without
+        reference counts (``_UNCOUNTED``), as the kernels it calls but two."""
+        _ = source_key
+        u, v, a, qdd, t = state
+        nf = u.size
+        extrapolated = vec[14]
+        qdd_prev = qdd
+        start = guess
+        hist = fa.state  # without quadratic rows: unused
+        for j in range(hs.size):
+            h = hs[j]
+            if j > 0:
+                if h == hs[j - 1]:
+                    for i in range(nf):
+                        extrapolated[i] = 2 * qdd[i] - qdd_prev[i]
+                    start = extrapolated
+                else:
+                    start = qdd
+            if bodies:
+                hist = qu.history[j]
+            n = step(
+                StepState(u, v, a, qdd, t),
+                start,
+                h,
+                al,
+                nw,
+                f_in[j],
+                torques[j],
+                pvalues[j],
+                ml,
+                mo,
+                pr,
+                sg,
+                em,
+                ma,
+                ne,
+                fa,
+                wo,
+                ex,
+                qu,
+                out[j],
+                full[j],
+                hist,
+                vec,
+                lam,
+            )
+            if n < 0:
+                return j
+            its[j] = n
+            qdd_prev = qdd
+            u, v, a, qdd, t = out[j, 0], out[j, 1], out[j, 2], out[j, 3], t + h
+        return hs.size
+
     def ga_run(
         state: tuple,
         guess: np.ndarray,
@@ -1405,7 +1520,8 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         from the linear extrapolation ``2 qdd - qdd_prev`` when the step size repeats,
         else from ``qdd``. The arguments are plain tuples (:func:`plain`): numba's
         dispatcher types a plain tuple in C but a named one in Python, which would cost
-        14 µs a call. The named tuples are rebuilt here, free.
+        14 µs a call. The named tuples are rebuilt here, free; the work vectors are made
+        here (the steps allocate nothing), and the steps run in ``ga_steps``.
         """
         _ = source_key
         al, nw, ml = AlphaParameters(*alpha), Newton(*newton), ModelArrays(*model)
@@ -1415,58 +1531,52 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         fa, wo = Factors(*factors), Work(*work)
         ex = Expansion(expand[0], expand[1], Csr(*expand[2]), expand[3])
         qu = fa.state  # without quadratic rows: unused
-        hist = fa.state
+        nq = 0
         if bodies:
             qu = unpack_quadratic(fa.state[2:].view(np.int64))
-        u, v, a, qdd, t = state
-        qdd_prev = qdd
-        start = guess
-        for j in range(hs.size):
-            h = hs[j]
-            if j > 0:
-                start = 2 * qdd - qdd_prev if h == hs[j - 1] else qdd
-            if bodies:
-                hist = qu.history[j]  # type: ignore[attr-defined]
-            n = step(
-                StepState(u, v, a, qdd, t),
-                start,
-                h,
-                al,
-                nw,
-                f_in[j],
-                torques[j],
-                pvalues[j],
-                ml,
-                mo,
-                pr,
-                sg,
-                em,
-                ma,
-                ne,
-                fa,
-                wo,
-                ex,
-                qu,
-                out[j],
-                full[j],
-                hist,
-            )
-            if n < 0:
-                return j
-            its[j] = n
-            qdd_prev = qdd
-            u, v, a, qdd, t = out[j, 0], out[j, 1], out[j, 2], out[j, 3], t + h
-        return hs.size
+            nq = qu.lam.size
+        vec = np.empty((15, state[0].size))  # the steps' work vectors; row 14 the extrapolated guess
+        lam = np.empty(nq)
+        return _steps(
+            StepState(*state),
+            guess,
+            hs,
+            al,
+            nw,
+            f_in,
+            torques,
+            pvalues,
+            ml,
+            mo,
+            pr,
+            sg,
+            em,
+            ma,
+            ne,
+            fa,
+            wo,
+            ex,
+            qu,
+            out,
+            full,
+            its,
+            vec,
+            lam,
+        )
 
-    # The step is picked once, here: ``step`` in a copy of the function whose globals
-    # name step_bodies so when ``bodies``. Not through the closure: numba's cache key
-    # hashes its contents, and a dispatcher there pickles with a fresh uuid in every
-    # process (never a cache hit); nor through a local alias, which numba calls instead
-    # of inlining.
-    picked = {**globals(), "step": step_bodies if bodies else step}
-    function = types.FunctionType(ga_run.__code__, picked, None, None, ga_run.__closure__)
-    function.__qualname__, function.__doc__ = ga_run.__qualname__, ga_run.__doc__
-    return njit(cache=True)(function)
+    # The step is picked once, here: ``step`` in a copy of ga_steps whose globals name
+    # step_bodies so when ``bodies`` (and ``_steps`` that copy in ga_run's globals). Not
+    # through the closure (no local of this function may carry either name): numba's
+    # cache key hashes its contents, and a dispatcher there pickles with a fresh uuid in
+    # every process (never a cache hit); nor through a local alias, which numba calls
+    # instead of inlining.
+    def copy(f: Any, names: dict[str, Any]) -> Any:
+        function = types.FunctionType(f.__code__, {**globals(), **names}, None, None, f.__closure__)
+        function.__qualname__, function.__doc__ = f.__qualname__, f.__doc__
+        return function
+
+    uncounted = njit(cache=True, **_UNCOUNTED)(copy(ga_steps, {"step": step_bodies if bodies else step}))
+    return njit(cache=True)(copy(ga_run, {"_steps": uncounted}))
 
 
 ga_run = _entry_kernel(SOURCE_KEY, False)

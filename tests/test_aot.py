@@ -23,6 +23,17 @@ def test_describe_is_numbas_typeof_of_the_kernels_arguments(monkeypatch):
     from bezbeam.solver.dynamics.compiled import kernels
     from bezbeam.study.simulate import prepare
 
+    # Compiled first, without the spies: the step kernel calls ldl_band and ldl_solve, and
+    # numba's JIT would read the spies from the module's globals (and keep the failed
+    # compile for the rest of the process; on a warm cache nothing is compiled here).
+    for mechanism in (False, True):
+        setup = prepare(warm.scenario("bezier", mechanism))
+        list(
+            __import__("bezbeam.solver.dynamics", fromlist=["x"]).generalized_alpha(
+                setup.problem, 2e-3, 1e-3, engine=setup.stepper
+            )
+        )
+        setup.stepper.compiled.energy(setup.problem.q0)
     seen = []
     for name in ("ga_run", "ga_run_bodies", "ldl_band", "ldl_solve"):
         real = getattr(kernels, name)

@@ -560,12 +560,8 @@ def png(image: Any, level: int = PNG_LEVEL) -> bytes:
 
 
 def save(image: Any, path: str | os.PathLike[str]) -> None:
-    """Write the PNG (:func:`png`) atomically."""
-    path = Path(path)
-    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    try:
-        temporary.write_bytes(png(image))
-        os.replace(temporary, path)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
+    """Write the PNG (:func:`png`) atomically (:func:`bezbeam.io.files.atomic_write`: a
+    failure is an ``OutputError`` naming ``path``, and leaves no temporary file)."""
+    from ..io.files import atomic_write
+
+    atomic_write(path, png(image))

@@ -384,3 +384,37 @@ def test_the_commands_own_process_freezes_the_imports_and_main_from_python_does_
     assert main(["run", *args, "-o", str(tmp_path / "api")]) == 0
     assert gc.get_freeze_count() == before
     assert read_sensors(tmp_path / "own" / "sensors.csv")["t"].size == 11
+
+
+def test_the_commands_own_process_loads_numpys_test_and_fortran_helpers_only_when_used(tmp_path):
+    """``bezbeam.cli.lean_numpy``: in the console command's process numpy.testing and
+    numpy.f2py (with unittest) are lazy modules that a run never executes, and they work
+    when something uses them; :func:`main` called from Python leaves them alone."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import numpy.testing
+
+    sample = Path(__file__).resolve().parents[1] / "samples" / "pendulum.toml"
+    args = [str(sample), "-q", "--no-vtk", "--t-end", "0.01", "--elements", "4", "-o", str(tmp_path)]
+    code = (
+        "import atexit, sys\n"
+        "def report():\n"
+        "    print('loaded', 'unittest' in sys.modules, 'numpy.f2py.crackfortran' in sys.modules)\n"
+        "    import numpy\n"
+        "    numpy.testing.assert_allclose(1.0, 1.0)\n"
+        "    print('works', 'unittest' in sys.modules, callable(numpy.f2py.run_main))\n"
+        "atexit.register(report)\n"
+        f"sys.argv = ['bezbeam', 'run', *{args!r}]\n"
+        "from bezbeam.cli import entry\n"
+        "entry()\n"
+    )
+    env = {**os.environ, "BEZBEAM_SERVER": "0"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-6:] == ["loaded", "False", "False", "works", "True", "True"]
+    module = sys.modules["numpy.testing"]
+    assert main(["run", *args[:-1], str(tmp_path / "api")]) == 0
+    assert sys.modules["numpy.testing"] is module is numpy.testing

@@ -101,6 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
+        lean_numpy()
         with interrupts():  # the command's work: a signal stops it where that is safe
             return int(args.func(args))
     except SystemExit as exc:  # --help, --version and usage errors (parser.error)
@@ -119,6 +120,42 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 _OWN_PROCESS = {"own": False}
+
+
+UNUSED_NUMPY = ("numpy.f2py", "numpy.testing")
+"""numpy's submodules that a command does not use and whose import costs: Fortran
+wrapping and the test helpers (with unittest). numpy.random, numpy.ma and
+numpy.polynomial are not among them: SciPy, numpy itself and bezbeam use them."""
+
+
+def lean_numpy() -> None:
+    """In the ``bezbeam`` console command's own process (:func:`entry`), each module of
+    :data:`UNUSED_NUMPY` is put in place as a lazy module (:class:`importlib.util.LazyLoader`,
+    the standard library's mechanism): it is executed at the first use of any of its
+    attributes, as a normal import would have, and not before. SciPy's array-API layer,
+    imported with scipy.sparse, reads every public attribute of numpy, and numpy imports
+    each submodule when that attribute is read: numpy.f2py and numpy.testing took
+    0.05-0.06 s of a pendulum run of 0.3-0.5 s on this machine, and neither runs (README,
+    performance). Called
+    once the arguments are parsed (``bezbeam --help`` imports no numpy); :func:`main`
+    called from Python (tests, a served worker, a user's script) leaves numpy alone."""
+    if not _OWN_PROCESS["own"]:
+        return
+    import importlib.util
+
+    import numpy
+
+    for name in UNUSED_NUMPY:
+        if name in sys.modules:
+            continue
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None:
+            continue
+        spec.loader = importlib.util.LazyLoader(spec.loader)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)  # only marks it: the code runs at first use
+        setattr(numpy, name.rpartition(".")[2], module)  # numpy's own __getattr__ not called
 
 
 def settle() -> None:

@@ -95,6 +95,13 @@ def test_a_call_of_other_types_runs_on_the_jit():
     assert aot.resolve(namespace["add_one"], np.zeros(3)) is namespace["add_one"]
 
 
+def test_numba_release_is_the_installed_numbas_version_file():
+    """The key reads numba's release from its version file, without importing numba."""
+    import importlib.metadata
+
+    assert importlib.metadata.version("numba").encode() in aot._numba_release()
+
+
 def test_key_follows_the_sources(tmp_path, monkeypatch):
     """The extensions' name changes with any byte of their sources: a stale one is not loaded."""
     source = tmp_path / "kernels.py"
@@ -103,6 +110,8 @@ def test_key_follows_the_sources(tmp_path, monkeypatch):
     first = aot.key()
     source.write_text("x = 2\n")
     assert aot.key() != first
+    monkeypatch.setattr(aot, "_numba_release", lambda: b"another numba")
+    assert aot.key() != first  # and with numba's release
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.delenv(aot.AOT_ENV)
     assert aot.load() is None  # nothing built there

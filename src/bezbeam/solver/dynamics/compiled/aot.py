@@ -72,20 +72,27 @@ def _cpu() -> str:
         return platform.machine() + platform.processor()
 
 
+def _numba_release() -> bytes:
+    """The installed numba's version file (its release and revision), read without
+    importing numba or importlib.metadata (that one costs a run 13 ms: email, zipfile)."""
+    spec = importlib.util.find_spec("numba")
+    if spec is None or spec.origin is None:  # pragma: no cover - a dependency
+        return b"?"
+    try:
+        return (Path(spec.origin).parent / "_version.py").read_bytes()
+    except OSError:  # pragma: no cover - a numba without versioneer's file
+        return spec.origin.encode()
+
+
 def key() -> str:
     """The hash that names the extensions of these sources on this machine."""
-    from importlib.metadata import PackageNotFoundError, version
-
     import numpy
 
     h = hashlib.sha256()
     for path in SOURCES:
         h.update(path.read_bytes())
-    try:
-        numba_version = version("numba")
-    except PackageNotFoundError:  # pragma: no cover - a dependency
-        numba_version = "?"
-    h.update(f"{sys.version}|{numpy.__version__}|{numba_version}|{platform.machine()}|{_cpu()}".encode())
+    h.update(_numba_release())
+    h.update(f"{sys.version}|{numpy.__version__}|{platform.machine()}|{_cpu()}".encode())
     return h.hexdigest()[:24]
 
 

@@ -3,7 +3,6 @@ method per precedence level, bounded in length and nesting."""
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from collections.abc import Iterator
@@ -204,6 +203,8 @@ class _Parser:
         raise self.unknown(token)
 
     def unknown(self, token: _Token, kind: str = "name") -> FormulaError:
+        import difflib  # only for a message
+
         names = (*_NAMES, *V.FORMULA_FUNCTIONS)
         close = [n for n in names if n == token.text.lower()] or difflib.get_close_matches(
             token.text, names, n=1, cutoff=0.6

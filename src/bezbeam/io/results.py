@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 from pathlib import Path
@@ -92,6 +91,8 @@ def write_json(path: str | os.PathLike[str], data: dict[str, Any]) -> None:
 
 def read_sensors(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """Columns of a ``sensors.csv`` as arrays (for plots, comparisons and tests)."""
+    import csv
+
     with open(path, newline="") as stream:
         rows = list(csv.reader(stream))
     header, body = rows[0], np.array(rows[1:], dtype=float).reshape(-1, len(rows[0]))

@@ -12,16 +12,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ... import vocabulary as V
 from ...errors import GeometryError, InputError
-from ...formula import Formula
 from ...isogeo.area import area_properties, is_closed, join_loop, outline_points
 from .motion import time_value
 from .schema import Table, as_vector, did_you_mean, type_name
+
+if TYPE_CHECKING:
+    from ...formula import Formula
 
 Point = tuple[float, float]
 
@@ -315,18 +317,33 @@ def parse_torque(t: Table, bodies: tuple[str, ...]) -> tuple[str, float]:
     return body, t.number("torque")
 
 
-def split_joints(top: Table) -> tuple[list[Table], list[tuple[int, Table]]]:
-    """The ``[[joint]]`` tables: curve joints (no ``connects``) and body joints with their
-    index in the file."""
-    curve: list[tuple[int, Table]] = []
-    body: list[tuple[int, Table]] = []
-    for i, t in enumerate(top.tables("joint")):
-        (body if t.has("connects") else curve).append((i, t))
-    return [t for _, t in curve], body
-
-
 def body_names(bodies: tuple[BodySpec, ...]) -> tuple[str, ...]:
     return tuple(b.name for b in bodies)
+
+
+def parse_mechanism(
+    top: Table,
+    connecting: list[tuple[int, Table]],
+    curves: tuple[np.ndarray, ...],
+    names: tuple[str, ...],
+    width: float | None,
+    rho: float | None,
+) -> tuple[
+    tuple[BodySpec, ...],
+    tuple[np.ndarray, ...],
+    tuple[str, ...],
+    tuple[BodyJointSpec, ...],
+    tuple[SpringSpec, ...],
+]:
+    """``[[body]]``, the ``[[joint]]`` tables with ``connects`` (``connecting``: with
+    their index in the file) and ``[[spring]]``; the curves and their names that stay
+    beams. A scenario without any of them does not import this module."""
+    bodies, curves, names = parse_bodies(top, curves, names, width, rho)
+    seen: set[str] = set()
+    body_joints = tuple(parse_body_joint(j, i, body_names(bodies), seen) for i, j in connecting)
+    seen = set()
+    springs = tuple(parse_spring(s, i, body_names(bodies), seen) for i, s in enumerate(top.tables("spring")))
+    return bodies, curves, names, body_joints, springs
 
 
 __all__: list[Any] = [
@@ -336,27 +353,7 @@ __all__: list[Any] = [
     "body_names",
     "parse_bodies",
     "parse_body_joint",
+    "parse_mechanism",
     "parse_spring",
     "parse_torque",
-    "parse_curve_joint",
-    "split_joints",
 ]
-
-
-BODY_JOINT_KEYS = ("name", "direction", "angle", "stiffness", "damping")
-"""Keys of a body joint that a curve joint (no ``connects``) does not take."""
-
-
-def parse_curve_joint(t: Table) -> tuple[Point, str]:
-    """A ``[[joint]]`` without ``connects``: where two curves meet, ``rigid`` or ``pin``
-    (``fixed`` and ``revolute`` say the same)."""
-    for key in BODY_JOINT_KEYS:
-        if t.has(key):
-            t.raw(key)
-            raise t.error(key, "belongs to a joint with connects = [A, B]; a curve joint takes at and type")
-    at = as_vector(t, "at", t.raw("at"))
-    if t.data.get("type") == "prismatic":
-        raise t.error("type", "a prismatic joint joins two sides: give connects = [A, B]")
-    kind = t.choice("type", (*V.JOINT_TYPES, *V.CURVE_JOINT_ALIASES), V.JOINT_TYPES[0])
-    t.finish()
-    return at, V.CURVE_JOINT_ALIASES.get(kind, kind)

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ... import vocabulary as V
-from ...errors import FormulaError
-from ...formula import Formula, parse_formula
 from .schema import REQUIRED, Table, type_name
+
+if TYPE_CHECKING:  # the formula package is imported by the scenarios that hold a time function
+    from ...formula import Formula
 
 Where = str | tuple[float, float]
 """``"start"``, ``"end"`` or an ``[x, y]`` reference point."""
@@ -45,6 +46,9 @@ class InitialSpec:
 
 def _formula(t: Table, key: str, text: Any) -> Formula:
     """``text`` parsed as a formula in ``t``; errors name the key."""
+    from ...errors import FormulaError
+    from ...formula import parse_formula
+
     if not isinstance(text, str):
         raise t.error(key, f"must be a formula in t (a string), got {type_name(text)}")
     try:
@@ -57,6 +61,8 @@ def time_value(t: Table, key: str, default: Any = REQUIRED) -> Formula:
     """``t[key]`` as a function of time: a number (a constant), a formula in ``t`` (a
     string), or ``{ type = "expression", f = "..." }``; ``default`` (a number) when the
     key is missing. Errors name the key, e.g. ``support[0].motion.angle``."""
+    from ...formula import Formula
+
     value = t.raw(key, default)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         if not math.isfinite(value):

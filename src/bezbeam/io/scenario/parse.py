@@ -11,34 +11,25 @@ parsed document and validates it again through the same parser.
 from __future__ import annotations
 
 import copy
-import csv
 import math
 import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ... import vocabulary as V
 from ...errors import GeometryError, InputError
 from ...isogeo.bezier import as_chain, chain_from_line
-from .bodies import (
-    BodyJointSpec,
-    BodySpec,
-    SpringSpec,
-    body_names,
-    parse_bodies,
-    parse_body_joint,
-    parse_curve_joint,
-    parse_spring,
-    parse_torque,
-    split_joints,
-)
+from .joints import parse_curve_joint, split_joints
 from .limits import check_cad_file, check_limits, check_nesting, read_table_text, read_toml_bytes
 from .motion import InitialSpec, SupportSpec, Where, _formula, initial_spec, support_spec
 from .schema import REQUIRED, Table, as_vector, did_you_mean, type_name
+
+if TYPE_CHECKING:  # .bodies is imported by the scenarios with bodies, body joints, springs
+    from .bodies import BodyJointSpec, BodySpec, SpringSpec
 
 
 @dataclass(frozen=True)
@@ -231,6 +222,8 @@ class Scenario:
 def _time_table(t: Table, key: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Two-column CSV ``t,f`` (a header row is allowed) of a tabulated time function,
     named relative to the scenario file."""
+    import csv
+
     name = t.string(key)
     where = t.path(key)
     path = Path(t.file).parent / name
@@ -451,6 +444,8 @@ def _load(t: Table, names: tuple[str, ...], bodies: tuple[str, ...] = ()) -> Loa
             f"must be a table ({{ type = ... }}) or a formula in t (a string), got {type_name(raw_time)}",
         )
     if kind == "torque":
+        from .bodies import parse_torque
+
         body, torque = parse_torque(t, bodies)
         spec = LoadSpec("torque", body=body, torque=torque, time=time)
     elif kind == "gravity":
@@ -565,14 +560,20 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
         )
     model.finish()
     drawn = (curves, names)
-    bodies, curves, names = parse_bodies(top, curves, names, section["width"], rho)
-    seen: set[str] = set()
-    body_joints = tuple(parse_body_joint(j, i, body_names(bodies), seen) for i, j in connecting)
-    seen = set()
-    springs = tuple(parse_spring(s, i, body_names(bodies), seen) for i, s in enumerate(top.tables("spring")))
+    bodies: tuple[BodySpec, ...] = ()
+    body_joints: tuple[BodyJointSpec, ...] = ()
+    springs: tuple[SpringSpec, ...] = ()
+    if top.has("body") or top.has("spring") or connecting:
+        from .bodies import parse_mechanism
+
+        bodies, curves, names, body_joints, springs = parse_mechanism(
+            top, connecting, curves, names, section["width"], rho
+        )
+    else:
+        curves, names = tuple(curves), tuple(names)
     supports = [support_spec(s, _where(s, "at")) for s in top.tables("support")]
     initial = initial_spec(top.table("initial", {}))
-    loads = tuple(_load(t, names, body_names(bodies)) for t in top.tables("load"))
+    loads = tuple(_load(t, names, tuple(b.name for b in bodies)) for t in top.tables("load"))
     masses = []
     for m in top.tables("mass"):
         masses.append(

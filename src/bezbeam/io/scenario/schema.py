@@ -8,7 +8,6 @@ parser and the sweep reader both validate through here.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from typing import Any
@@ -201,6 +200,8 @@ KNOWN_KEYS: dict[str, tuple[str, ...]] = {
 
 
 def did_you_mean(word: str, options: tuple[str, ...]) -> str:
+    import difflib  # only for a message
+
     close = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""
 

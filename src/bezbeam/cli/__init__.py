@@ -45,8 +45,11 @@ class _Version(argparse.Action):
         parser.exit()
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand of :data:`COMMANDS` registered."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand of :data:`COMMANDS` registered, or
+    (``only``, a module of :data:`COMMANDS`) that one: it parses a command line that
+    starts with its command as the whole parser does, and its help and usage errors
+    read the same, without importing and registering the others."""
     parser = argparse.ArgumentParser(
         prog="bezbeam",
         description=DESCRIPTION,
@@ -56,9 +59,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=_Version)
     subparsers = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND")
     subparsers.required = True
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else [only]:
         importlib.import_module(f"{__name__}.{name}").register(subparsers)
     return parser
+
+
+_COMMAND_MODULES = {name.removesuffix("_cmd"): name for name in COMMANDS}
+"""A command's word (``import``) -> its module in :data:`COMMANDS` (``import_cmd``)."""
 
 
 def _exit_status(exc: SystemExit) -> int:
@@ -98,9 +105,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     from ..study.interrupts import interrupts
 
-    parser = build_parser()
+    words = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_COMMAND_MODULES.get(words[0]) if words else None)
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(words)
         lean_numpy()
         with interrupts():  # the command's work: a signal stops it where that is safe
             return int(args.func(args))

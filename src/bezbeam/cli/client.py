@@ -24,10 +24,12 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import struct
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # socket is imported once a server's socket file is there
+    import socket
 
 SERVER_ENV = "BEZBEAM_SERVER"
 """``0``: never hand commands to a server."""
@@ -105,10 +107,14 @@ def _limits() -> dict[str, list[int]]:
 def delegate(argv: list[str]) -> int | None:
     """Run ``argv`` on the warm server and return its exit status, or ``None`` when the
     command is to run in this process (no server, or it would not run it alike)."""
-    if os.environ.get(SERVER_ENV) == "0" or (argv[:1] == ["serve"]) or not hasattr(socket, "send_fds"):
+    if os.environ.get(SERVER_ENV) == "0" or (argv[:1] == ["serve"]):
         return None
     path = socket_path()
     if not os.path.exists(path):
+        return None
+    import socket
+
+    if not hasattr(socket, "send_fds"):
         return None
     sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:

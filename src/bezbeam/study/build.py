@@ -19,7 +19,6 @@ from ..solver.graph import components
 from ..solver.mass import PointMass
 from ..solver.problem import Problem, Support
 from ..solver.section import Material, Section
-from .mechanism import build_mechanism
 
 
 def build_problem(scenario: Scenario) -> Problem:
@@ -68,9 +67,11 @@ def build_problem(scenario: Scenario) -> Problem:
         else:
             loads.append(solver_loads.PointLoad(reference.nearest_node(ld.at), ld.force, ld.moment, time))
     joints = find_joints(scenario, reference)
-    mechanism = build_mechanism(scenario, reference)
     extra: dict[str, Any] = {}
-    if mechanism or torques:  # (a problem of beams alone is built as before)
+    if scenario.bodies or scenario.body_joints or scenario.springs or torques:
+        from .mechanism import build_mechanism  # (a problem of beams alone is built as before)
+
+        mechanism = build_mechanism(scenario, reference)
         extra = {
             "bodies": mechanism.bodies,
             "body_joints": mechanism.joints,

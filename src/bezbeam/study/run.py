@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,8 +24,10 @@ from ..io.results import SensorLog, write_buckling, write_json, write_modes
 from ..io.scenario import Scenario
 from ..solver.problem import Problem
 from .interrupts import critical, decided, interrupts, mark_finished
-from .mechanism import AngleTracker, body_columns, body_shapes
-from .simulate import ENERGY_NAMES, Setup, Solution, prepare, solve
+from .simulate import ENERGY_NAMES, Setup, Solution, angle_tracker, prepare, shapes_of, solve
+
+if TYPE_CHECKING:
+    from .mechanism import AngleTracker
 
 
 @dataclass
@@ -134,7 +136,7 @@ class VtkSeries:
             nets, lines = control_polygon(problem, q)
             return (body.points, body.quads, body.point_data), (nets, lines)
 
-        shapes = body_shapes(problem)
+        shapes = shapes_of(problem)
         self.output = SeriesOutput(
             out,
             sample,
@@ -384,9 +386,11 @@ def _open_sinks(setup: Setup, out: Path, samples: int, xdmf: bool) -> tuple[list
         return [], []
     reference = problem.positions(problem.q0, problem.sensors)
     extra = ENERGY_NAMES if sc.energies and sc.analysis == "dynamic" else ()
-    shapes = body_shapes(problem)
-    tracker = AngleTracker(shapes) if shapes is not None else None
+    shapes = shapes_of(problem)
+    tracker = angle_tracker(shapes)
     if shapes is not None:
+        from .mechanism import body_columns
+
         extra = (*body_columns(shapes.names), *extra)
     closing: list = []
     try:

@@ -15,7 +15,7 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -34,7 +34,9 @@ from ..solver.problem import Problem
 from ..viz.progress import Progress
 from .build import build_problem, check_initial_motion, check_static, initial_velocity
 from .interrupts import critical, decided, raise_pending
-from .mechanism import AngleTracker, body_shapes
+
+if TYPE_CHECKING:  # .mechanism is imported by the runs with rigid bodies
+    from .mechanism import AngleTracker, BodyShapes
 
 ENERGY_NAMES = ("kinetic", "gravitational", "strain", "total")
 
@@ -281,13 +283,31 @@ class Solution:
         return out
 
 
+def shapes_of(problem: Any) -> BodyShapes | None:
+    """:func:`bezbeam.study.mechanism.body_shapes` of a problem with rigid bodies;
+    ``None`` without them (and :mod:`.mechanism` not imported)."""
+    if not getattr(problem, "bodies", None):
+        return None
+    from .mechanism import body_shapes
+
+    return body_shapes(problem)
+
+
+def angle_tracker(shapes: BodyShapes | None) -> AngleTracker | None:
+    """The :class:`~bezbeam.study.mechanism.AngleTracker` of the bodies ``shapes``."""
+    if shapes is None:
+        return None
+    from .mechanism import AngleTracker
+
+    return AngleTracker(shapes)
+
+
 class _Recorder:
     """The sink that fills a :class:`Solution`."""
 
     def __init__(self, solution: Solution, names: list[str], keep_states: bool) -> None:
         self.solution, self.names = solution, names
-        shapes = body_shapes(solution.problem)
-        self.tracker = AngleTracker(shapes) if shapes is not None else None
+        self.tracker = angle_tracker(shapes_of(solution.problem))
         self.bodies: list[dict[str, float]] = []
         self.t: list[float] = []
         self.positions: list[np.ndarray] = []

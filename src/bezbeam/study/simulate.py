@@ -22,20 +22,13 @@ import numpy as np
 from .. import vocabulary as V
 from ..errors import InputError, OutputError, SolverError
 from ..io.scenario import Scenario
-from ..solver.dynamics import (
-    AlphaParameters,
-    Engine,
-    StateBlock,
-    generalized_alpha_blocks,
-    make_engine,
-    solve_ivp_states,
-)
 from ..solver.problem import Problem
 from ..viz.progress import Progress
 from .build import build_problem, check_initial_motion, check_static, initial_velocity
 from .interrupts import critical, decided, raise_pending
 
-if TYPE_CHECKING:  # .mechanism is imported by the runs with rigid bodies
+if TYPE_CHECKING:  # the dynamics by dynamic runs, .mechanism by the runs with rigid bodies
+    from ..solver.dynamics import Engine, StateBlock
     from .mechanism import AngleTracker, BodyShapes
 
 ENERGY_NAMES = ("kinetic", "gravitational", "strain", "total")
@@ -97,6 +90,8 @@ def prepare(scenario: Scenario) -> Setup:
     v0 = initial_velocity(scenario, problem)
     if scenario.integrator != "generalized-alpha":
         return Setup(scenario, problem, v0=v0)
+    from ..solver.dynamics import AlphaParameters, make_engine
+
     try:
         stepper = make_engine(problem, scenario.engine, AlphaParameters.from_rho(scenario.rho_inf))
     except ValueError as exc:
@@ -545,6 +540,8 @@ def _critical_points(
 
 
 def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> None:
+    from ..solver.dynamics import StateBlock, generalized_alpha_blocks, solve_ivp_states
+
     sc, problem, stepper = setup.scenario, setup.problem, setup.stepper
     q0 = None
     if sc.initial.static:  # the equilibrium under the loads (and the drives) at t = 0

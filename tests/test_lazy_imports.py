@@ -80,3 +80,29 @@ def test_a_run_imports_no_module_it_does_not_use(sample, unused, tmp_path):
     status, imported = (done.stdout.splitlines() + ["", ""])[:2]
     assert status == "0", done.stderr
     assert imported == "", f"{sample}: imported {imported}"
+
+
+@pytest.mark.parametrize(
+    "module", ["run", "compare", "import_cmd", "info", "convert", "render", "sweep", "serve"]
+)
+def test_one_commands_parser_reads_its_command_lines_as_the_whole_parser(module, capsys):
+    """``build_parser(only)``: the help and a usage error of the command (the texts and
+    the exit status) and a parse are those of the parser with every command."""
+    from bezbeam.cli import COMMANDS, build_parser
+
+    assert module in COMMANDS
+    word = module.removesuffix("_cmd")
+    seen = []
+    for parser in (build_parser(), build_parser(module)):
+        outcome = []
+        for argv in ([word, "--help"], [word, "--no-such-option"]):
+            with pytest.raises(SystemExit) as exc:
+                parser.parse_args(argv)
+            out, err = capsys.readouterr()
+            outcome.append((exc.value.code, out, err))
+        seen.append(outcome)
+    assert seen[0] == seen[1]
+    assert "usage: bezbeam " + word in seen[0][0][1]
+    if module == "run":
+        argv = ["run", "a.toml", "--elements", "8", "-q", "--no-vtk", "-o", "out"]
+        assert vars(build_parser().parse_args(argv)) == vars(build_parser(module).parse_args(argv))

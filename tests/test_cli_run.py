@@ -418,3 +418,46 @@ def test_the_commands_own_process_loads_numpys_test_and_fortran_helpers_only_whe
     module = sys.modules["numpy.testing"]
     assert main(["run", *args[:-1], str(tmp_path / "api")]) == 0
     assert sys.modules["numpy.testing"] is module is numpy.testing
+
+
+def test_the_commands_own_process_starts_openblas_with_one_thread_unless_the_user_chose(tmp_path):
+    """``bezbeam.cli.one_blas_thread``: the console command sets OPENBLAS_NUM_THREADS=1
+    before numpy loads OpenBLAS (its process then has no BLAS worker thread), and leaves
+    a user's own OPENBLAS_NUM_THREADS / OMP_NUM_THREADS alone."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import atexit, os, sys\n"
+        "def report():\n"
+        "    import numpy\n"
+        "    print(os.environ.get('OPENBLAS_NUM_THREADS'), len(os.listdir('/proc/self/task')))\n"
+        "atexit.register(report)\n"
+        "sys.argv = ['bezbeam', '--version']\n"
+        "from bezbeam.cli import entry\n"
+        "entry()\n"
+    )
+    base = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+    }
+    runs = {}
+    for name, extra in (
+        ("own", {}),
+        ("omp", {"OMP_NUM_THREADS": "2"}),
+        ("user", {"OPENBLAS_NUM_THREADS": "2"}),
+    ):
+        env = {**base, **extra, "BEZBEAM_SERVER": "0"}
+        done = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+        )
+        assert done.returncode == 0, done.stderr
+        value, threads = done.stdout.split()[-2:]
+        runs[name] = (value, int(threads))
+    assert runs["own"][0] == "1"
+    assert runs["omp"][0] == "None" and runs["user"][0] == "2"
+    if not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2:
+        return  # one core: OpenBLAS starts no worker thread either way
+    assert runs["own"][1] < runs["user"][1]  # OpenBLAS's worker thread is not started

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -173,6 +174,23 @@ def settle() -> None:
         gc.freeze()
 
 
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+"""The variables by which OpenBLAS (numpy's and SciPy's) takes its number of threads."""
+
+
+def one_blas_thread() -> None:
+    """In the ``bezbeam`` console command's own process (:func:`entry`), before numpy is
+    imported: OpenBLAS with one thread (``OPENBLAS_NUM_THREADS=1``) unless the user set one
+    of :data:`BLAS_THREADS`. No solver of bezbeam gains from BLAS threads: the compiled
+    engine's kernels and SuperLU do not use them, and dense eigenproblems stop at 400
+    unknowns (modes, buckling). Starting OpenBLAS's thread pool cost numpy's import
+    0.04-0.06 s on this 2-core machine under load, and every output of the samples is the
+    same byte for byte with one thread (README, performance). Child processes (sweep
+    workers) inherit it, so parallel cases do not oversubscribe the cores."""
+    if not any(name in os.environ for name in BLAS_THREADS):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+
 def entry() -> None:
     """The ``bezbeam`` console command: :func:`main`, with SIGINT and SIGTERM handled from
     its first line to the process's end (:mod:`bezbeam.study.interrupts`): held while the
@@ -181,6 +199,7 @@ def entry() -> None:
     and while the command reports its outcome and the interpreter shuts down. With a warm
     server running (``bezbeam serve``), the command runs there (:mod:`.client`), a signal
     held until then passed on to it."""
+    one_blas_thread()  # first: nothing has imported numpy yet
     from ..study import interrupts
     from .client import delegate
 

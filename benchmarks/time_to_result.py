@@ -82,6 +82,9 @@ PROFILE_SCRIPT = """
 import time
 T = time.perf_counter
 t0 = T()
+from bezbeam import cli
+cli.own_process()  # as the bezbeam command's process: one BLAS thread, numpy's test helpers lazy
+cli.lean_numpy()
 import numpy, scipy.sparse
 t1 = T()
 from bezbeam.io.scenario import read_scenario
@@ -134,6 +137,9 @@ STATIC_PROFILE_SCRIPT = """
 import time
 T = time.process_time
 t0 = T()
+from bezbeam import cli
+cli.own_process()  # as the bezbeam command's process: one BLAS thread, numpy's test helpers lazy
+cli.lean_numpy()
 import numpy, scipy.sparse
 t1 = T()
 from pathlib import Path
@@ -161,6 +167,9 @@ def mark(label):
     d = dict(line.split(":", 1) for line in open("/proc/self/status") if line.startswith(("VmRSS", "VmHWM")))
     print(label + "|" + str(int(d["VmRSS"].split()[0]) / 1024) + "|" + str(int(d["VmHWM"].split()[0]) / 1024))
 mark("python")
+from bezbeam import cli
+cli.own_process()  # as the bezbeam command's process: one BLAS thread, numpy's test helpers lazy
+cli.lean_numpy()
 import numpy
 mark("import numpy")
 from bezbeam.io.scenario import read_scenario

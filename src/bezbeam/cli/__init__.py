@@ -191,6 +191,14 @@ def one_blas_thread() -> None:
         os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
 
+def own_process() -> None:
+    """This process is the ``bezbeam`` console command's own (:func:`entry`; a benchmark
+    that times a run as the command does calls it too): :func:`one_blas_thread`, then
+    :func:`lean_numpy` (once the arguments are parsed) and :func:`settle` act."""
+    one_blas_thread()
+    _OWN_PROCESS["own"] = True
+
+
 def entry() -> None:
     """The ``bezbeam`` console command: :func:`main`, with SIGINT and SIGTERM handled from
     its first line to the process's end (:mod:`bezbeam.study.interrupts`): held while the
@@ -199,12 +207,11 @@ def entry() -> None:
     and while the command reports its outcome and the interpreter shuts down. With a warm
     server running (``bezbeam serve``), the command runs there (:mod:`.client`), a signal
     held until then passed on to it."""
-    one_blas_thread()  # first: nothing has imported numpy yet
+    own_process()  # first: nothing has imported numpy yet
     from ..study import interrupts
     from .client import delegate
 
     interrupts.install()
-    _OWN_PROCESS["own"] = True
     served = delegate(sys.argv[1:])  # with a warm server (bezbeam serve), the command runs there
     if served is not None:
         sys.exit(served)

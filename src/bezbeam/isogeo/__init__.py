@@ -12,10 +12,13 @@ from .bezier import (
     chain_lengths,
     closest_point,
     evaluate,
+    evaluate_each,
     split,
     split_chain,
     sub_segment,
+    sub_segments,
     unit_normal,
+    unit_normals,
 )
 from .bspline import (
     bezier_extraction,
@@ -42,6 +45,8 @@ from .transform import (
     block_diagonal,
     element_map,
     element_map_inverse,
+    element_maps,
+    element_maps_inverse,
     nets_to_ancf,
 )
 
@@ -77,7 +82,10 @@ __all__ = [
     "closest_point",
     "element_map",
     "element_map_inverse",
+    "element_maps",
+    "element_maps_inverse",
     "evaluate",
+    "evaluate_each",
     "join_beams",
     "mesh_chain",
     "mesh_chains",
@@ -86,5 +94,7 @@ __all__ = [
     "split",
     "split_chain",
     "sub_segment",
+    "sub_segments",
     "unit_normal",
+    "unit_normals",
 ]

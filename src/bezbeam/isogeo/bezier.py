@@ -54,6 +54,15 @@ def evaluate(segment: np.ndarray, t: np.ndarray | float, derivative: int = 0) ->
     return bernstein(t, derivative) @ np.asarray(segment, dtype=float)
 
 
+def evaluate_each(segments: np.ndarray, t: float, derivative: int = 0) -> np.ndarray:
+    """:func:`evaluate` of every segment ``(n, 4, 2)`` at the one parameter ``t``: ``(n, 2)``.
+
+    Row ``k`` is ``evaluate(segments[k], t, derivative)`` bit for bit: numpy's matmul
+    broadcasts the one Bernstein vector over the segments and makes the same
+    vector-matrix product for each (``tests/test_isogeo_batched.py``)."""
+    return bernstein(float(t), derivative) @ np.asarray(segments, dtype=float)
+
+
 def split(segment: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
     """De Casteljau split of a segment at ``t``: the two halves, each ``(4, 2)``."""
     p = np.asarray(segment, dtype=float)
@@ -299,11 +308,31 @@ def split_chain(
     pieces, owner = [], []
     for k, (seg, length, count) in enumerate(zip(chain, lengths, counts)):
         inner = parameters_at_lengths(seg, length * np.arange(1, count) / count, length)
-        ts = [0.0, *inner.tolist(), 1.0]
-        for t0, t1 in zip(ts[:-1], ts[1:]):
-            pieces.append(sub_segment(seg, t0, t1))
-            owner.append((k, t0, t1))
-    return np.array(pieces), np.array(owner)
+        # every piece of the segment at once (:func:`sub_segments`: each is sub_segment's)
+        ts = np.concatenate([[0.0], inner, [1.0]])
+        pieces.append(sub_segments(seg, ts[:-1], ts[1:]))
+        owner.append(np.column_stack([np.full(count, float(k)), ts[:-1], ts[1:]]))
+    return np.concatenate(pieces), np.concatenate(owner)
+
+
+def sub_segments(segment: np.ndarray, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
+    """:func:`sub_segment` for many ranges ``t0[i] <= t <= t1[i]`` of one segment at once:
+    ``(m, 4, 2)``, each the scalar one bit for bit (the same blossom, elementwise)."""
+    p = np.asarray(segment, dtype=float)
+    t0, t1 = np.asarray(t0, dtype=float), np.asarray(t1, dtype=float)
+    if not np.all((0.0 <= t0) & (t0 < t1) & (t1 <= 1.0)):
+        i = int(np.argmin((0.0 <= t0) & (t0 < t1) & (t1 <= 1.0)))
+        raise GeometryError(f"bad sub-segment range [{t0[i]}, {t1[i]}]")
+
+    def blossom(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+        u, v, w = u[:, None, None], v[:, None, None], w[:, None, None]
+        a = (1 - u) * p[:-1] + u * p[1:]
+        b = (1 - v) * a[:, :-1] + v * a[:, 1:]
+        return (1 - w[:, 0]) * b[:, 0] + w[:, 0] * b[:, 1]
+
+    return np.stack(
+        [blossom(t0, t0, t0), blossom(t0, t0, t1), blossom(t0, t1, t1), blossom(t1, t1, t1)], axis=1
+    )
 
 
 def unit_normal(segment: np.ndarray, t: float) -> np.ndarray:
@@ -317,6 +346,19 @@ def unit_normal(segment: np.ndarray, t: float) -> np.ndarray:
         if norm == 0.0:
             raise GeometryError("degenerate segment has no tangent")
     return np.array([-d[1], d[0]]) / norm
+
+
+def unit_normals(segments: np.ndarray, t: float) -> np.ndarray:
+    """:func:`unit_normal` of every segment ``(n, 4, 2)`` at ``t``: ``(n, 2)``, each row
+    the scalar one bit for bit (the same :func:`evaluate_each`, ``math.hypot`` and
+    division; a degenerate handle goes through :func:`unit_normal`)."""
+    segs = np.asarray(segments, dtype=float)
+    d = evaluate_each(segs, t, 1)
+    norm = np.array([math.hypot(x, y) for x, y in d.tolist()])
+    out = np.stack([-d[:, 1], d[:, 0]], axis=-1) / np.where(norm == 0.0, 1.0, norm)[:, None]
+    for k in np.nonzero(norm == 0.0)[0]:
+        out[k] = unit_normal(segs[k], t)
+    return out
 
 
 def closest_point(pieces: np.ndarray, point: np.ndarray) -> tuple[int, float, float]:

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from . import bezier
-from .transform import element_map_inverse_scalar, element_map_scalar, nets_to_ancf
+from .transform import element_maps_inverse_scalar, element_maps_scalar, nets_to_ancf
 from .vec import cross2, dot2
 
 
@@ -90,8 +90,11 @@ class ReferenceMesh:
         return nets_to_ancf(self.nets, self.lengths)
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
+def _norms(v: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm`` of every row of ``v`` ``(n, 2)`` as of each row alone, bit for
+    bit: the square root of the row's dot product with itself (numpy's matmul makes the
+    same dot per row; ``norm(v, axis=-1)`` sums the squares otherwise)."""
+    return np.sqrt((v[:, None, :] @ v[:, :, None])[:, 0, 0])
 
 
 def reference_mesh(pieces: np.ndarray, continuity: str = "C1", angle_tol: float = 1e-6) -> ReferenceMesh:
@@ -117,8 +120,9 @@ def reference_mesh(pieces: np.ndarray, continuity: str = "C1", angle_tol: float 
     arc = bezier.chain_lengths(pieces)
     if np.any(arc <= 0):
         raise GeometryError(f"element {int(np.argmin(arc))} has zero length")
-    n_start = np.array([bezier.unit_normal(p, 0.0) for p in pieces])
-    n_end = np.array([bezier.unit_normal(p, 1.0) for p in pieces])
+    # Every piece at once; each row is the per-piece scalar function's, bit for bit
+    # (tests/test_isogeo_batched.py holds the per-piece loop as the reference).
+    n_start, n_end = bezier.unit_normals(pieces, 0.0), bezier.unit_normals(pieces, 1.0)
     # Tangent-direction jump at every interior node.
     jump = np.abs(np.arctan2(cross2(n_end[:-1], n_start[1:]), dot2(n_end[:-1], n_start[1:])))
 
@@ -130,12 +134,12 @@ def reference_mesh(pieces: np.ndarray, continuity: str = "C1", angle_tol: float 
                 f"corner at node {k + 1} ({np.degrees(jump[k]):.3g} degrees): a C1 beam needs a"
                 " smooth curve; split it into beams joined there, or use continuity C0"
             )
+        out_speed = _norms(bezier.evaluate_each(pieces[:-1], 1.0, 1))
+        in_speed = _norms(bezier.evaluate_each(pieces[1:], 0.0, 1))
+        smooth = (out_speed > 0) & (in_speed > 0)
+        ratio = np.where(smooth, in_speed / np.where(smooth, out_speed, 1.0), arc[1:] / arc[:-1])
         lengths = np.ones(n)
-        for e in range(n - 1):
-            out_speed = np.linalg.norm(bezier.evaluate(pieces[e], 1.0, 1))
-            in_speed = np.linalg.norm(bezier.evaluate(pieces[e + 1], 0.0, 1))
-            ratio = in_speed / out_speed if out_speed > 0 and in_speed > 0 else arc[e + 1] / arc[e]
-            lengths[e + 1] = lengths[e] * ratio
+        lengths[1:] = np.cumprod(ratio)  # (sequential: lengths[e + 1] = lengths[e] * ratio[e])
         lengths *= arc.sum() / lengths.sum()
     elif continuity == "C0":
         lengths = arc.copy()
@@ -144,8 +148,8 @@ def reference_mesh(pieces: np.ndarray, continuity: str = "C1", angle_tol: float 
 
     directors = np.empty((n + 1, 2))
     directors[0], directors[n] = n_start[0], n_end[-1]
-    for k in range(1, n):
-        directors[k] = _unit(n_end[k - 1] + n_start[k])
+    mean = n_end[:-1] + n_start[1:]
+    directors[1:n] = mean / _norms(mean)[:, None]
     nets = np.empty((n, 6, 2))
     nets[:, 1:4] = pieces[:, 0:3]
     nets[:, 5] = pieces[:, 3]
@@ -153,9 +157,9 @@ def reference_mesh(pieces: np.ndarray, continuity: str = "C1", angle_tol: float 
     nets[:, 4] = pieces[:, 3] + lengths[:, None] * directors[1:]
     if continuity == "C1":
         # Average the two sides' nodal values (equal to round-off for a smooth curve).
-        e = np.einsum("eij,ejc->eic", np.stack([element_map_inverse_scalar(li) for li in lengths]), nets)
+        e = np.einsum("eij,ejc->eic", element_maps_inverse_scalar(lengths), nets)
         nodes = np.concatenate([e[:1, :3], 0.5 * (e[1:, :3] + e[:-1, 3:]), e[-1:, 3:]])
-        T = np.stack([element_map_scalar(li) for li in lengths])
+        T = element_maps_scalar(lengths)
         nets = np.einsum("eij,ejc->eic", T, np.concatenate([nodes[:-1], nodes[1:]], axis=1))
         pieces = nets[:, [1, 2, 3, 5]]
     return ReferenceMesh(nets=nets, lengths=lengths, continuity=continuity, pieces=pieces)

@@ -60,6 +60,51 @@ def element_map_inverse_scalar(length: float) -> np.ndarray:
     )
 
 
+def element_maps_scalar(lengths: np.ndarray) -> np.ndarray:
+    """:func:`element_map_scalar` of every length at once, ``(n, 6, 6)``: the same entries
+    bit for bit (the same divisions, elementwise)."""
+    l = np.asarray(lengths, dtype=float).reshape(-1)
+    T = np.zeros((len(l), 6, 6))
+    T[:, [0, 1, 2], 0] = 1.0
+    T[:, 0, 2] = l
+    T[:, 2, 1] = l / 3
+    T[:, [3, 4, 5], 3] = 1.0
+    T[:, 3, 4] = -l / 3
+    T[:, 4, 5] = l
+    return T
+
+
+def element_maps_inverse_scalar(lengths: np.ndarray) -> np.ndarray:
+    """:func:`element_map_inverse_scalar` of every length at once, ``(n, 6, 6)``: the same
+    entries bit for bit."""
+    l = np.asarray(lengths, dtype=float).reshape(-1)
+    T = np.zeros((len(l), 6, 6))
+    T[:, 0, 1] = 1.0
+    T[:, 1, 1], T[:, 1, 2] = -3 / l, 3 / l
+    T[:, 2, 0], T[:, 2, 1] = 1 / l, -1 / l
+    T[:, 3, 5] = 1.0
+    T[:, 4, 3], T[:, 4, 5] = -3 / l, 3 / l
+    T[:, 5, 4], T[:, 5, 5] = 1 / l, -1 / l
+    return T
+
+
+def _kron_i2(maps: np.ndarray) -> np.ndarray:
+    """``np.kron(m, I2)`` of every ``(6, 6)`` map of ``maps`` ``(n, 6, 6)``: ``(n, 12, 12)``,
+    the same products as ``np.kron`` (signed zeros included)."""
+    n = len(maps)
+    return (maps[:, :, None, :, None] * np.eye(2)[None, None, :, None, :]).reshape(n, 12, 12)
+
+
+def element_maps(lengths: np.ndarray) -> np.ndarray:
+    """:func:`element_map` of every length, ``(n, 12, 12)`` (bit for bit)."""
+    return _kron_i2(element_maps_scalar(lengths))
+
+
+def element_maps_inverse(lengths: np.ndarray) -> np.ndarray:
+    """:func:`element_map_inverse` of every length, ``(n, 12, 12)`` (bit for bit)."""
+    return _kron_i2(element_maps_inverse_scalar(lengths))
+
+
 def element_map(length: float) -> np.ndarray:
     """``12 x 12`` element map ``T_e(l)``: Bézier net ``p = T_e e`` from ANCF element vector ``e``."""
     return np.kron(element_map_scalar(length), np.eye(2))
@@ -136,8 +181,21 @@ def ancf_gather(n_elements: int, beams: tuple[int, ...] = ()) -> sp.csr_matrix:
 def ancf_to_nets(lengths: np.ndarray) -> sp.csr_matrix:
     """Map from the ANCF mesh vector to the stacked element Bézier nets ``(12n, 6(n+1))``."""
     l = check_lengths(lengths)
-    t = block_diagonal(np.stack([element_map(li) for li in l]))
+    t = block_diagonal(element_maps(l))
     return (t @ ancf_gather(len(l))).tocsr()
+
+
+def _slots(
+    n: int, drop: np.ndarray, points: list[int], columns: list[int], dropped: list[int]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Element ``e``'s entries ``(6 e + points[j], columns[j])`` in slot order, the slots
+    ``dropped`` left out of the elements where ``drop`` holds: the rows, the column
+    offsets and the mask of the entries kept, each ``(n, len(points))``; read through the
+    mask (row by row) they come in the order of a loop over the elements."""
+    e = np.arange(n)[:, None]
+    keep = np.ones((n, len(points)), dtype=bool)
+    keep[np.ix_(drop, np.asarray(dropped))] = False
+    return 6 * e + np.asarray(points), np.broadcast_to(np.asarray(columns), keep.shape), keep
 
 
 def bezier_gather(lengths: np.ndarray, continuity: str = "C1", beams: tuple[int, ...] = ()) -> sp.csr_matrix:
@@ -151,51 +209,29 @@ def bezier_gather(lengths: np.ndarray, continuity: str = "C1", beams: tuple[int,
     n = len(l)
     beam = _beam_of(n, beams)
     last = np.r_[beam[1:] != beam[:-1], True]  # the last element of its beam
-    rows: list[int] = []
-    cols: list[int] = []
-    vals: list[float] = []
-
-    def put(element: int, point: int, column: int, value: float = 1.0) -> None:
-        rows.append(6 * element + point)
-        cols.append(column)
-        vals.append(value)
-
+    ratio = np.zeros(n)
+    inner = np.nonzero(~last)[0]
+    ratio[inner] = l[inner] / l[inner + 1]
+    r, one = ratio[:, None], np.ones((n, 1))
     if continuity == "C1":
-        for e in range(n):
-            k = 3 * (e + beam[e])  # this element's first node: [position, handle, director]
-            put(e, 1, k)
-            put(e, 2, k + 1)
-            put(e, 0, k + 2)
-            put(e, 5, k + 3)
-            if not last[e]:
-                ratio = l[e] / l[e + 1]
-                put(e, 3, k + 3, 1.0 + ratio)
-                put(e, 3, k + 4, -ratio)
-                put(e, 4, k + 3, 1.0 - ratio)
-                put(e, 4, k + 5, ratio)
-            else:
-                put(e, 3, k + 4)
-                put(e, 4, k + 5)
+        k = 3 * (np.arange(n) + beam)[:, None]  # this element's first node: [position, handle, director]
+        # P1, P2, P0, P5 of the node's DOFs; P3 and P4 from the next element's (or the last node's)
+        rows, cols, keep = _slots(n, last, [1, 2, 0, 5, 3, 3, 4, 4], [0, 1, 2, 3, 3, 4, 3, 5], [5, 7])
+        cols = k + np.where(last[:, None], [0, 1, 2, 3, 4, 0, 5, 0], cols)
+        vals = np.where(
+            last[:, None], 1.0, np.concatenate([one, one, one, one, 1.0 + r, -r, 1.0 - r, r], axis=1)
+        )
         n_points = 3 * (n + beam[-1] + 1)
     elif continuity == "C0":
         # Node k: position 4k, director 4k+1; element k: P2 at 4k+2, P3 at 4k+3.
-        for e in range(n):
-            k = 4 * e + 2 * beam[e]
-            put(e, 1, k)
-            put(e, 0, k + 1)
-            put(e, 2, k + 2)
-            put(e, 3, k + 3)
-            put(e, 5, k + 4)
-            if not last[e]:
-                ratio = l[e] / l[e + 1]
-                put(e, 4, k + 4, 1.0 - ratio)
-                put(e, 4, k + 5, ratio)
-            else:
-                put(e, 4, k + 5)
+        k = (4 * np.arange(n) + 2 * beam)[:, None]
+        rows, cols, keep = _slots(n, last, [1, 0, 2, 3, 5, 4, 4], [0, 1, 2, 3, 4, 4, 5], [6])
+        cols = k + np.where(last[:, None], [0, 1, 2, 3, 4, 5, 0], cols)
+        vals = np.where(last[:, None], 1.0, np.concatenate([one, one, one, one, one, 1.0 - r, r], axis=1))
         n_points = 4 * n + 2 * (beam[-1] + 1)
     else:
         raise GeometryError(f"unknown continuity {continuity!r}; use one of {CONTINUITIES}")
-    scalar = sp.csr_matrix((vals, (rows, cols)), shape=(6 * n, n_points))
+    scalar = sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(6 * n, n_points))
     return _scalar_to_vector(scalar)
 
 
@@ -206,28 +242,18 @@ def bezier_pick(lengths: np.ndarray, continuity: str = "C1", beams: tuple[int, .
     n = len(l)
     beam = _beam_of(n, beams)
     last = np.r_[beam[1:] != beam[:-1], True]
-    rows: list[int] = []
-    cols: list[int] = []
+    # (the slots' rows are the nets' entries, their columns the DOFs: transposed below)
     if continuity == "C1":
-        for e in range(n):
-            k = 3 * (e + beam[e])
-            rows += [k, k + 1, k + 2]
-            cols += [6 * e + 1, 6 * e + 2, 6 * e + 0]
-            if last[e]:
-                rows += [k + 3, k + 4, k + 5]
-                cols += [6 * e + 5, 6 * e + 3, 6 * e + 4]
+        k = 3 * (np.arange(n) + beam)[:, None]
+        nets, dofs, keep = _slots(n, ~last, [1, 2, 0, 5, 3, 4], [0, 1, 2, 3, 4, 5], [3, 4, 5])
         n_points = 3 * (n + beam[-1] + 1)
     elif continuity == "C0":
-        for e in range(n):
-            k = 4 * e + 2 * beam[e]
-            rows += [k, k + 1, k + 2, k + 3]
-            cols += [6 * e + 1, 6 * e + 0, 6 * e + 2, 6 * e + 3]
-            if last[e]:
-                rows += [k + 4, k + 5]
-                cols += [6 * e + 5, 6 * e + 4]
+        k = (4 * np.arange(n) + 2 * beam)[:, None]
+        nets, dofs, keep = _slots(n, ~last, [1, 0, 2, 3, 5, 4], [0, 1, 2, 3, 4, 5], [4, 5])
         n_points = 4 * n + 2 * (beam[-1] + 1)
     else:
         raise GeometryError(f"unknown continuity {continuity!r}; use one of {CONTINUITIES}")
+    rows, cols = (k + dofs)[keep], nets[keep]
     scalar = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_points, 6 * n))
     return _scalar_to_vector(scalar)
 
@@ -245,7 +271,7 @@ def nets_to_ancf(nets: np.ndarray, lengths: np.ndarray, atol: float = 1e-9) -> n
     nets = np.asarray(nets, dtype=float)
     if nets.shape != (len(l), 6, 2):
         raise GeometryError(f"expected {len(l)} nets of 6 points, got shape {nets.shape}")
-    e = np.einsum("eij,ejc->eic", np.stack([element_map_inverse_scalar(li) for li in l]), nets)
+    e = np.einsum("eij,ejc->eic", element_maps_inverse_scalar(l), nets)
     scale = max(float(np.abs(nets).max()), 1.0)
     jump = np.abs(e[1:, :3] - e[:-1, 3:]).max(axis=(1, 2)) if len(l) > 1 else np.zeros(0)
     for k in np.where(jump > atol * scale)[0]:

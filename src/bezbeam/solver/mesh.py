@@ -15,7 +15,7 @@ from ..isogeo import (
     ancf_to_nets,
     bezier_gather,
     bezier_pick,
-    element_map_inverse,
+    element_maps_inverse,
     nets_to_ancf,
 )
 from ..vocabulary import ELEMENTS
@@ -215,7 +215,7 @@ def build_mesh(reference: ReferenceMesh, element: str = "bezier") -> BeamMesh:
             [nets_to_ancf(reference.beam(b).nets, reference.beam(b).lengths) for b in range(len(beams))]
         )
         E = ancf_gather(len(l), beams)
-        tinv = np.stack([element_map_inverse(li) for li in l])
+        tinv = element_maps_inverse(l)
         e0 = np.einsum("eij,ej->ei", tinv, reference.nets.reshape(-1, 12)).reshape(-1, 6, 2)
     else:
         E = bezier_gather(l, reference.continuity, beams)

@@ -59,7 +59,7 @@ def evaluate_each(segments: np.ndarray, t: float, derivative: int = 0) -> np.nda
 
     Row ``k`` is ``evaluate(segments[k], t, derivative)`` bit for bit: numpy's matmul
     broadcasts the one Bernstein vector over the segments and makes the same
-    vector-matrix product for each (``tests/test_isogeo_batched.py``)."""
+    vector-matrix product for each (``tests/test_build_batched.py``)."""
     return bernstein(float(t), derivative) @ np.asarray(segments, dtype=float)
 
 

@@ -121,7 +121,7 @@ def reference_mesh(pieces: np.ndarray, continuity: str = "C1", angle_tol: float 
     if np.any(arc <= 0):
         raise GeometryError(f"element {int(np.argmin(arc))} has zero length")
     # Every piece at once; each row is the per-piece scalar function's, bit for bit
-    # (tests/test_isogeo_batched.py holds the per-piece loop as the reference).
+    # (tests/test_build_batched.py holds the per-piece loop as the reference).
     n_start, n_end = bezier.unit_normals(pieces, 0.0), bezier.unit_normals(pieces, 1.0)
     # Tangent-direction jump at every interior node.
     jump = np.abs(np.arctan2(cross2(n_end[:-1], n_start[1:]), dot2(n_end[:-1], n_start[1:])))

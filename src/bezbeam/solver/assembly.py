@@ -37,22 +37,31 @@ class Assembler:
             idx[has, j] = E.indices[E.indptr[:-1][has] + j]
             val[has, j] = E.data[E.indptr[:-1][has] + j]
         n = self.n_elements
-        rows = (12 * np.arange(n)[:, None, None] + np.arange(12)[None, :, None]) + 0 * np.arange(12)
-        cols = (12 * np.arange(n)[:, None, None] + np.arange(12)[None, None, :]) + 0 * rows
-        rows, cols = rows.ravel(), cols.ravel()
-        I = np.broadcast_to(idx[rows][:, :, None], (rows.size, m, m))
-        J = np.broadcast_to(idx[cols][:, None, :], (rows.size, m, m))
-        W = val[rows][:, :, None] * val[cols][:, None, :]
-        K = np.broadcast_to(np.arange(rows.size)[:, None, None], (rows.size, m, m))
+        # Every product of a block entry (e, r, c) with a pair (a, b) of E's nonzeros in
+        # rows 12 e + r and 12 e + c: block entry K = 144 e + 12 r + c goes with weight
+        # W to the global entry key = I ndof + J (laid out (a, b, r, c, e): long loops).
+        idx = idx.reshape(n, 12, m).transpose(2, 1, 0)[:, None, :, None, :]  # (a, 1, r, 1, e)
+        val = val.reshape(n, 12, m).transpose(2, 1, 0)[:, None, :, None, :]
+        W = val * val.transpose(1, 0, 3, 2, 4)
         keep = W != 0
-        keys = I[keep] * self.ndof + J[keep]
-        unique, inverse = np.unique(keys, return_inverse=True)
+        keys = (idx * self.ndof + idx.transpose(1, 0, 3, 2, 4))[keep]
+        K = (144 * np.arange(n) + 12 * np.arange(12)[:, None, None] + np.arange(12)[:, None])[None, None]
+        K = np.broadcast_to(K, W.shape)[keep]
+        # The global entries in key order (row-major), each one's products in block order
+        # (the pairs (key, K) are distinct): the canonical CSR of the map from the blocks
+        # to the global matrix's data.
+        order = np.argsort(keys * (144 * n) + K)
+        sorted_keys = keys[order]
+        first = np.flatnonzero(np.diff(sorted_keys, prepend=-1))  # (keys >= 0)
+        unique = sorted_keys[first]
         self._indices = (unique % self.ndof).astype(np.int32)
         row_of = unique // self.ndof
         self._indptr = np.concatenate([[0], np.cumsum(np.bincount(row_of, minlength=self.ndof))]).astype(
             np.int32
         )
-        self._map = sp.csr_matrix((W[keep], (inverse, K[keep])), shape=(unique.size, rows.size))
+        self._map = sp.csr_matrix(
+            (W[keep][order], K[order], np.r_[first, keys.size]), shape=(unique.size, 144 * n)
+        )
 
     @property
     def nnz(self) -> int:

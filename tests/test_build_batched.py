@@ -44,6 +44,7 @@ from bezbeam.isogeo.transform import (
     element_maps_scalar,
 )
 from bezbeam.isogeo.vec import cross2, dot2
+from bezbeam.solver.assembly import Assembler
 from bezbeam.solver.mesh import build_mesh
 
 SAMPLES = Path(__file__).resolve().parents[1] / "samples"
@@ -313,3 +314,58 @@ def test_row_norms_equal_numpy_norm_of_each_row() -> None:
     )
     assert same(_norms(v), np.array([np.linalg.norm(x) for x in v]))
     assert same(_norms(v), np.array([math.sqrt(float(x @ x)) for x in v]))
+
+
+class AssemblerLoop:
+    """The assembler's pattern and map as built before (one key per product, np.unique)."""
+
+    def __init__(self, E: sp.spmatrix) -> None:
+        E = sp.csr_matrix(E)
+        E.sum_duplicates()
+        n, ndof = E.shape[0] // 12, E.shape[1]
+        counts = np.diff(E.indptr)
+        m = int(counts.max())
+        idx = np.full((E.shape[0], m), 0, dtype=np.int64)
+        val = np.zeros((E.shape[0], m))
+        for j in range(m):
+            has = counts > j
+            idx[has, j] = E.indices[E.indptr[:-1][has] + j]
+            val[has, j] = E.data[E.indptr[:-1][has] + j]
+        rows = (12 * np.arange(n)[:, None, None] + np.arange(12)[None, :, None]) + 0 * np.arange(12)
+        cols = (12 * np.arange(n)[:, None, None] + np.arange(12)[None, None, :]) + 0 * rows
+        rows, cols = rows.ravel(), cols.ravel()
+        I = np.broadcast_to(idx[rows][:, :, None], (rows.size, m, m))
+        J = np.broadcast_to(idx[cols][:, None, :], (rows.size, m, m))
+        W = val[rows][:, :, None] * val[cols][:, None, :]
+        K = np.broadcast_to(np.arange(rows.size)[:, None, None], (rows.size, m, m))
+        keep = W != 0
+        unique, inverse = np.unique(I[keep] * ndof + J[keep], return_inverse=True)
+        self._indices = (unique % ndof).astype(np.int32)
+        row_of = unique // ndof
+        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(row_of, minlength=ndof))]).astype(np.int32)
+        self._map = sp.csr_matrix((W[keep], (inverse, K[keep])), shape=(unique.size, rows.size))
+
+
+@pytest.mark.parametrize(("kind", "name"), GEOMETRIES)
+def test_assembler_equals_the_per_product_code(kind: str, name: str) -> None:
+    """The assembler's pattern and block map, and so the mass matrix assembled through
+    it, bit for bit as before, for both elements, one beam and several."""
+    from bezbeam.solver.mass import mass_blocks
+    from bezbeam.solver.section import Material, Section
+
+    chains, continuity = geometry(kind, name)
+    reference = mesh_chains(chains, elements=max(40, sum(len(c) for c in chains)), continuity=continuity)
+    section = Section.rectangle(0.01, 0.02, Material(2e11, 0.3, 7800.0))
+    for element in ("bezier", "ancf") if continuity == "C1" else ("bezier",):
+        mesh = build_mesh(reference, element)
+        new, old = Assembler(mesh.E), AssemblerLoop(mesh.E)
+        assert same(new._indices, old._indices) and same(new._indptr, old._indptr)
+        assert same_sparse(new._map, old._map)
+        blocks = mass_blocks(mesh, section)
+        assert same(new._map @ blocks.reshape(-1), old._map @ blocks.reshape(-1))
+    # a map with an entry of weight zero and rows of one nonzero only
+    E = sp.random(48, 30, density=0.1, random_state=np.random.default_rng(1), format="csr")
+    E.data[::7] = 0.0
+    new, old = Assembler(E), AssemblerLoop(E)
+    assert same(new._indices, old._indices) and same(new._indptr, old._indptr)
+    assert same_sparse(new._map, old._map)

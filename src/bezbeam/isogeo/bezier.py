@@ -312,6 +312,8 @@ def split_chain(
         ts = np.concatenate([[0.0], inner, [1.0]])
         pieces.append(sub_segments(seg, ts[:-1], ts[1:]))
         owner.append(np.column_stack([np.full(count, float(k)), ts[:-1], ts[1:]]))
+    if not pieces:  # (a chain of no segments)
+        return np.array([]), np.array([])
     return np.concatenate(pieces), np.concatenate(owner)
 
 

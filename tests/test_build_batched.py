@@ -250,8 +250,22 @@ def test_split_and_reference_equal_the_per_element_code(kind: str, name: str, el
             for field in ("nets", "lengths", "pieces"):
                 assert same(getattr(new, field), getattr(old, field)), (name, c, field)
             refs.append((c, new))
-    # the DOF maps of the whole mesh, every beam
-    reference = mesh_chains(chains, elements=max(count, sum(len(c) for c in chains)), continuity=continuity)
+    # the DOF maps of the whole mesh, every beam, both continuities (C0 on a smooth curve too)
+    for c in ("C0", "C1") if continuity == "C1" else ("C0",):
+        reference = mesh_chains(chains, elements=max(count, sum(len(x) for x in chains)), continuity=c)
+        check_maps(reference)
+    # split by a largest element length
+    longest = max(float(chain_lengths(x).sum()) for x in chains)
+    for chain in chains:
+        pieces, owner = bezier.split_chain(chain, max_length=longest / 19.0)
+        old_pieces, old_owner = split_chain_loop(chain, max_length=longest / 19.0)
+        assert same(pieces, old_pieces) and same(owner, old_owner)
+
+
+def check_maps(reference: ReferenceMesh) -> None:
+    """The Bézier DOF maps, the ANCF element maps and the meshes' q0, e0 and nets map as
+    the per-element code builds them."""
+    continuity = reference.continuity
     beams = reference.beam_elements
     l = reference.lengths
     assert same_sparse(
@@ -354,10 +368,11 @@ def test_assembler_equals_the_per_product_code(kind: str, name: str) -> None:
     from bezbeam.solver.section import Material, Section
 
     chains, continuity = geometry(kind, name)
-    reference = mesh_chains(chains, elements=max(40, sum(len(c) for c in chains)), continuity=continuity)
     section = Section.rectangle(0.01, 0.02, Material(2e11, 0.3, 7800.0))
-    for element in ("bezier", "ancf") if continuity == "C1" else ("bezier",):
-        mesh = build_mesh(reference, element)
+    count = max(40, sum(len(c) for c in chains))
+    cases = [("C1", "bezier"), ("C1", "ancf"), ("C0", "bezier")] if continuity == "C1" else [("C0", "bezier")]
+    for c, element in cases:
+        mesh = build_mesh(mesh_chains(chains, elements=count, continuity=c), element)
         new, old = Assembler(mesh.E), AssemblerLoop(mesh.E)
         assert same(new._indices, old._indices) and same(new._indptr, old._indptr)
         assert same_sparse(new._map, old._map)

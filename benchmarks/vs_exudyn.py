@@ -14,9 +14,10 @@ printed, in CPU time of this process (``time.process_time``: on a machine shared
 other jobs it moves less than the wall time; ``--wall`` prints wall time):
 
 - bezbeam, structural shear beam, Bézier and ANCF element, compiled engine (the default,
-  ``engine = "auto"``): the engine's set-up (``make_engine``) and the whole
-  ``generalized_alpha`` generator (initial accelerations, every step), the tip read
-  every 10 steps;
+  ``engine = "auto"``), as ``bezbeam run`` steps (see ``bezbeam_run``): the engine's
+  set-up (``make_engine``) and the whole ``generalized_alpha_blocks`` generator (initial
+  accelerations, every step, the states a block), the tip of every 10th step read from
+  each block by one ``Problem.positions_of``;
 - Exudyn (benchmarks/exudyn_pendulum.py): ObjectBeamGeometricallyExact2D (the shear
   deformable 2D beam) and, for orientation, ObjectANCFCable2D; SolveDynamic (its set-up,
   initial accelerations, every step), EigenSparse, modified Newton, the tip stored in
@@ -42,6 +43,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -84,27 +87,39 @@ def t_end_for(elements: int, t_end: float) -> float:
 
 
 def bezbeam_run(elements: int, element: str, t_end: float, dt: float = 1e-3, every: int = 10) -> dict:
-    """One bezbeam run: µs per step (wall and CPU), Newton iterations per step, tip at t_end."""
+    """One bezbeam run as ``bezbeam run`` does it: µs per step (wall and CPU), Newton
+    iterations per step, the tip every ``every`` steps (``tips``) and at t_end.
+
+    Timed, from the engine's set-up to the last state: ``make_engine`` (the layout, the
+    engine's arrays), then ``generalized_alpha_blocks`` (initial acceleration, the
+    engine's runs of up to ``run_steps`` steps, the states of each block) and, per block,
+    the tip of its states at a multiple of ``every`` steps by one
+    ``Problem.positions_of`` (the solve loop's call, on those rows only: the same
+    samples as Exudyn's, which stores the tip every 10 steps); Newton iterations summed
+    over the states. Not timed: the scenario and the problem (``build_problem``)."""
     from bezbeam.io.scenario import read_scenario
-    from bezbeam.solver.dynamics import AlphaParameters, generalized_alpha, make_engine
+    from bezbeam.solver.dynamics import AlphaParameters, generalized_alpha_blocks, make_engine
     from bezbeam.study.build import build_problem
 
     problem = build_problem(read_scenario(SAMPLE).with_overrides(element=element, elements=elements))
+    sensors = problem.sensors
     tips = []
     iterations = 0
     start, cpu = time.perf_counter(), time.process_time()
     engine = make_engine(problem, alpha=AlphaParameters.from_rho(0.8))
-    for state in generalized_alpha(problem, t_end, dt, rho_inf=0.8, engine=engine):
-        iterations += state.iterations
-        if state.step % every == 0:
-            tips.append(problem.positions(state.q, problem.sensors)[0])
+    for block in generalized_alpha_blocks(problem, t_end, dt, rho_inf=0.8, engine=engine):
+        due = [j for j, state in enumerate(block.states) if state.step % every == 0]
+        iterations += sum(state.iterations for state in block.states)
+        if due:
+            tips.append(problem.positions_of(block.q[due], sensors)[:, 0])
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
-    steps = state.step
+    steps = block.states[-1].step
     return {
         "us_per_step": wall / steps * 1e6,
         "cpu_us_per_step": cpu / steps * 1e6,
         "iterations": iterations / steps,
-        "tip": problem.positions(state.q, problem.sensors)[0],
+        "tips": np.concatenate(tips),
+        "tip": problem.positions_of(block.q[-1:], sensors)[0, 0],
         "engine": engine.name,
     }
 

@@ -19,10 +19,20 @@ from ...problem import Problem
 MAX_BANDWIDTH = 96  # beyond it the banded factorisation loses to a sparse LU
 
 
+class Rows(NamedTuple):
+    """The arrays of a CSR matrix (``indptr``, ``indices``, ``data``); ``canonical``:
+    every row's columns strictly increasing."""
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    data: np.ndarray
+    canonical: bool
+
+
 class Layout(NamedTuple):
     """The free coordinates in the banded numbering."""
 
-    Zel: sp.csr_matrix  # element DOF -> free coordinate (12 n x n_free)
+    Zel: Rows  # element DOF -> free coordinate (12 n x n_free), without explicit zeros
     perm: np.ndarray  # banded numbering -> free coordinate
     pos: np.ndarray  # free coordinate -> banded numbering
     width: int  # half-bandwidth of M + c K in the banded numbering
@@ -75,18 +85,45 @@ def unsupported(problem: Problem) -> str | None:
 def band_layout(problem: Problem, index: np.ndarray) -> Layout:
     """The free coordinates numbered for a narrow band: as they are, or reversed
     Cuthill-McKee when that is narrower (joints couple the ends of beams numbered far
-    apart). ``index`` is the node-vector index of :func:`element_vectors`."""
+    apart). ``index`` is the node-vector index of :func:`element_vectors`.
+
+    The pattern of the iteration matrix is the union of the elements' couplings (every
+    pair of free coordinates one element touches), the mass matrix's and the rigid
+    bodies' (:func:`body_couplings`). No numbering is narrower than one element's
+    coordinates less one (they couple each other: ``k`` of them span ``k`` places), nor
+    than half the most neighbours a coordinate has. When the numbering as it is meets
+    the first bound (a single beam does), it stays, found by index arithmetic on the
+    elements' rows of ``Z`` (:func:`rows_of`) and the mass matrix's entries; otherwise
+    the pattern is built as a sparse matrix, the second bound checked and reversed
+    Cuthill-McKee tried."""
     dofs = element_dofs(index)
-    Z = problem.elimination.Z.tocsr()
-    Zel = Z[dofs.ravel()].tocsr()
-    Zel.eliminate_zeros()
-    n = dofs.shape[0]
+    Z = problem.elimination.Z
+    if Z.format != "csr":
+        Z = Z.tocsr()
+    Zel = rows_of(Z, dofs.ravel())
+    n, n_free = dofs.shape[0], Z.shape[1]
+    # the elements' coordinates: distinct (element, free coordinate) pairs, sorted
+    entry_row = np.repeat(np.arange(12 * n), np.diff(Zel.indptr))
+    pairs = np.unique(entry_row // 12 * n_free + Zel.indices)
+    element, column = pairs // n_free, pairs % n_free
+    touched = np.bincount(element, minlength=n)
+    clique = int(touched.max(initial=1))
+    last = (np.cumsum(touched) - 1)[touched > 0]
+    spread = column[last] - column[last - touched[touched > 0] + 1]
+    w0 = max(int(spread.max(initial=0)), entry_width(problem.M_free))
+    extras = body_couplings(problem) if has_bodies(problem) else []
+    for extra in extras:
+        w0 = max(w0, entry_width(extra))
+    identity = np.arange(n_free)
+    if w0 <= clique - 1:
+        return Layout(Zel, identity, identity.copy(), w0)
+    Zs = sp.csr_matrix((Zel.data, Zel.indices, Zel.indptr), shape=(12 * n, n_free))
     owner = sp.csr_matrix(
         (np.ones(12 * n), (np.repeat(np.arange(n), 12), np.arange(12 * n))), shape=(n, 12 * n)
     )
-    incidence = (owner @ abs(Zel)).tocsr()
+    incidence = (owner @ abs(Zs)).tocsr()
     pattern = (incidence.T @ incidence + abs(problem.M_free)).tocsr()
-    for extra in body_couplings(problem):  # what the quadratic rows and the torques couple
+    for extra in extras:  # what the quadratic rows and the torques couple
         pattern = (pattern + abs(extra)).tocsr()
     pattern.data[:] = 1.0
 
@@ -94,14 +131,8 @@ def band_layout(problem: Problem, index: np.ndarray) -> Layout:
         c = (pattern if p is None else pattern[p][:, p]).tocoo()
         return int(np.abs(c.row - c.col).max(initial=0))
 
-    identity = np.arange(Z.shape[1])
     w0 = width(None)
-    # No numbering is narrower than half the most neighbours a coordinate has, nor than
-    # one element's coordinates less one (they couple each other: k of them span k
-    # places): at that bound the numbering as it is stays, without trying reversed
-    # Cuthill-McKee (and without importing csgraph). A single beam is at the second.
     neighbours = int(np.diff(pattern.indptr).max(initial=1)) - 1
-    clique = int(np.diff(incidence.indptr).max(initial=1))
     if w0 <= max((neighbours + 1) // 2, clique - 1):
         perm, w = identity, w0
     else:  # csgraph imported only here: it brings scipy.linalg (10 MB) into the run
@@ -113,6 +144,39 @@ def band_layout(problem: Problem, index: np.ndarray) -> Layout:
     pos = np.empty_like(perm)
     pos[perm] = np.arange(perm.size)
     return Layout(Zel, perm, pos, w)
+
+
+def rows_of(A: sp.csr_matrix, rows: np.ndarray) -> Rows:
+    """The rows ``rows`` of the CSR matrix ``A`` (``A[rows]`` without its explicit
+    zeros: the entries of every row in their order), by index arithmetic."""
+    indptr = A.indptr
+    starts = indptr[rows].astype(np.int64)
+    counts = indptr[rows + 1] - starts
+    ends = np.cumsum(counts)
+    at = np.repeat(starts - ends + counts, counts) + np.arange(int(ends[-1]) if ends.size else 0)
+    data, indices = A.data[at], A.indices[at].astype(np.int64)
+    keep = data != 0
+    if not keep.all():
+        data, indices = data[keep], indices[keep]
+        counts = np.bincount(np.repeat(np.arange(rows.size), counts)[keep], minlength=rows.size)
+    out = np.zeros(rows.size + 1, dtype=np.int64)
+    np.cumsum(counts, out=out[1:])
+    return Rows(out, indices, data, bool(A.has_canonical_format))
+
+
+def entry_width(A: sp.spmatrix) -> int:
+    """``max |row - column|`` over the nonzero entries of a CSR or CSC matrix ``A`` (0
+    without any)."""
+    if A.format not in ("csr", "csc"):
+        A = A.tocsr()
+    major = np.repeat(np.arange(A.indptr.size - 1), np.diff(A.indptr))
+    nonzero = A.data != 0
+    return int(np.abs(major[nonzero] - A.indices[nonzero]).max(initial=0))
+
+
+def has_bodies(problem: Problem) -> bool:
+    """Whether :func:`body_couplings` has anything for ``problem``."""
+    return bool(problem.quadratic.Hu or problem.loads.torques or problem.spring_dampers)
 
 
 def torque_directors(problem: Problem) -> list[sp.csr_matrix]:
@@ -178,9 +242,13 @@ def element_vectors(mesh: BeamMesh) -> tuple[np.ndarray, np.ndarray]:
 
 def split_gather(E: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray] | str:
     """:func:`element_vectors` of an element map, or why it has none."""
-    coo = sp.coo_matrix(E)
-    keep = coo.data != 0
-    row, col, val = coo.row[keep], coo.col[keep], coo.data[keep]
+    if E.format == "csr":  # its entries in order, as coo_matrix(E) has them
+        row, col, val = np.repeat(np.arange(E.shape[0]), np.diff(E.indptr)), E.indices, E.data
+    else:
+        coo = sp.coo_matrix(E)
+        row, col, val = coo.row, coo.col, coo.data
+    keep = val != 0
+    row, col, val = row[keep], col[keep], val[keep]
     n = E.shape[0] // 12
     element, point, comp = row // 12, (row % 12) // 2, row % 2
     if np.any(col % 2 != comp):

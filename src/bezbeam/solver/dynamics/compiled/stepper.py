@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 
 from ....errors import SolverError
+from ....vocabulary import CONSTRAINT_TOL
 from ...loads import Constant, constant
 from ...problem import Problem
 from ..alpha import AlphaParameters, Newton, StepState
 from ..system import drive_inertia
 from . import kernels
 from .kernels import (
+    Csr,
     ElementMap,
     Expansion,
     Factors,
@@ -26,7 +29,7 @@ from .kernels import (
     plain,
     work,
 )
-from .layout import Plan, plan, spring_rows, torque_directors
+from .layout import Layout, Plan, plan, rows_of, spring_rows, torque_directors
 from .model import CompiledModel
 
 RUN_STEPS = 64
@@ -66,47 +69,22 @@ class CompiledEngine:
         self.n_free, self.ndof = elim.n_free, problem.ndof
         layout = found.layout
         perm, pos, width = layout.perm, layout.pos, layout.width
-        # element DOF -> free coordinates in the banded numbering (see kernels: emap)
-        Zel = layout.Zel
-        counts = np.diff(Zel.indptr)
-        fixed = elim.q_p[dofs.ravel()]
-        first = Zel.data[np.minimum(Zel.indptr[:-1], Zel.nnz - 1)] if Zel.nnz else np.zeros(counts.size)
-        moved = np.isin(dofs.ravel(), problem.drive.dofs)  # h(t) changes there: never "simple"
-        single = (counts == 1) & (first == 1.0) & (fixed == 0.0) & ~moved
-        simple = np.where(counts == 0, -1, -2)
-        simple[single] = pos[Zel.indices[Zel.indptr[:-1][single]]]
-        coupled = sp.csr_matrix(Zel.multiply((simple == -2)[:, None]))
-        coupled.eliminate_zeros()
-        self.map = ElementMap(
-            simple.astype(np.int64),
-            fixed.copy(),
-            coupled.indptr.astype(np.int64),
-            pos[coupled.indices].astype(np.int64),
-            coupled.data.copy(),
-            np.zeros_like(fixed),
-        )
-        self.expansion = Expansion(
-            pos.astype(np.int64),
-            bool(np.any(perm != np.arange(perm.size))),
-            csr(elim.Z.tocsr()),
-            elim.q_p.copy(),
-        )
+        identity = not bool(np.any(perm != np.arange(perm.size)))
+        self.map = element_map(layout, elim.q_p[dofs.ravel()], np.isin(dofs.ravel(), problem.drive.dofs))
+        fixed = self.map.fixed
+        Z = elim.Z if elim.Z.format == "csr" else elim.Z.tocsr()
+        self.expansion = Expansion(pos.astype(np.int64), not identity, csr(Z), elim.q_p.copy())
         self._full: tuple[np.ndarray, np.ndarray] | None = None
-        M = problem.M_free.tocsr()[perm][:, perm].tocsr()
-        Mc = M.tocoo()
-        band = np.zeros((self.n_free, width + 1))
-        low = Mc.row >= Mc.col
-        np.add.at(band, (Mc.col[low], Mc.row[low] - Mc.col[low]), Mc.data[low])
-        self.mass = Mass(csr(M), band)
+        M, band = mass_band(problem.M_free, perm, width, identity)
+        self.mass = Mass(M, band)
         self._mass_factors: np.ndarray | None = None  # L D L^T of the band (solve_mass)
-        self.nets = csr((problem.newton_map @ elim.Z).tocsr()[:, perm].tocsr())
+        nets = (problem.newton_map @ Z).tocsr()
+        self.nets = csr(nets if identity else nets[:, perm].tocsr())
         self.work = work(n)
-        Zt = elim.Z.T.tocsr()
-        self.loads = [(Zt @ vec, time) for vec, time in problem.loads.applied]
+        Zt = transposed_product(Z)
+        self.loads = [(Zt(vec), time) for vec, time in problem.loads.applied]
         # a pressure p P q on q = q_p + Z u: p Z^T P q_p (a configuration-independent load) + p Z^T P Z u
-        self.loads += [
-            (pressure * (Zt @ (P @ elim.q_p)), time) for P, pressure, time in problem.loads.pressures
-        ]
+        self.loads += [(pressure * Zt(P @ elim.q_p), time) for P, pressure, time in problem.loads.pressures]
         self.pressure = pressure_matrices(problem, perm, width)
         # the point moments, then the torques on bodies (a moment on the body's (c, s))
         self._moments = list(problem.loads.moments) + [
@@ -138,14 +116,18 @@ class CompiledEngine:
         # (small dense blocks of P: a drive moves a few coordinates; their rows of Z^T M P)
         self.drive = problem.drive
         moved_dofs = self.drive.dofs
-        P = self.drive.P.tocsr()
         self._moved = moved_dofs
-        self._P_moved = P[moved_dofs].toarray()
         self._emap_moved = np.nonzero(np.isin(dofs.ravel(), moved_dofs))[0]
-        self._P_emap = P[dofs.ravel()[self._emap_moved]].toarray()
+        if moved_dofs.size:
+            P = self.drive.P.tocsr()
+            self._P_moved = P[moved_dofs].toarray()
+            self._P_emap = P[dofs.ravel()[self._emap_moved]].toarray()
+        else:  # nothing moves (the rows of P: none)
+            self._P_moved = np.zeros((0, self.drive.P.shape[1]), dtype=self.drive.P.dtype)
+            self._P_emap = self._P_moved.copy()
         self._fixed0 = fixed[self._emap_moved].copy()
         self._q_moved = self.drive.q_p[moved_dofs].copy()
-        self._inertia_rows, self._inertia = np.zeros(0, dtype=np.int64), np.zeros((0, P.shape[1]))
+        self._inertia_rows, self._inertia = np.zeros(0, dtype=np.int64), np.zeros((0, self.drive.P.shape[1]))
         if self.drive.active:  # (read with drives only)
             ZtMP = drive_inertia(problem).tocsr()
             self._inertia_rows = np.unique(ZtMP.nonzero()[0])
@@ -458,6 +440,75 @@ class LoadClock:
         return self._at(t, 2)
 
 
+def element_map(layout: Layout, fixed: np.ndarray, moved: np.ndarray) -> ElementMap:
+    """:class:`.kernels.ElementMap` of the element DOFs (the rows ``layout.Zel`` of ``Z``;
+    ``fixed`` their prescribed parts, ``moved`` where a drive moves them): a row that is
+    one free coordinate with weight 1, nothing prescribed and not moved is "simple" (its
+    row in the banded numbering), a row without free coordinates -1, the others -2 with
+    their entries in order (those rows of ``Zel``)."""
+    Zel, pos = layout.Zel, layout.pos
+    counts = np.diff(Zel.indptr)
+    starts = Zel.indptr[:-1]
+    nnz = int(Zel.indptr[-1])
+    first = Zel.data[np.minimum(starts, nnz - 1)] if nnz else np.zeros(counts.size)
+    single = (counts == 1) & (first == 1.0) & (fixed == 0.0) & ~moved
+    simple = np.where(counts == 0, -1, -2).astype(np.int64)
+    simple[single] = pos[Zel.indices[starts[single]]]
+    coupled = simple == -2
+    if Zel.canonical:  # the coupled rows as they are
+        keep = np.repeat(coupled, counts)
+        ptr = np.zeros(counts.size + 1, dtype=np.int64)
+        np.cumsum(np.where(coupled, counts, 0), out=ptr[1:])
+        indices, data = Zel.indices[keep], Zel.data[keep]
+    else:  # rows with repeated or unsorted columns: as SciPy's product sums and sorts them
+        Zs = sp.csr_matrix((Zel.data, Zel.indices, Zel.indptr), shape=(counts.size, pos.size))
+        c = sp.csr_matrix(Zs.multiply(coupled[:, None]))
+        c.eliminate_zeros()
+        ptr, indices, data = c.indptr.astype(np.int64), c.indices, c.data
+    return ElementMap(
+        simple, fixed.copy(), ptr, pos[indices].astype(np.int64), data.copy(), np.zeros_like(fixed)
+    )
+
+
+def mass_band(M_free: sp.spmatrix, perm: np.ndarray, width: int, identity: bool) -> tuple[Csr, np.ndarray]:
+    """The mass matrix of the free coordinates in the banded numbering (``perm``: row ->
+    free coordinate; ``identity``: the numbering as it is) as :class:`.kernels.Csr` and
+    its lower band ``(n_free, width + 1)`` (entry ``(i, j)``, ``i >= j``, at ``[j, i - j]``,
+    repeated entries summed in order)."""
+    nf = M_free.shape[0]
+    if identity and M_free.format == "csc":  # to CSR: a stable sort by row (SciPy's order)
+        order = np.argsort(M_free.indices, kind="stable")
+        row = M_free.indices[order].astype(np.int64)
+        col = np.repeat(np.arange(M_free.shape[1]), np.diff(M_free.indptr))[order]
+        data = M_free.data[order].astype(float)
+        indptr = np.zeros(nf + 1, dtype=np.int64)
+        np.cumsum(np.bincount(row, minlength=nf), out=indptr[1:])
+        M = Csr(indptr, col, data)
+    else:
+        Ms = M_free.tocsr()[perm][:, perm].tocsr()
+        M = csr(Ms)
+        row, col, data = np.repeat(np.arange(nf), np.diff(M.indptr)), M.indices, M.data
+    low = row >= col
+    at = col[low] * (width + 1) + (row - col)[low]
+    band = np.bincount(at, weights=data[low], minlength=nf * (width + 1)).reshape(nf, width + 1)
+    return M, band
+
+
+def transposed_product(Z: sp.csr_matrix) -> Callable[[np.ndarray], np.ndarray]:
+    """``b -> Z^T b`` for vectors ``b``, summed as ``Z.T.tocsr() @ b`` sums (every
+    column's entries in the order of the rows) without building ``Z^T``."""
+    rows = np.repeat(np.arange(Z.shape[0]), np.diff(Z.indptr))
+    indices, data, n = Z.indices, Z.data, Z.shape[1]
+
+    def product(b: np.ndarray) -> np.ndarray:
+        b = np.asarray(b)
+        if b.ndim != 1 or b.dtype != np.float64 or data.dtype != np.float64:
+            return np.asarray(Z.T.tocsr() @ b)
+        return np.bincount(indices, weights=data * b[rows], minlength=n)
+
+    return product
+
+
 def moment_directors(problem: Problem, pos: np.ndarray, moments: list | None = None) -> Moments:
     """:class:`.kernels.Moments` of the point moments ``moments`` (default the problem's:
     ``(L, moment, time)``): the rows of ``L Z`` (``L`` the map from DOFs to the director at
@@ -482,6 +533,9 @@ def pressure_matrices(problem: Problem, perm: np.ndarray, width: int) -> Pressur
     their symmetric parts (half-bandwidth ``width``: ``P`` couples only coordinates an
     element couples)."""
     elim = problem.elimination
+    if not problem.loads.pressures:
+        empty = Csr(np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))  # (0, n_free)
+        return Pressure(empty, np.zeros((0, elim.n_free, width + 1)))
     Z = elim.Z.tocsr()
     blocks, bands = [], []
     for P, _, _ in problem.loads.pressures:
@@ -492,8 +546,6 @@ def pressure_matrices(problem: Problem, perm: np.ndarray, width: int) -> Pressur
         low = sym.row >= sym.col
         np.add.at(band, (sym.col[low], sym.row[low] - sym.col[low]), sym.data[low])
         bands.append(band)
-    if not blocks:
-        return Pressure(csr(sp.csr_matrix((0, elim.n_free))), np.zeros((0, elim.n_free, width + 1)))
     return Pressure(csr(sp.vstack(blocks).tocsr()), np.stack(bands))
 
 
@@ -501,11 +553,9 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
     """:class:`.kernels.Quadratic` of the problem's quadratic rows (rigid bodies) on the
     free coordinates in the banded numbering (``pos``: free coordinate -> row), with a
     history of ``steps`` rows; empty arrays without rows."""
-    from ....vocabulary import CONSTRAINT_TOL
-
     quad, elim = problem.quadratic, problem.elimination
     m, nf = quad.count, elim.n_free
-    Z = elim.Z.tocsr()
+    Z = elim.Z if elim.Z.format == "csr" else elim.Z.tocsr()
     rows = quad.rows
     touched = np.unique(
         np.concatenate(
@@ -517,8 +567,7 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
         ).astype(np.int64)
     )
     local = {int(d): k for k, d in enumerate(touched)}
-    Zt = Z[touched].tocsr()
-    Zt.eliminate_zeros()
+    Zt = rows_of(Z, touched)
     hptr, hr, hc, hv = [0], [], [], []
     uptr, ui, uj, uv = [0], [], [], []
     a = np.zeros((m, touched.size))

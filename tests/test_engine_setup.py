@@ -316,3 +316,19 @@ def test_entry_width_counts_nonzero_entries_only(rng, fmt):
     assert layout.entry_width(A.asformat(fmt)) == int(np.abs(i - j).max(initial=0))
     assert np.any(A.data == 0.0)  # stored zeros are not entries
     assert layout.entry_width(sp.csr_matrix((4, 4))) == 0
+
+
+@pytest.mark.parametrize("canonical", [True, False])
+def test_sparse_product_is_scipys_product_bit_for_bit(rng, canonical):
+    """Its sums, its order of a row's columns (SciPy's, not sorted) and no zero sums."""
+    A = random_csr(rng, 25, 40, 0.15, canonical)
+    B = random_csr(rng, 40, 30, 0.1, canonical)
+    B.data[:4] = 1.0
+    A.data[:2] = [1.0, -1.0]
+    C = A @ B
+    same(layout.sparse_product(A, B), ref_csr(C))
+    # a sum that cancels to zero is left out, as SciPy leaves it
+    P = sp.csr_matrix(np.array([[1.0, 1.0]]))
+    Q = sp.csr_matrix(np.array([[2.0, 1.0], [-2.0, 3.0]]))
+    same(layout.sparse_product(P, Q), ref_csr(P @ Q))
+    assert layout.sparse_product(P, Q)[1].tolist() == [1]

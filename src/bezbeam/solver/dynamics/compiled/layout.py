@@ -7,6 +7,7 @@ coordinates, or why the engine cannot run the problem. NumPy and SciPy only.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -177,6 +178,101 @@ def entry_width(A: sp.spmatrix) -> int:
 def has_bodies(problem: Problem) -> bool:
     """Whether :func:`body_couplings` has anything for ``problem``."""
     return bool(problem.quadratic.Hu or problem.loads.torques or problem.spring_dampers)
+
+
+def element_map(layout: Layout, fixed: np.ndarray, moved: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The fields of :class:`.kernels.ElementMap` of the element DOFs (the rows ``layout.Zel`` of ``Z``;
+    ``fixed`` their prescribed parts, ``moved`` where a drive moves them): a row that is
+    one free coordinate with weight 1, nothing prescribed and not moved is "simple" (its
+    row in the banded numbering), a row without free coordinates -1, the others -2 with
+    their entries in order (those rows of ``Zel``)."""
+    Zel, pos = layout.Zel, layout.pos
+    counts = np.diff(Zel.indptr)
+    starts = Zel.indptr[:-1]
+    nnz = int(Zel.indptr[-1])
+    first = Zel.data[np.minimum(starts, nnz - 1)] if nnz else np.zeros(counts.size)
+    single = (counts == 1) & (first == 1.0) & (fixed == 0.0) & ~moved
+    simple = np.where(counts == 0, -1, -2).astype(np.int64)
+    simple[single] = pos[Zel.indices[starts[single]]]
+    coupled = simple == -2
+    if Zel.canonical:  # the coupled rows as they are
+        keep = np.repeat(coupled, counts)
+        ptr = np.zeros(counts.size + 1, dtype=np.int64)
+        np.cumsum(np.where(coupled, counts, 0), out=ptr[1:])
+        indices, data = Zel.indices[keep], Zel.data[keep]
+    else:  # rows with repeated or unsorted columns: as SciPy's product sums and sorts them
+        Zs = sp.csr_matrix((Zel.data, Zel.indices, Zel.indptr), shape=(counts.size, pos.size))
+        c = sp.csr_matrix(Zs.multiply(coupled[:, None]))
+        c.eliminate_zeros()
+        ptr, indices, data = c.indptr.astype(np.int64), c.indices, c.data
+    return simple, fixed.copy(), ptr, pos[indices].astype(np.int64), data.copy(), np.zeros_like(fixed)
+
+
+def mass_band(
+    M_free: sp.spmatrix, perm: np.ndarray, width: int, identity: bool
+) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    """The mass matrix of the free coordinates in the banded numbering (``perm``: row ->
+    free coordinate; ``identity``: the numbering as it is) as CSR arrays (``int64``
+    indices, as :func:`.kernels.csr` gives them) and
+    its lower band ``(n_free, width + 1)`` (entry ``(i, j)``, ``i >= j``, at ``[j, i - j]``,
+    repeated entries summed in order)."""
+    nf = M_free.shape[0]
+    if identity and M_free.format == "csc":  # to CSR: a stable sort by row (SciPy's order)
+        order = np.argsort(M_free.indices, kind="stable")
+        row = M_free.indices[order].astype(np.int64)
+        col = np.repeat(np.arange(M_free.shape[1]), np.diff(M_free.indptr))[order]
+        data = M_free.data[order].astype(float)
+        indptr = np.zeros(nf + 1, dtype=np.int64)
+        np.cumsum(np.bincount(row, minlength=nf), out=indptr[1:])
+    else:
+        Ms = M_free.tocsr()[perm][:, perm].tocsr()
+        indptr, col, data = Ms.indptr.astype(np.int64), Ms.indices.astype(np.int64), Ms.data.astype(float)
+        row = np.repeat(np.arange(nf), np.diff(indptr))
+    low = row >= col
+    at = col[low] * (width + 1) + (row - col)[low]
+    band = np.bincount(at, weights=data[low], minlength=nf * (width + 1)).reshape(nf, width + 1)
+    return (indptr, col, data), band
+
+
+def transposed_product(Z: sp.csr_matrix) -> Callable[[np.ndarray], np.ndarray]:
+    """``b -> Z^T b`` for vectors ``b``, summed as ``Z.T.tocsr() @ b`` sums (every
+    column's entries in the order of the rows) without building ``Z^T``."""
+    rows = np.repeat(np.arange(Z.shape[0]), np.diff(Z.indptr))
+    indices, data, n = Z.indices, Z.data, Z.shape[1]
+
+    def product(b: np.ndarray) -> np.ndarray:
+        b = np.asarray(b)
+        if b.ndim != 1 or b.dtype != np.float64 or data.dtype != np.float64:
+            return np.asarray(Z.T.tocsr() @ b)
+        return np.bincount(indices, weights=data * b[rows], minlength=n)
+
+    return product
+
+
+def sparse_product(A: sp.csr_matrix, B: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``A @ B`` (CSR) as CSR arrays (``int64`` indices), bit for bit SciPy's product:
+    its sums (``A``'s entries of a row in order, each times ``B``'s row in order), its
+    order of a row's columns (SciPy's ``csr_matmat`` lists them last seen first: in the
+    reverse order of their first products) and no zero sums."""
+    if A.format != "csr" or B.format != "csr":
+        C = (A @ B).tocsr()
+        return C.indptr.astype(np.int64), C.indices.astype(np.int64), C.data.astype(float)
+    rows, cols = A.shape[0], B.shape[1]
+    a_row = np.repeat(np.arange(rows), np.diff(A.indptr))
+    starts = B.indptr[A.indices].astype(np.int64)
+    counts = B.indptr[A.indices + 1] - starts
+    ends = np.cumsum(counts)
+    at = np.repeat(starts - ends + counts, counts) + np.arange(int(ends[-1]) if ends.size else 0)
+    weights = np.repeat(A.data, counts) * B.data[at]
+    keys = np.repeat(a_row, counts) * cols + B.indices[at]
+    unique, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    sums = np.bincount(inverse.ravel(), weights=weights, minlength=unique.size)
+    row = unique // cols
+    order = np.lexsort((-first, row))
+    order = order[sums[order] != 0]
+    indptr = np.zeros(rows + 1, dtype=np.int64)
+    np.cumsum(np.bincount(row[order], minlength=rows), out=indptr[1:])
+    return indptr, (unique[order] % cols).astype(np.int64), sums[order].astype(float)
 
 
 def torque_directors(problem: Problem) -> list[sp.csr_matrix]:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -29,7 +28,17 @@ from .kernels import (
     plain,
     work,
 )
-from .layout import Layout, Plan, plan, rows_of, spring_rows, torque_directors
+from .layout import (
+    Plan,
+    element_map,
+    mass_band,
+    plan,
+    rows_of,
+    sparse_product,
+    spring_rows,
+    torque_directors,
+    transposed_product,
+)
 from .model import CompiledModel
 
 RUN_STEPS = 64
@@ -70,16 +79,20 @@ class CompiledEngine:
         layout = found.layout
         perm, pos, width = layout.perm, layout.pos, layout.width
         identity = not bool(np.any(perm != np.arange(perm.size)))
-        self.map = element_map(layout, elim.q_p[dofs.ravel()], np.isin(dofs.ravel(), problem.drive.dofs))
+        self.map = ElementMap(
+            *element_map(layout, elim.q_p[dofs.ravel()], np.isin(dofs.ravel(), problem.drive.dofs))
+        )
         fixed = self.map.fixed
         Z = elim.Z if elim.Z.format == "csr" else elim.Z.tocsr()
         self.expansion = Expansion(pos.astype(np.int64), not identity, csr(Z), elim.q_p.copy())
         self._full: tuple[np.ndarray, np.ndarray] | None = None
         M, band = mass_band(problem.M_free, perm, width, identity)
-        self.mass = Mass(M, band)
+        self.mass = Mass(Csr(*M), band)
         self._mass_factors: np.ndarray | None = None  # L D L^T of the band (solve_mass)
-        nets = (problem.newton_map @ Z).tocsr()
-        self.nets = csr(nets if identity else nets[:, perm].tocsr())
+        if identity:
+            self.nets = Csr(*sparse_product(problem.newton_map, Z))
+        else:
+            self.nets = csr((problem.newton_map @ Z).tocsr()[:, perm].tocsr())
         self.work = work(n)
         Zt = transposed_product(Z)
         self.loads = [(Zt(vec), time) for vec, time in problem.loads.applied]
@@ -139,6 +152,9 @@ class CompiledEngine:
             [pressure for _, pressure, _ in problem.loads.pressures], dtype=float
         )
         self.bandwidth = width
+        # _values' arrays by their rows when neither a load nor a drive varies in time
+        steady = self._constant is not None and self._clock.fixed and not self.drive.active
+        self._steady: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = {} if steady else None
         # ga_run's arguments that do not change, as plain tuples (see kernels.plain)
         self._fixed = plain(
             (
@@ -343,7 +359,18 @@ class CompiledEngine:
 
     def _values(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The external forces, moments and pressures at the times ``ts``: ``(m, n)``
-        arrays, ``m`` the rows of :meth:`LoadClock.table`."""
+        arrays, ``m`` the rows of :meth:`LoadClock.table`. When nothing varies in time
+        and no drive moves (then ``run`` writes into the forces) the arrays of ``m`` rows
+        are computed once: the kernel only reads them."""
+        if self._steady is None:
+            return self._tabulate(ts)
+        found = self._steady.get(len(ts))
+        if found is None:
+            found = self._steady[len(ts)] = self._tabulate(ts)
+        return found
+
+    def _tabulate(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_values`, computed."""
         loads, moments, pressures = self._clock.table(ts)
         if self._constant is not None:
             f_ext = np.empty((len(loads), self.n_free))
@@ -405,6 +432,11 @@ class LoadClock:
         if all(type(time) is Constant for time in self._functions):
             self._fixed = [float(time(0.0)) for time in self._functions]
 
+    @property
+    def fixed(self) -> bool:
+        """Whether every time function is a constant (their values the same at every time)."""
+        return self._fixed is not None
+
     def _at(self, t: float, group: int) -> np.ndarray:
         if t != self._t:
             self._values = np.array([time(t) for time in self._functions], dtype=float)
@@ -438,75 +470,6 @@ class LoadClock:
 
     def pressures(self, t: float) -> np.ndarray:
         return self._at(t, 2)
-
-
-def element_map(layout: Layout, fixed: np.ndarray, moved: np.ndarray) -> ElementMap:
-    """:class:`.kernels.ElementMap` of the element DOFs (the rows ``layout.Zel`` of ``Z``;
-    ``fixed`` their prescribed parts, ``moved`` where a drive moves them): a row that is
-    one free coordinate with weight 1, nothing prescribed and not moved is "simple" (its
-    row in the banded numbering), a row without free coordinates -1, the others -2 with
-    their entries in order (those rows of ``Zel``)."""
-    Zel, pos = layout.Zel, layout.pos
-    counts = np.diff(Zel.indptr)
-    starts = Zel.indptr[:-1]
-    nnz = int(Zel.indptr[-1])
-    first = Zel.data[np.minimum(starts, nnz - 1)] if nnz else np.zeros(counts.size)
-    single = (counts == 1) & (first == 1.0) & (fixed == 0.0) & ~moved
-    simple = np.where(counts == 0, -1, -2).astype(np.int64)
-    simple[single] = pos[Zel.indices[starts[single]]]
-    coupled = simple == -2
-    if Zel.canonical:  # the coupled rows as they are
-        keep = np.repeat(coupled, counts)
-        ptr = np.zeros(counts.size + 1, dtype=np.int64)
-        np.cumsum(np.where(coupled, counts, 0), out=ptr[1:])
-        indices, data = Zel.indices[keep], Zel.data[keep]
-    else:  # rows with repeated or unsorted columns: as SciPy's product sums and sorts them
-        Zs = sp.csr_matrix((Zel.data, Zel.indices, Zel.indptr), shape=(counts.size, pos.size))
-        c = sp.csr_matrix(Zs.multiply(coupled[:, None]))
-        c.eliminate_zeros()
-        ptr, indices, data = c.indptr.astype(np.int64), c.indices, c.data
-    return ElementMap(
-        simple, fixed.copy(), ptr, pos[indices].astype(np.int64), data.copy(), np.zeros_like(fixed)
-    )
-
-
-def mass_band(M_free: sp.spmatrix, perm: np.ndarray, width: int, identity: bool) -> tuple[Csr, np.ndarray]:
-    """The mass matrix of the free coordinates in the banded numbering (``perm``: row ->
-    free coordinate; ``identity``: the numbering as it is) as :class:`.kernels.Csr` and
-    its lower band ``(n_free, width + 1)`` (entry ``(i, j)``, ``i >= j``, at ``[j, i - j]``,
-    repeated entries summed in order)."""
-    nf = M_free.shape[0]
-    if identity and M_free.format == "csc":  # to CSR: a stable sort by row (SciPy's order)
-        order = np.argsort(M_free.indices, kind="stable")
-        row = M_free.indices[order].astype(np.int64)
-        col = np.repeat(np.arange(M_free.shape[1]), np.diff(M_free.indptr))[order]
-        data = M_free.data[order].astype(float)
-        indptr = np.zeros(nf + 1, dtype=np.int64)
-        np.cumsum(np.bincount(row, minlength=nf), out=indptr[1:])
-        M = Csr(indptr, col, data)
-    else:
-        Ms = M_free.tocsr()[perm][:, perm].tocsr()
-        M = csr(Ms)
-        row, col, data = np.repeat(np.arange(nf), np.diff(M.indptr)), M.indices, M.data
-    low = row >= col
-    at = col[low] * (width + 1) + (row - col)[low]
-    band = np.bincount(at, weights=data[low], minlength=nf * (width + 1)).reshape(nf, width + 1)
-    return M, band
-
-
-def transposed_product(Z: sp.csr_matrix) -> Callable[[np.ndarray], np.ndarray]:
-    """``b -> Z^T b`` for vectors ``b``, summed as ``Z.T.tocsr() @ b`` sums (every
-    column's entries in the order of the rows) without building ``Z^T``."""
-    rows = np.repeat(np.arange(Z.shape[0]), np.diff(Z.indptr))
-    indices, data, n = Z.indices, Z.data, Z.shape[1]
-
-    def product(b: np.ndarray) -> np.ndarray:
-        b = np.asarray(b)
-        if b.ndim != 1 or b.dtype != np.float64 or data.dtype != np.float64:
-            return np.asarray(Z.T.tocsr() @ b)
-        return np.bincount(indices, weights=data * b[rows], minlength=n)
-
-    return product
 
 
 def moment_directors(problem: Problem, pos: np.ndarray, moments: list | None = None) -> Moments:

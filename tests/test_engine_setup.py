@@ -17,7 +17,7 @@ import scipy.sparse as sp
 
 from bezbeam.io.scenario import read_scenario
 from bezbeam.solver.dynamics import AlphaParameters, generalized_alpha, make_engine
-from bezbeam.solver.dynamics.compiled import layout, stepper
+from bezbeam.solver.dynamics.compiled import kernels, layout, stepper
 from bezbeam.solver.dynamics.compiled.kernels import plain
 from bezbeam.study.build import build_problem
 
@@ -198,6 +198,9 @@ def test_the_engine_arrays_equal_the_scipy_construction_bit_for_bit(name, elemen
     same(engine._P_moved, ref["P_moved"], "P_moved")
     same(engine._P_emap, ref["P_emap"], "P_emap")
     same((engine.quad.tptr, engine.quad.tidx, engine.quad.tw), ref["quad_rows"], "quadratic rows")
+    # the packed quadratic arrays (without rows: the cached empty ones)
+    packed = kernels.pack_quadratic(stepper.quadratic_arrays(problem, engine.expansion.pos, engine.run_steps))
+    same(engine.factors.state[2:].view(np.int64), packed, "packed quadratic")
 
 
 @pytest.mark.parametrize(("name", "elements"), [("pendulum", 8), ("four_bar", None), ("slider_crank", None)])
@@ -316,19 +319,3 @@ def test_entry_width_counts_nonzero_entries_only(rng, fmt):
     assert layout.entry_width(A.asformat(fmt)) == int(np.abs(i - j).max(initial=0))
     assert np.any(A.data == 0.0)  # stored zeros are not entries
     assert layout.entry_width(sp.csr_matrix((4, 4))) == 0
-
-
-@pytest.mark.parametrize("canonical", [True, False])
-def test_sparse_product_is_scipys_product_bit_for_bit(rng, canonical):
-    """Its sums, its order of a row's columns (SciPy's, not sorted) and no zero sums."""
-    A = random_csr(rng, 25, 40, 0.15, canonical)
-    B = random_csr(rng, 40, 30, 0.1, canonical)
-    B.data[:4] = 1.0
-    A.data[:2] = [1.0, -1.0]
-    C = A @ B
-    same(layout.sparse_product(A, B), ref_csr(C))
-    # a sum that cancels to zero is left out, as SciPy leaves it
-    P = sp.csr_matrix(np.array([[1.0, 1.0]]))
-    Q = sp.csr_matrix(np.array([[2.0, 1.0], [-2.0, 3.0]]))
-    same(layout.sparse_product(P, Q), ref_csr(P @ Q))
-    assert layout.sparse_product(P, Q)[1].tolist() == [1]

@@ -249,32 +249,6 @@ def transposed_product(Z: sp.csr_matrix) -> Callable[[np.ndarray], np.ndarray]:
     return product
 
 
-def sparse_product(A: sp.csr_matrix, B: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``A @ B`` (CSR) as CSR arrays (``int64`` indices), bit for bit SciPy's product:
-    its sums (``A``'s entries of a row in order, each times ``B``'s row in order), its
-    order of a row's columns (SciPy's ``csr_matmat`` lists them last seen first: in the
-    reverse order of their first products) and no zero sums."""
-    if A.format != "csr" or B.format != "csr":
-        C = (A @ B).tocsr()
-        return C.indptr.astype(np.int64), C.indices.astype(np.int64), C.data.astype(float)
-    rows, cols = A.shape[0], B.shape[1]
-    a_row = np.repeat(np.arange(rows), np.diff(A.indptr))
-    starts = B.indptr[A.indices].astype(np.int64)
-    counts = B.indptr[A.indices + 1] - starts
-    ends = np.cumsum(counts)
-    at = np.repeat(starts - ends + counts, counts) + np.arange(int(ends[-1]) if ends.size else 0)
-    weights = np.repeat(A.data, counts) * B.data[at]
-    keys = np.repeat(a_row, counts) * cols + B.indices[at]
-    unique, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    sums = np.bincount(inverse.ravel(), weights=weights, minlength=unique.size)
-    row = unique // cols
-    order = np.lexsort((-first, row))
-    order = order[sums[order] != 0]
-    indptr = np.zeros(rows + 1, dtype=np.int64)
-    np.cumsum(np.bincount(row[order], minlength=rows), out=indptr[1:])
-    return indptr, (unique[order] % cols).astype(np.int64), sums[order].astype(float)
-
-
 def torque_directors(problem: Problem) -> list[sp.csr_matrix]:
     """Per torque on a rigid body the ``(2, ndof)`` map to its ``(c, s)`` (a point moment's
     director: :func:`bezbeam.solver.loads.moment_terms` is the torque's formula too)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -34,7 +35,6 @@ from .layout import (
     mass_band,
     plan,
     rows_of,
-    sparse_product,
     spring_rows,
     torque_directors,
     transposed_product,
@@ -89,10 +89,8 @@ class CompiledEngine:
         M, band = mass_band(problem.M_free, perm, width, identity)
         self.mass = Mass(Csr(*M), band)
         self._mass_factors: np.ndarray | None = None  # L D L^T of the band (solve_mass)
-        if identity:
-            self.nets = Csr(*sparse_product(problem.newton_map, Z))
-        else:
-            self.nets = csr((problem.newton_map @ Z).tocsr()[:, perm].tocsr())
+        nets = (problem.newton_map @ Z).tocsr()
+        self.nets = csr(nets if identity else nets[:, perm].tocsr())
         self.work = work(n)
         Zt = transposed_product(Z)
         self.loads = [(Zt(vec), time) for vec, time in problem.loads.applied]
@@ -119,7 +117,10 @@ class CompiledEngine:
         self.springs, self._spring_rows, self._spring_off = spring_arrays(problem, pos)
         # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
         self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * problem.ndof)))
-        packed = kernels.pack_quadratic(quadratic_arrays(problem, pos, self.run_steps))
+        if problem.quadratic.count:
+            packed = kernels.pack_quadratic(quadratic_arrays(problem, pos, self.run_steps))
+        else:  # no rows: the arrays depend on the sizes only
+            packed = empty_quadratic(self.n_free, self.run_steps)
         state = np.zeros(2 + packed.size)
         state[2:].view(np.int64)[:] = packed
         self.factors = Factors(np.zeros_like(band), state)
@@ -582,6 +583,49 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
         np.array([CONSTRAINT_TOL], dtype=float),
         np.zeros((steps, max(m, 1))),
     )
+
+
+@lru_cache(maxsize=8)
+def empty_quadratic(n_free: int, steps: int) -> np.ndarray:
+    """:func:`.kernels.pack_quadratic` of :func:`quadratic_arrays` without quadratic rows
+    (``n_free`` free coordinates, a history of ``steps`` rows), read-only: the engine
+    copies it into its factors' state."""
+    empty = np.zeros(0, dtype=np.int64)
+    none = np.zeros(0)
+    start = np.zeros(1, dtype=np.int64)
+    packed = kernels.pack_quadratic(
+        Quadratic(
+            start,
+            empty,
+            none,
+            empty,
+            start,
+            empty,
+            empty,
+            none,
+            np.zeros((0, 0)),
+            none,
+            none,
+            start,
+            empty,
+            empty,
+            none,
+            none,
+            np.zeros((0, 0)),
+            np.zeros((0, n_free)),
+            np.zeros((0, 0)),
+            empty,
+            none,
+            np.zeros((0, 0)),
+            none,
+            none,
+            np.zeros(n_free),
+            np.array([CONSTRAINT_TOL], dtype=float),
+            np.zeros((steps, 1)),
+        )
+    )
+    packed.flags.writeable = False
+    return packed
 
 
 def spring_arrays(problem: Problem, pos: np.ndarray) -> tuple[Springs, sp.csr_matrix | None, np.ndarray]:

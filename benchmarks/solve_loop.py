@@ -3,8 +3,9 @@
     .venv/bin/python benchmarks/solve_loop.py [--elements 8 64 256] [--repeat 8]
 
 The flexible pendulum of samples/pendulum.toml (1 s, dt = 1e-3, energies every step)
-in one process, its problem and engine built once: ``generalized_alpha`` listed (the
-engine's steps and the integrator), then :func:`bezbeam.study.run.run` into a
+in one process, its problem and engine built once: ``generalized_alpha_blocks`` listed
+(the engine's steps and the integrator, in the blocks a run takes them in), then
+:func:`bezbeam.study.run.run` into a
 temporary folder without VTK and plot (sensors.csv with the energies, summary.json;
 its ``wall_time_s``: the solve loop), alternately, ``--repeat`` times after one of
 each to warm up. Prints the best of each and their difference per step: what the
@@ -20,7 +21,7 @@ import time
 from pathlib import Path
 
 from bezbeam.io.scenario import read_scenario
-from bezbeam.solver.dynamics import generalized_alpha
+from bezbeam.solver.dynamics import generalized_alpha_blocks
 from bezbeam.study.run import run
 from bezbeam.study.simulate import prepare
 
@@ -35,14 +36,14 @@ def measure(elements: int, repeat: int) -> tuple[float, float, int]:
     with tempfile.TemporaryDirectory(prefix="bezbeam-solve-loop-") as out:
         for _ in range(repeat + 1):
             start = time.perf_counter()
-            states = list(
-                generalized_alpha(
+            blocks = list(
+                generalized_alpha_blocks(
                     setup.problem, scenario.t_end, scenario.dt, scenario.rho_inf, engine=setup.stepper
                 )
             )
             steps.append(time.perf_counter() - start)
             loops.append(run(scenario, out).summary["wall_time_s"])
-    return min(steps[1:]), min(loops[1:]), len(states) - 1
+    return min(steps[1:]), min(loops[1:]), sum(len(block) for block in blocks) - 1
 
 
 def main() -> None:

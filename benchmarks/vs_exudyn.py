@@ -108,12 +108,13 @@ def bezbeam_run(elements: int, element: str, t_end: float, dt: float = 1e-3, eve
     start, cpu = time.perf_counter(), time.process_time()
     engine = make_engine(problem, alpha=AlphaParameters.from_rho(0.8))
     for block in generalized_alpha_blocks(problem, t_end, dt, rho_inf=0.8, engine=engine):
-        due = [j for j, state in enumerate(block.states) if state.step % every == 0]
-        iterations += sum(state.iterations for state in block.states)
-        if due:
-            tips.append(problem.positions_of(block.q[due], sensors)[:, 0])
+        states = block.states
+        iterations += sum(state.iterations for state in states)
+        due = -states[0].step % every  # the block's first state at a multiple of every (steps count up by 1)
+        if due < len(states):
+            tips.append(problem.positions_of(block.q[due::every], sensors)[:, 0])
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
-    steps = block.states[-1].step
+    steps = states[-1].step
     return {
         "us_per_step": wall / steps * 1e6,
         "cpu_us_per_step": cpu / steps * 1e6,

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 
 from ....errors import SolverError
+from ....vocabulary import CONSTRAINT_TOL
 from ...loads import Constant, constant
 from ...problem import Problem
 from ..alpha import AlphaParameters, Newton, StepState
 from ..system import drive_inertia
 from . import kernels
 from .kernels import (
+    Csr,
     ElementMap,
     Expansion,
     Factors,
@@ -26,7 +29,16 @@ from .kernels import (
     plain,
     work,
 )
-from .layout import Plan, plan, spring_rows, torque_directors
+from .layout import (
+    Plan,
+    element_map,
+    mass_band,
+    plan,
+    rows_of,
+    spring_rows,
+    torque_directors,
+    transposed_product,
+)
 from .model import CompiledModel
 
 RUN_STEPS = 64
@@ -66,47 +78,24 @@ class CompiledEngine:
         self.n_free, self.ndof = elim.n_free, problem.ndof
         layout = found.layout
         perm, pos, width = layout.perm, layout.pos, layout.width
-        # element DOF -> free coordinates in the banded numbering (see kernels: emap)
-        Zel = layout.Zel
-        counts = np.diff(Zel.indptr)
-        fixed = elim.q_p[dofs.ravel()]
-        first = Zel.data[np.minimum(Zel.indptr[:-1], Zel.nnz - 1)] if Zel.nnz else np.zeros(counts.size)
-        moved = np.isin(dofs.ravel(), problem.drive.dofs)  # h(t) changes there: never "simple"
-        single = (counts == 1) & (first == 1.0) & (fixed == 0.0) & ~moved
-        simple = np.where(counts == 0, -1, -2)
-        simple[single] = pos[Zel.indices[Zel.indptr[:-1][single]]]
-        coupled = sp.csr_matrix(Zel.multiply((simple == -2)[:, None]))
-        coupled.eliminate_zeros()
+        identity = not bool(np.any(perm != np.arange(perm.size)))
         self.map = ElementMap(
-            simple.astype(np.int64),
-            fixed.copy(),
-            coupled.indptr.astype(np.int64),
-            pos[coupled.indices].astype(np.int64),
-            coupled.data.copy(),
-            np.zeros_like(fixed),
+            *element_map(layout, elim.q_p[dofs.ravel()], np.isin(dofs.ravel(), problem.drive.dofs))
         )
-        self.expansion = Expansion(
-            pos.astype(np.int64),
-            bool(np.any(perm != np.arange(perm.size))),
-            csr(elim.Z.tocsr()),
-            elim.q_p.copy(),
-        )
+        fixed = self.map.fixed
+        Z = elim.Z if elim.Z.format == "csr" else elim.Z.tocsr()
+        self.expansion = Expansion(pos.astype(np.int64), not identity, csr(Z), elim.q_p.copy())
         self._full: tuple[np.ndarray, np.ndarray] | None = None
-        M = problem.M_free.tocsr()[perm][:, perm].tocsr()
-        Mc = M.tocoo()
-        band = np.zeros((self.n_free, width + 1))
-        low = Mc.row >= Mc.col
-        np.add.at(band, (Mc.col[low], Mc.row[low] - Mc.col[low]), Mc.data[low])
-        self.mass = Mass(csr(M), band)
+        M, band = mass_band(problem.M_free, perm, width, identity)
+        self.mass = Mass(Csr(*M), band)
         self._mass_factors: np.ndarray | None = None  # L D L^T of the band (solve_mass)
-        self.nets = csr((problem.newton_map @ elim.Z).tocsr()[:, perm].tocsr())
+        nets = (problem.newton_map @ Z).tocsr()
+        self.nets = csr(nets if identity else nets[:, perm].tocsr())
         self.work = work(n)
-        Zt = elim.Z.T.tocsr()
-        self.loads = [(Zt @ vec, time) for vec, time in problem.loads.applied]
+        Zt = transposed_product(Z)
+        self.loads = [(Zt(vec), time) for vec, time in problem.loads.applied]
         # a pressure p P q on q = q_p + Z u: p Z^T P q_p (a configuration-independent load) + p Z^T P Z u
-        self.loads += [
-            (pressure * (Zt @ (P @ elim.q_p)), time) for P, pressure, time in problem.loads.pressures
-        ]
+        self.loads += [(pressure * Zt(P @ elim.q_p), time) for P, pressure, time in problem.loads.pressures]
         self.pressure = pressure_matrices(problem, perm, width)
         # the point moments, then the torques on bodies (a moment on the body's (c, s))
         self._moments = list(problem.loads.moments) + [
@@ -128,7 +117,10 @@ class CompiledEngine:
         self.springs, self._spring_rows, self._spring_off = spring_arrays(problem, pos)
         # steps a call of run() may take: up to RUN_STEPS, their states within RUN_VALUES floats
         self.run_steps = max(1, min(RUN_STEPS, RUN_VALUES // (4 * self.n_free + 3 * problem.ndof)))
-        packed = kernels.pack_quadratic(quadratic_arrays(problem, pos, self.run_steps))
+        if problem.quadratic.count:
+            packed = kernels.pack_quadratic(quadratic_arrays(problem, pos, self.run_steps))
+        else:  # no rows: the arrays depend on the sizes only
+            packed = empty_quadratic(self.n_free, self.run_steps)
         state = np.zeros(2 + packed.size)
         state[2:].view(np.int64)[:] = packed
         self.factors = Factors(np.zeros_like(band), state)
@@ -138,14 +130,18 @@ class CompiledEngine:
         # (small dense blocks of P: a drive moves a few coordinates; their rows of Z^T M P)
         self.drive = problem.drive
         moved_dofs = self.drive.dofs
-        P = self.drive.P.tocsr()
         self._moved = moved_dofs
-        self._P_moved = P[moved_dofs].toarray()
         self._emap_moved = np.nonzero(np.isin(dofs.ravel(), moved_dofs))[0]
-        self._P_emap = P[dofs.ravel()[self._emap_moved]].toarray()
+        if moved_dofs.size:
+            P = self.drive.P.tocsr()
+            self._P_moved = P[moved_dofs].toarray()
+            self._P_emap = P[dofs.ravel()[self._emap_moved]].toarray()
+        else:  # nothing moves (the rows of P: none)
+            self._P_moved = np.zeros((0, self.drive.P.shape[1]), dtype=self.drive.P.dtype)
+            self._P_emap = self._P_moved.copy()
         self._fixed0 = fixed[self._emap_moved].copy()
         self._q_moved = self.drive.q_p[moved_dofs].copy()
-        self._inertia_rows, self._inertia = np.zeros(0, dtype=np.int64), np.zeros((0, P.shape[1]))
+        self._inertia_rows, self._inertia = np.zeros(0, dtype=np.int64), np.zeros((0, self.drive.P.shape[1]))
         if self.drive.active:  # (read with drives only)
             ZtMP = drive_inertia(problem).tocsr()
             self._inertia_rows = np.unique(ZtMP.nonzero()[0])
@@ -157,6 +153,9 @@ class CompiledEngine:
             [pressure for _, pressure, _ in problem.loads.pressures], dtype=float
         )
         self.bandwidth = width
+        # _values' arrays by their rows when neither a load nor a drive varies in time
+        steady = self._constant is not None and self._clock.fixed and not self.drive.active
+        self._steady: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = {} if steady else None
         # ga_run's arguments that do not change, as plain tuples (see kernels.plain)
         self._fixed = plain(
             (
@@ -361,7 +360,18 @@ class CompiledEngine:
 
     def _values(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The external forces, moments and pressures at the times ``ts``: ``(m, n)``
-        arrays, ``m`` the rows of :meth:`LoadClock.table`."""
+        arrays, ``m`` the rows of :meth:`LoadClock.table`. When nothing varies in time
+        and no drive moves (then ``run`` writes into the forces) the arrays of ``m`` rows
+        are computed once: the kernel only reads them."""
+        if self._steady is None:
+            return self._tabulate(ts)
+        found = self._steady.get(len(ts))
+        if found is None:
+            found = self._steady[len(ts)] = self._tabulate(ts)
+        return found
+
+    def _tabulate(self, ts: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_values`, computed."""
         loads, moments, pressures = self._clock.table(ts)
         if self._constant is not None:
             f_ext = np.empty((len(loads), self.n_free))
@@ -423,6 +433,11 @@ class LoadClock:
         if all(type(time) is Constant for time in self._functions):
             self._fixed = [float(time(0.0)) for time in self._functions]
 
+    @property
+    def fixed(self) -> bool:
+        """Whether every time function is a constant (their values the same at every time)."""
+        return self._fixed is not None
+
     def _at(self, t: float, group: int) -> np.ndarray:
         if t != self._t:
             self._values = np.array([time(t) for time in self._functions], dtype=float)
@@ -482,6 +497,9 @@ def pressure_matrices(problem: Problem, perm: np.ndarray, width: int) -> Pressur
     their symmetric parts (half-bandwidth ``width``: ``P`` couples only coordinates an
     element couples)."""
     elim = problem.elimination
+    if not problem.loads.pressures:
+        empty = Csr(np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))  # (0, n_free)
+        return Pressure(empty, np.zeros((0, elim.n_free, width + 1)))
     Z = elim.Z.tocsr()
     blocks, bands = [], []
     for P, _, _ in problem.loads.pressures:
@@ -492,8 +510,6 @@ def pressure_matrices(problem: Problem, perm: np.ndarray, width: int) -> Pressur
         low = sym.row >= sym.col
         np.add.at(band, (sym.col[low], sym.row[low] - sym.col[low]), sym.data[low])
         bands.append(band)
-    if not blocks:
-        return Pressure(csr(sp.csr_matrix((0, elim.n_free))), np.zeros((0, elim.n_free, width + 1)))
     return Pressure(csr(sp.vstack(blocks).tocsr()), np.stack(bands))
 
 
@@ -501,11 +517,9 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
     """:class:`.kernels.Quadratic` of the problem's quadratic rows (rigid bodies) on the
     free coordinates in the banded numbering (``pos``: free coordinate -> row), with a
     history of ``steps`` rows; empty arrays without rows."""
-    from ....vocabulary import CONSTRAINT_TOL
-
     quad, elim = problem.quadratic, problem.elimination
     m, nf = quad.count, elim.n_free
-    Z = elim.Z.tocsr()
+    Z = elim.Z if elim.Z.format == "csr" else elim.Z.tocsr()
     rows = quad.rows
     touched = np.unique(
         np.concatenate(
@@ -517,8 +531,7 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
         ).astype(np.int64)
     )
     local = {int(d): k for k, d in enumerate(touched)}
-    Zt = Z[touched].tocsr()
-    Zt.eliminate_zeros()
+    Zt = rows_of(Z, touched)
     hptr, hr, hc, hv = [0], [], [], []
     uptr, ui, uj, uv = [0], [], [], []
     a = np.zeros((m, touched.size))
@@ -570,6 +583,49 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
         np.array([CONSTRAINT_TOL], dtype=float),
         np.zeros((steps, max(m, 1))),
     )
+
+
+@lru_cache(maxsize=8)
+def empty_quadratic(n_free: int, steps: int) -> np.ndarray:
+    """:func:`.kernels.pack_quadratic` of :func:`quadratic_arrays` without quadratic rows
+    (``n_free`` free coordinates, a history of ``steps`` rows), read-only: the engine
+    copies it into its factors' state."""
+    empty = np.zeros(0, dtype=np.int64)
+    none = np.zeros(0)
+    start = np.zeros(1, dtype=np.int64)
+    packed = kernels.pack_quadratic(
+        Quadratic(
+            start,
+            empty,
+            none,
+            empty,
+            start,
+            empty,
+            empty,
+            none,
+            np.zeros((0, 0)),
+            none,
+            none,
+            start,
+            empty,
+            empty,
+            none,
+            none,
+            np.zeros((0, 0)),
+            np.zeros((0, n_free)),
+            np.zeros((0, 0)),
+            empty,
+            none,
+            np.zeros((0, 0)),
+            none,
+            none,
+            np.zeros(n_free),
+            np.array([CONSTRAINT_TOL], dtype=float),
+            np.zeros((steps, 1)),
+        )
+    )
+    packed.flags.writeable = False
+    return packed
 
 
 def spring_arrays(problem: Problem, pos: np.ndarray) -> tuple[Springs, sp.csr_matrix | None, np.ndarray]:

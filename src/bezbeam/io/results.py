@@ -17,8 +17,9 @@ class SensorLog:
 
     Rows go to the disk whole (one ``write`` call; a failed one is cut back), so a crash
     or a full disk keeps all rows written so far and no half row: :meth:`write` writes
-    one at once; :meth:`add` holds rows until :meth:`flush` writes them in one call (a
-    solve loop's block of states), :meth:`discard` drops them. A failed write is an
+    one at once; :meth:`add` (or :meth:`hold`, of :meth:`format_rows`) holds rows until
+    :meth:`flush` writes them in one call (a solve loop's segment of states),
+    :meth:`discard` drops them. A failed write is an
     :class:`~bezbeam.errors.OutputError` naming the file (its rows are dropped).
     """
 
@@ -31,6 +32,7 @@ class SensorLog:
         self.rows = 0
         """Rows on the disk."""
         self._pending: list[str] = []
+        self._held = 0  # rows in _pending
 
     def write(
         self, t: float, positions: np.ndarray, reference: np.ndarray, extra: dict[str, float] | None = None
@@ -49,18 +51,46 @@ class SensorLog:
             values += [repr(x), repr(y), repr(x - x0), repr(y - y0)]  # Python floats: the same IEEE sums
         values += [repr(float((extra or {})[k])) for k in self.extra]
         self._pending.append(",".join(values) + "\r\n")
+        self._held += 1
+
+    def format_rows(
+        self,
+        t: np.ndarray | list[float],
+        positions: np.ndarray,
+        reference: np.ndarray,
+        extra: dict[str, Any] | None = None,
+    ) -> list[str]:
+        """The rows of :meth:`add` for ``len(t)`` states at once (``positions`` ``(m, k, 2)``,
+        ``extra[name]`` a column of ``m`` values), for :meth:`hold`: the same text (the
+        displacements are the same IEEE subtractions on float64 arrays, and the repr of
+        the same doubles)."""
+        positions = np.asarray(positions, dtype=float)
+        m = len(positions)
+        if not m:
+            return []
+        disp = positions - np.asarray(reference, dtype=float)[None]
+        columns = [np.asarray(t, dtype=float).reshape(m, 1)]
+        columns.append(np.stack([positions, disp], axis=2).reshape(m, -1))  # x, y, ux, uy per sensor
+        if self.extra:
+            columns.append(np.array([(extra or {})[k] for k in self.extra], dtype=float).reshape(-1, m).T)
+        return [",".join(map(repr, row)) + "\r\n" for row in np.concatenate(columns, axis=1).tolist()]
+
+    def hold(self, rows: list[str]) -> None:
+        """Rows of :meth:`format_rows`, held until :meth:`flush`."""
+        self._pending.extend(rows)
+        self._held += len(rows)
 
     def flush(self) -> None:
         """Write the rows held, in one call."""
         if not self._pending:
             return
-        rows, self._pending = self._pending, []
+        rows, held, self._pending, self._held = self._pending, self._held, [], 0
         self._file.write("".join(rows))
-        self.rows += len(rows)
+        self.rows += held
 
     def discard(self) -> None:
         """Drop the rows held (not written)."""
-        self._pending = []
+        self._pending, self._held = [], 0
 
     def close(self) -> None:
         self._file.close()

@@ -119,7 +119,12 @@ class BeamMesh:
         """Per element, the length of its director ``r_y`` mid-element over the mean of
         its ends' (1 when straight). The director is linear between the element's ends,
         so two end directors of equal length bent apart by ``bend`` give
-        ``cos(bend / 2)``: it vanishes at a bend of pi, the element's kinematic limit."""
+        ``cos(bend / 2)``: it vanishes at a bend of pi, the element's kinematic limit.
+        ``q`` ``(m, ndof)``: ``(m, n)``, a row per state (the same up to round-off)."""
+        if q.ndim == 2:
+            dofs = (self.assembler.E @ q[:, : self.ndof].T).reshape(self.n_elements, 6, 2, len(q))
+            size = np.linalg.norm(np.einsum("eqi,eicm->meqc", self._director_shapes, dofs), axis=-1)
+            return size[..., 1] / np.maximum(0.5 * (size[..., 0] + size[..., 2]), 1e-300)
         size = np.linalg.norm(np.einsum("eqi,eic->eqc", self._director_shapes, self.element_dofs(q)), axis=-1)
         return size[:, 1] / np.maximum(0.5 * (size[:, 0] + size[:, 2]), 1e-300)
 

@@ -463,7 +463,9 @@ class Problem:
         the strain energies of the rows (e.g.
         :meth:`bezbeam.solver.dynamics.Engine.strain_energies`). The mass times the
         velocities is one sparse product on the matrix of states (the same sums as one
-        per state); each state's dot products are its own, of contiguous rows."""
+        per state); each state's dot products are its own, of contiguous rows: a stack
+        of ``(1, n) @ (n, 1)`` products, which NumPy's ``matmul`` computes row by row
+        with the dot of two vectors, the function of ``v @ m`` (so the same sums)."""
         if strains is None:
             strain = [float(self.internal(q, tangent=False)[0]) for q in qs]
         else:
@@ -472,9 +474,9 @@ class Problem:
             kinetic = [0.0] * len(qs)
         else:
             mv = np.ascontiguousarray(np.asarray(self.M @ vs.T).T)
-            kinetic = [0.5 * float(v @ m) for v, m in zip(vs, mv)]
+            kinetic = (0.5 * np.matmul(vs[:, None, :], mv[:, :, None])[:, 0, 0]).tolist()
         g = self.gravity_force
-        gravity = [-float(g @ d) for d in qs - self.q0]
+        gravity = (-np.matmul(g[None, None, :], (qs - self.q0)[:, :, None])[:, 0, 0]).tolist()
         return [
             {"kinetic": k, "gravitational": w, "strain": e, "total": k + w + e}
             for k, w, e in zip(kinetic, gravity, strain)

@@ -24,7 +24,7 @@ from ..io.results import SensorLog, write_buckling, write_json, write_modes
 from ..io.scenario import Scenario
 from ..solver.problem import Problem
 from .interrupts import critical, decided, interrupts, mark_finished
-from .simulate import ENERGY_NAMES, Setup, Solution, angle_tracker, prepare, shapes_of, solve
+from .simulate import ENERGY_NAMES, Segment, Setup, Solution, angle_tracker, prepare, shapes_of, solve
 
 if TYPE_CHECKING:
     from .mechanism import AngleTracker
@@ -53,12 +53,33 @@ class _SensorRows:
 
     def __init__(self, log: SensorLog, reference: np.ndarray, tracker: AngleTracker | None = None) -> None:
         self.log, self.reference, self.tracker = log, reference, tracker
+        self._formatted: Segment | None = None  # the block whose rows _rows holds
+        self._rows: list[str] = []
 
     def record(self, step, t, q, v, positions, energies) -> None:
         extra = energies if self.log.extra else None
         if self.tracker is not None:
             extra = {**(extra or {}), **self.tracker.columns(q)}
         self.log.add(t, positions, self.reference, extra)
+
+    def record_segment(self, segment: Segment) -> None:
+        """:meth:`record` of the segment's states: the rows of its whole block are
+        formatted at once (:meth:`~bezbeam.io.results.SensorLog.format_rows`, the same
+        text), the segment's held."""
+        whole = segment.whole or segment
+        if whole is not self._formatted:
+            self._rows, self._formatted = self._format(whole), whole
+        self.log.hold(self._rows[segment.start : segment.start + len(segment)])
+
+    def _format(self, whole: Segment) -> list[str]:
+        names = self.log.extra
+        rows: list = whole.energies if names else [None] * len(whole)
+        if self.tracker is not None:  # each state once, in order (the angles unwrap)
+            rows = [
+                {**(e or {}), **self.tracker.columns(whole.record_args(j)[2])} for j, e in enumerate(rows)
+            ]
+        extra = {k: [(row or {})[k] for row in rows] for k in names} if names else None
+        return self.log.format_rows(whole.t, whole.positions, self.reference, extra)
 
     def flush(self) -> None:
         self.log.flush()

@@ -39,7 +39,9 @@ class Sink(Protocol):
 
     A sink may also have ``flush()`` and ``discard()``: it then holds what ``record``
     is given until ``flush`` writes it (in one call), and sees a segment of states
-    before the other sinks do (:class:`_Feed`)."""
+    before the other sinks do (:class:`_Feed`). A sink with ``record_segment(segment)``
+    takes a :class:`Segment` (consecutive states) in one call instead of ``record``
+    per state."""
 
     def record(
         self,
@@ -297,6 +299,51 @@ def angle_tracker(shapes: BodyShapes | None) -> AngleTracker | None:
     return AngleTracker(shapes)
 
 
+@dataclass(frozen=True)
+class Segment:
+    """Consecutive accepted states as the solve loop hands them on: ``step`` and ``t``
+    (lists), ``q`` and ``v`` (``(m, ndof)`` rows, ``v`` ``None`` for a static run), the
+    sensor ``positions`` ``(m, len(sensors), 2)``, ``energies[j]`` (the dict of state
+    ``j`` or ``None``) and the integrator's ``states`` (``None`` for a static run)."""
+
+    step: list[int]
+    t: list[float]
+    q: np.ndarray
+    v: np.ndarray | None
+    positions: np.ndarray
+    energies: list
+    states: list | None = None
+    whole: Segment | None = None
+    """The block this segment is a part of (``None``: the segment is the whole), whose
+    states ``start`` to ``start + len(self) - 1`` it holds (a sink may compute what it
+    needs for the whole block at once)."""
+    start: int = 0
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def part(self, start: int, end: int) -> Segment:
+        """States ``start`` to ``end - 1``."""
+        return Segment(
+            self.step[start:end],
+            self.t[start:end],
+            self.q[start:end],
+            None if self.v is None else self.v[start:end],
+            self.positions[start:end],
+            self.energies[start:end],
+            None if self.states is None else self.states[start:end],
+            self.whole or self,
+            self.start + start,
+        )
+
+    def record_args(self, j: int) -> tuple:
+        """State ``j`` as :meth:`Sink.record`'s arguments."""
+        state = None if self.states is None else self.states[j]
+        q = self.q[j] if state is None else state.q
+        v = (None if self.v is None else self.v[j]) if state is None else state.v
+        return (self.step[j], self.t[j], q, v, self.positions[j], self.energies[j])
+
+
 class _Recorder:
     """The sink that fills a :class:`Solution`."""
 
@@ -305,27 +352,39 @@ class _Recorder:
         self.tracker = angle_tracker(shapes_of(solution.problem))
         self.bodies: list[dict[str, float]] = []
         self.t: list[float] = []
-        self.positions: list[np.ndarray] = []
+        self._positions: list[np.ndarray] = []  # (m, k, 2) per segment
         self.energy_t: list[float] = []
         self.energies: list[dict[str, float]] = []
         self.states: list | None = [] if keep_states else None
 
-    def record(self, step, t, q, v, positions, energies) -> None:
-        self.t.append(t)
-        self.positions.append(positions)
-        if self.tracker is not None:
-            self.bodies.append(self.tracker.columns(q))
+    def record_segment(self, segment: Segment) -> None:
+        self.t.extend(segment.t)
+        self._positions.append(segment.positions)
+        if self.tracker is not None or self.states is not None:
+            for j in range(len(segment)):
+                _, t, q, v, _, _ = segment.record_args(j)
+                if self.tracker is not None:
+                    self.bodies.append(self.tracker.columns(q))
+                if self.states is not None:
+                    self.states.append((t, q, v))
         # The solve loop hands the same dict on until it computes new energies.
-        if energies is not None and (not self.energies or self.energies[-1] is not energies):
-            self.energy_t.append(t)
-            self.energies.append(energies)
-        if self.states is not None:
-            self.states.append((t, q, v))
+        last = self.energies[-1] if self.energies else None
+        for t, energies in zip(segment.t, segment.energies):
+            if energies is not None and energies is not last:
+                self.energy_t.append(t)
+                self.energies.append(energies)
+                last = energies
+
+    def positions(self) -> np.ndarray:
+        """``(len(t), len(names), 2)``: the sensor positions of the states recorded."""
+        if len(self._positions) > 1:
+            self._positions = [np.concatenate(self._positions)]
+        return self._positions[0] if self._positions else np.zeros((0, len(self.names), 2))
 
     def finish(self) -> None:
         s = self.solution
         s.t = np.array(self.t)
-        table = np.array(self.positions).reshape(len(self.t), len(self.names), 2)
+        table = self.positions().reshape(len(self.t), len(self.names), 2)
         s.sensors = {name: table[:, i] for i, name in enumerate(self.names)}
         s.energy_t = np.array(self.energy_t)
         s.energies = (
@@ -379,13 +438,15 @@ def solve(
 
 class _Feed:
     """Hands accepted states, with their sensor positions, to every sink and then to the
-    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`).
+    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`), in
+    :class:`Segment`\\ s (a sink with ``record_segment`` takes one in a call, the others
+    its states one by one).
 
     Sinks with a ``flush`` method hold what they write (``sensors.csv``'s rows): they
     see a segment of states first and write it in one call, then the other sinks (the
-    VTK series, the joints' reactions) and the recorder see its states one by one. A
-    holding sink that fails drops the segment, which no other sink has seen: the files,
-    the arrays and the counts stay at the segment's start."""
+    VTK series, the joints' reactions) and the recorder see it. A holding sink that
+    fails drops the segment, which no other sink has seen: the files, the arrays and
+    the counts stay at the segment's start."""
 
     def __init__(self, problem: Problem, recorder: _Recorder, sinks: Sequence[Sink]) -> None:
         # the recorder last: a sink that fails to write leaves the arrays (and so the
@@ -397,44 +458,71 @@ class _Feed:
     def __call__(self, step, t, q, v, energies, state: Any = None) -> None:
         """One state, recorded at once."""
         positions = self.problem.positions(q, self.problem.sensors)
-        self._segment([(state, (step, t, q, v, positions, energies))], None)
+        segment = Segment(
+            [step],
+            [t],
+            q[None],
+            None if v is None else v[None],
+            positions[None],
+            [energies],
+            None if state is None else [state],
+        )
+        self._segment(segment, None)
 
     def block(self, block: StateBlock, energies: list, every: int, commit: Any) -> None:
         """The states of ``block`` (``energies[j]`` the dict of state ``j``), their sensor
         positions computed at once, in segments that end at an output step (``step %
-        every == 0``) or at the block's end; ``commit(state)`` after the recorder took
-        ``state``."""
-        positions = self.problem.positions_of(block.q, self.problem.sensors)
-        segment: list[tuple[Any, tuple]] = []
-        last = len(block) - 1
-        for j, state in enumerate(block):
-            segment.append((state, (state.step, state.t, state.q, state.v, positions[j], energies[j])))
-            if j == last or state.step % every == 0:
-                self._segment(segment, commit)
-                segment = []
+        every == 0``) or at the block's end; ``commit(states)`` after the recorder took
+        a segment's ``states``."""
+        states = block.states
+        steps = [state.step for state in states]
+        whole = Segment(
+            steps,
+            [state.t for state in states],
+            block.q,
+            block.v,
+            self.problem.positions_of(block.q, self.problem.sensors),
+            energies,
+            states,
+        )
+        start, last = 0, len(states) - 1
+        for j, step in enumerate(steps):
+            if j == last or step % every == 0:
+                self._segment(whole if start == 0 and j == last else whole.part(start, j + 1), commit)
+                start = j + 1
 
-    def _segment(self, segment: list[tuple[Any, tuple]], commit: Any) -> None:
+    def _segment(self, segment: Segment, commit: Any) -> None:
         try:
-            for state, args in segment:
-                self._give(self._holding, args, state)
+            self._give(self._holding, segment)
             for sink in self._holding:
                 sink.flush()
         except BaseException:
             for sink in self._holding:
                 getattr(sink, "discard", lambda: None)()
             raise
-        for state, args in segment:
-            self._give(self._direct, args, state)
-            self.recorder.record(*args)
+        if not self._direct:
+            self.recorder.record_segment(segment)
             if commit is not None:
-                commit(state)
+                commit(segment.states)
+            return
+        for j in range(len(segment)):  # a state at a time: a direct sink that fails stops at it
+            one = segment.part(j, j + 1)
+            self._give(self._direct, one)
+            self.recorder.record_segment(one)
+            if commit is not None:
+                commit(one.states)
 
     @staticmethod
-    def _give(sinks: list, args: tuple, state: Any) -> None:
+    def _give(sinks: list, segment: Segment) -> None:
         for sink in sinks:
-            sink.record(*args)
-            if state is not None and hasattr(sink, "record_state"):  # e.g. the joints' reactions
-                sink.record_state(state)
+            if hasattr(sink, "record_segment"):
+                sink.record_segment(segment)
+                continue
+            states = segment.states if hasattr(sink, "record_state") else None  # e.g. the joints' reactions
+            for j in range(len(segment)):
+                sink.record(*segment.record_args(j))
+                if states is not None:
+                    sink.record_state(states[j])
 
 
 def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> None:
@@ -499,6 +587,20 @@ class _BendWatch:
         self.mesh = problem.mesh if problem.mesh.n_elements else None
         self.solution, self.variable, self.unit = solution, variable, unit
 
+    def candidates(self, qs: np.ndarray, rows: list[int]) -> list[int]:
+        """The ``rows`` whose states (the rows of ``qs``) this watch may warn at: a state
+        not among them has every element's shrink above the limit by far more than the
+        round-off between :meth:`~bezbeam.solver.mesh.BeamMesh.director_shrink` of many
+        states and of one (so :meth:`__call__` is asked only of these, the same decision)."""
+        if self.mesh is None or not len(rows):
+            return []
+        from ..solver.mesh import DIRECTOR_SHRINK_LIMIT
+
+        near = np.flatnonzero(
+            (self.mesh.director_shrink(qs) < DIRECTOR_SHRINK_LIMIT * (1.0 + 1e-6)).any(axis=1)
+        )
+        return [rows[i] for i in near.tolist()]
+
     def __call__(self, when: float, q: np.ndarray) -> None:
         if self.mesh is None:
             return
@@ -532,8 +634,9 @@ def _critical_points(
     rows = np.array([r for r, _ in points], dtype=int)
     names = [s.name for s in problem.sensors]
     reference = problem.positions(problem.q0, problem.sensors)
+    table = recorder.positions()
     displacements = {
-        name: np.array([recorder.positions[r][i] - reference[i] for r in rows]).reshape(len(rows), 2)
+        name: np.array([table[r][i] - reference[i] for r in rows]).reshape(len(rows), 2)
         for i, name in enumerate(names)
     }
     return CriticalPoints(rows, np.array([f for _, f in points]), displacements)
@@ -565,16 +668,19 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
     energies = problem.energies(problem.q0, strain=strain)
     last = None
 
-    def commit(state: Any) -> None:  # a state recorded: the counts follow
+    flagged: set[int] = set()  # the steps the bend watch looks at exactly (_BendWatch.candidates)
+
+    def commit(states: list) -> None:  # a segment recorded: the counts follow
         nonlocal last
-        if state.step % sc.every == 0:
-            watch(state.t, state.q)
-        drift = getattr(state, "constraint_error", None)
-        if drift is not None:
-            solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
-        solution.steps = state.step
-        solution.newton_iterations += state.iterations
-        last = state
+        for state in states:
+            if state.step in flagged:
+                watch(state.t, state.q)
+            drift = getattr(state, "constraint_error", None)
+            if drift is not None:
+                solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
+        solution.newton_iterations += sum(state.iterations for state in states)
+        last = states[-1]
+        solution.steps = last.step
 
     try:
         for block in blocks:
@@ -593,6 +699,9 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
                     if k < len(due) and due[k] == j:
                         energies, k = computed[k], k + 1
                     shown.append(energies)
+                shows = [j for j, state in enumerate(block) if state.step % sc.every == 0]
+                flagged.clear()
+                flagged.update(block.states[j].step for j in watch.candidates(block.q[shows], shows))
                 feed.block(block, shown, sc.every, commit)
             state = block.states[-1]
             bar.update(state.t, f"t = {state.t:.4g} s")

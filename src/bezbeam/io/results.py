@@ -68,7 +68,8 @@ class SensorLog:
         m = len(positions)
         if not m:
             return []
-        disp = positions - np.asarray(reference, dtype=float)[None]
+        with np.errstate(all="ignore"):  # Python floats' silent inf - inf and overflow
+            disp = positions - np.asarray(reference, dtype=float)[None]
         columns = [np.asarray(t, dtype=float).reshape(m, 1)]
         columns.append(np.stack([positions, disp], axis=2).reshape(m, -1))  # x, y, ux, uy per sensor
         if self.extra:

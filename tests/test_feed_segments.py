@@ -1,6 +1,6 @@
 """The solve loop's work a segment (or a block) at a time is the work of one state at a
-time, bit for bit: sensors.csv's rows, the energies' dot products, the strain energies on
-the exported kernel, the bend watch's decision."""
+time, bit for bit: sensors.csv's rows, the energies' dot products, the bend watch's
+decision."""
 
 import json
 from pathlib import Path
@@ -78,25 +78,9 @@ def test_the_energies_of_many_states_are_each_states_own(elements):
     for q, v, e in zip(qs, vs, block):
         assert e["kinetic"] == 0.5 * float(v @ np.asarray(M @ v))
         assert e["gravitational"] == -float(g @ (q - problem.q0))
-        assert e["strain"] == engine.strain_energy(q)
+        assert e["strain"] == engine.strain_energy(q)  # the kernel of one state
         assert e["total"] == e["kinetic"] + e["gravitational"] + e["strain"]
     assert [e["kinetic"] for e in problem.energies_of(qs)] == [0.0] * 13
-
-
-def test_the_strain_energies_of_a_block_run_on_the_exported_kernels_types():
-    """The gathered element vectors of a block's rows have the type (a C-contiguous
-    array) of one state's, the exported kernel's: a fancy index of the rows alone would
-    be strided, and would send every kernel of the module to the JIT."""
-    from bezbeam.solver.dynamics.compiled import aot
-    from bezbeam.study.simulate import prepare
-
-    setup = prepare(read_scenario(PENDULUM).with_overrides(elements=8))
-    model = setup.stepper.compiled
-    qs = setup.problem.q0[None] + 1e-2 * np.random.default_rng(1).normal(size=(5, setup.problem.ndof))
-    one = aot.describe(qs[0][model.dofs])
-    assert aot.describe(np.ascontiguousarray(qs[:, model.dofs])[0]) == one
-    assert aot.describe(qs[:, model.dofs][0]) != one
-    assert model.energies(qs) == [model.energy(q) for q in qs]
 
 
 def test_the_director_shrink_of_many_states_is_each_states_to_round_off():

@@ -82,14 +82,9 @@ class CompiledModel:
     def energies(self, qs: np.ndarray) -> list[float]:
         """Strain energies at the rows of ``qs`` (``(m, ndof)``), each :meth:`energy`'s: the
         kernel's arguments have the same types in every call (a row's element vectors are
-        a C-contiguous row of one gathered array of ``qs``' dtype), so the function they
-        run is looked up once."""
+        a fresh array of ``qs``' dtype), so the function they run is looked up once."""
         if not len(qs):
             return []
-        w, model = self.work, self.model
-        # every row's element vectors in one gather, C-contiguous rows (the exported
-        # kernel's layout; a fancy index of a 2-D array's rows comes out strided)
-        evs = np.ascontiguousarray(qs[:, self.dofs])
-        call = aot.resolve(kernels.structural_forces, evs[0], w.evd, model, False, 1.0, w.fe, w.Ke)
-        evd, fe, Ke = w.evd, w.fe, w.Ke
-        return [float(call(ev, evd, model, False, 1.0, fe, Ke)) for ev in evs]
+        w, dofs, model = self.work, self.dofs, self.model
+        call = aot.resolve(kernels.structural_forces, qs[0][dofs], w.evd, model, False, 1.0, w.fe, w.Ke)
+        return [float(call(q[dofs], w.evd, model, False, 1.0, w.fe, w.Ke)) for q in qs]

@@ -14,8 +14,8 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 
@@ -39,9 +39,8 @@ class Sink(Protocol):
 
     A sink may also have ``flush()`` and ``discard()``: it then holds what ``record``
     is given until ``flush`` writes it (in one call), and sees a segment of states
-    before the other sinks do (:class:`_Feed`). A sink with ``record_segment(segment)``
-    takes a :class:`Segment` (consecutive states) in one call instead of ``record``
-    per state."""
+    before the other sinks do (:class:`_Feed`). ``record_segment(segment)``, if a sink
+    has it, takes a :class:`Segment` of states in one call instead of ``record``."""
 
     def record(
         self,
@@ -301,10 +300,9 @@ def angle_tracker(shapes: BodyShapes | None) -> AngleTracker | None:
 
 @dataclass(frozen=True)
 class Segment:
-    """Consecutive accepted states as the solve loop hands them on: ``step`` and ``t``
-    (lists), ``q`` and ``v`` (``(m, ndof)`` rows, ``v`` ``None`` for a static run), the
-    sensor ``positions`` ``(m, len(sensors), 2)``, ``energies[j]`` (the dict of state
-    ``j`` or ``None``) and the integrator's ``states`` (``None`` for a static run)."""
+    """Consecutive accepted states: ``step``, ``t`` (lists), ``q``, ``v`` (``(m, ndof)``;
+    ``v`` and the integrator's ``states`` ``None`` in a static run), sensor ``positions``
+    ``(m, len(sensors), 2)``, ``energies[j]`` (state ``j``'s dict or ``None``)."""
 
     step: list[int]
     t: list[float]
@@ -314,9 +312,7 @@ class Segment:
     energies: list
     states: list | None = None
     whole: Segment | None = None
-    """The block this segment is a part of (``None``: the segment is the whole), whose
-    states ``start`` to ``start + len(self) - 1`` it holds (a sink may compute what it
-    needs for the whole block at once)."""
+    """The block whose states ``start`` on this segment holds (``None``: itself)."""
     start: int = 0
 
     def __len__(self) -> int:
@@ -324,24 +320,18 @@ class Segment:
 
     def part(self, start: int, end: int) -> Segment:
         """States ``start`` to ``end - 1``."""
-        return Segment(
-            self.step[start:end],
-            self.t[start:end],
-            self.q[start:end],
-            None if self.v is None else self.v[start:end],
-            self.positions[start:end],
-            self.energies[start:end],
-            None if self.states is None else self.states[start:end],
-            self.whole or self,
-            self.start + start,
-        )
+        cut = {name: None if (x := getattr(self, name)) is None else x[start:end] for name in _SLICED}
+        return replace(self, **cast(dict[str, Any], cut), whole=self.whole or self, start=self.start + start)
 
     def record_args(self, j: int) -> tuple:
         """State ``j`` as :meth:`Sink.record`'s arguments."""
-        state = None if self.states is None else self.states[j]
-        q = self.q[j] if state is None else state.q
-        v = (None if self.v is None else self.v[j]) if state is None else state.v
-        return (self.step[j], self.t[j], q, v, self.positions[j], self.energies[j])
+        if self.states is None:  # a static state
+            return (self.step[j], self.t[j], self.q[j], None, self.positions[j], self.energies[j])
+        state = self.states[j]
+        return (state.step, state.t, state.q, state.v, self.positions[j], self.energies[j])
+
+
+_SLICED = ("step", "t", "q", "v", "positions", "energies", "states")
 
 
 class _Recorder:
@@ -360,26 +350,21 @@ class _Recorder:
     def record_segment(self, segment: Segment) -> None:
         self.t.extend(segment.t)
         self._positions.append(segment.positions)
-        if self.tracker is not None or self.states is not None:
-            for j in range(len(segment)):
-                _, t, q, v, _, _ = segment.record_args(j)
-                if self.tracker is not None:
-                    self.bodies.append(self.tracker.columns(q))
-                if self.states is not None:
-                    self.states.append((t, q, v))
+        for j in range(len(segment)) if self.tracker is not None or self.states is not None else ():
+            _, t, q, v, _, _ = segment.record_args(j)
+            if self.tracker is not None:
+                self.bodies.append(self.tracker.columns(q))
+            if self.states is not None:
+                self.states.append((t, q, v))
         # The solve loop hands the same dict on until it computes new energies.
-        last = self.energies[-1] if self.energies else None
         for t, energies in zip(segment.t, segment.energies):
-            if energies is not None and energies is not last:
+            if energies is not None and (not self.energies or self.energies[-1] is not energies):
                 self.energy_t.append(t)
                 self.energies.append(energies)
-                last = energies
 
     def positions(self) -> np.ndarray:
         """``(len(t), len(names), 2)``: the sensor positions of the states recorded."""
-        if len(self._positions) > 1:
-            self._positions = [np.concatenate(self._positions)]
-        return self._positions[0] if self._positions else np.zeros((0, len(self.names), 2))
+        return np.concatenate([np.zeros((0, len(self.names), 2)), *self._positions])
 
     def finish(self) -> None:
         s = self.solution
@@ -438,9 +423,8 @@ def solve(
 
 class _Feed:
     """Hands accepted states, with their sensor positions, to every sink and then to the
-    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`), in
-    :class:`Segment`\\ s (a sink with ``record_segment`` takes one in a call, the others
-    its states one by one).
+    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`), a
+    :class:`Segment` at a time.
 
     Sinks with a ``flush`` method hold what they write (``sensors.csv``'s rows): they
     see a segment of states first and write it in one call, then the other sinks (the
@@ -455,36 +439,19 @@ class _Feed:
         self._holding = [sink for sink in sinks if hasattr(sink, "flush")]
         self._direct = [sink for sink in sinks if not hasattr(sink, "flush")]
 
-    def __call__(self, step, t, q, v, energies, state: Any = None) -> None:
-        """One state, recorded at once."""
+    def __call__(self, step: int, t: float, q: np.ndarray) -> None:
+        """One state of a static run (no velocities, energies or integrator state), at once."""
         positions = self.problem.positions(q, self.problem.sensors)
-        segment = Segment(
-            [step],
-            [t],
-            q[None],
-            None if v is None else v[None],
-            positions[None],
-            [energies],
-            None if state is None else [state],
-        )
-        self._segment(segment, None)
+        self._segment(Segment([step], [t], q[None], None, positions[None], [None]), None)
 
     def block(self, block: StateBlock, energies: list, every: int, commit: Any) -> None:
         """The states of ``block`` (``energies[j]`` the dict of state ``j``), their sensor
         positions computed at once, in segments that end at an output step (``step %
         every == 0``) or at the block's end; ``commit(states)`` after the recorder took
         a segment's ``states``."""
-        states = block.states
+        states, positions = block.states, self.problem.positions_of(block.q, self.problem.sensors)
         steps = [state.step for state in states]
-        whole = Segment(
-            steps,
-            [state.t for state in states],
-            block.q,
-            block.v,
-            self.problem.positions_of(block.q, self.problem.sensors),
-            energies,
-            states,
-        )
+        whole = Segment(steps, [state.t for state in states], block.q, block.v, positions, energies, states)
         start, last = 0, len(states) - 1
         for j, step in enumerate(steps):
             if j == last or step % every == 0:
@@ -500,17 +467,12 @@ class _Feed:
             for sink in self._holding:
                 getattr(sink, "discard", lambda: None)()
             raise
-        if not self._direct:
-            self.recorder.record_segment(segment)
+        # with direct sinks a state at a time (one that fails stops there), else at once
+        for part in [segment.part(j, j + 1) for j in range(len(segment))] if self._direct else [segment]:
+            self._give(self._direct, part)
+            self.recorder.record_segment(part)
             if commit is not None:
-                commit(segment.states)
-            return
-        for j in range(len(segment)):  # a state at a time: a direct sink that fails stops at it
-            one = segment.part(j, j + 1)
-            self._give(self._direct, one)
-            self.recorder.record_segment(one)
-            if commit is not None:
-                commit(one.states)
+                commit(part.states)
 
     @staticmethod
     def _give(sinks: list, segment: Segment) -> None:
@@ -539,7 +501,7 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
     q, factor, row = problem.q0, 0.0, 0
     watch = _BendWatch(problem, solution, "load factor")
     with critical():
-        feed(0, 0.0, q, None, None)
+        feed(0, 0.0, q)
     negative = [0]  # the stress-free reference of a supported structure
     points: dict[str, list[tuple[int, float]]] = {kind: [] for kind in V.CRITICAL_KINDS}
     try:
@@ -547,7 +509,7 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
             with critical():  # a state is recorded whole: arrays, files and counts agree
                 row += 1
                 q, factor = state.q, state.factor
-                feed(row, factor, q, None, None)
+                feed(row, factor, q)
                 watch(factor, q)
                 negative.append(state.negative)
                 if state.kind in points:
@@ -588,18 +550,14 @@ class _BendWatch:
         self.solution, self.variable, self.unit = solution, variable, unit
 
     def candidates(self, qs: np.ndarray, rows: list[int]) -> list[int]:
-        """The ``rows`` whose states (the rows of ``qs``) this watch may warn at: a state
-        not among them has every element's shrink above the limit by far more than the
-        round-off between :meth:`~bezbeam.solver.mesh.BeamMesh.director_shrink` of many
-        states and of one (so :meth:`__call__` is asked only of these, the same decision)."""
+        """The ``rows`` (of the states ``qs``) to ask :meth:`__call__` of: the others' shrink
+        of many states at once is above the limit by far more than round-off (the same decision)."""
         if self.mesh is None or not len(rows):
             return []
         from ..solver.mesh import DIRECTOR_SHRINK_LIMIT
 
-        near = np.flatnonzero(
-            (self.mesh.director_shrink(qs) < DIRECTOR_SHRINK_LIMIT * (1.0 + 1e-6)).any(axis=1)
-        )
-        return [rows[i] for i in near.tolist()]
+        near = (self.mesh.director_shrink(qs) < DIRECTOR_SHRINK_LIMIT * (1.0 + 1e-6)).any(axis=1)
+        return [rows[i] for i in np.flatnonzero(near).tolist()]
 
     def __call__(self, when: float, q: np.ndarray) -> None:
         if self.mesh is None:
@@ -679,8 +637,7 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
             if drift is not None:
                 solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
         solution.newton_iterations += sum(state.iterations for state in states)
-        last = states[-1]
-        solution.steps = last.step
+        last, solution.steps = states[-1], states[-1].step
 
     try:
         for block in blocks:
@@ -700,8 +657,7 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
                         energies, k = computed[k], k + 1
                     shown.append(energies)
                 shows = [j for j, state in enumerate(block) if state.step % sc.every == 0]
-                flagged.clear()
-                flagged.update(block.states[j].step for j in watch.candidates(block.q[shows], shows))
+                flagged = {block.states[j].step for j in watch.candidates(block.q[shows], shows)}
                 feed.block(block, shown, sc.every, commit)
             state = block.states[-1]
             bar.update(state.t, f"t = {state.t:.4g} s")

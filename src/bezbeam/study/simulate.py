@@ -14,8 +14,8 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 
@@ -39,7 +39,8 @@ class Sink(Protocol):
 
     A sink may also have ``flush()`` and ``discard()``: it then holds what ``record``
     is given until ``flush`` writes it (in one call), and sees a segment of states
-    before the other sinks do (:class:`_Feed`)."""
+    before the other sinks do (:class:`_Feed`). ``record_segment(segment)``, if a sink
+    has it, takes a :class:`Segment` of states in one call instead of ``record``."""
 
     def record(
         self,
@@ -297,6 +298,42 @@ def angle_tracker(shapes: BodyShapes | None) -> AngleTracker | None:
     return AngleTracker(shapes)
 
 
+@dataclass(frozen=True)
+class Segment:
+    """Consecutive accepted states: ``step``, ``t`` (lists), ``q``, ``v`` (``(m, ndof)``;
+    ``v`` and the integrator's ``states`` ``None`` in a static run), sensor ``positions``
+    ``(m, len(sensors), 2)``, ``energies[j]`` (state ``j``'s dict or ``None``)."""
+
+    step: list[int]
+    t: list[float]
+    q: np.ndarray
+    v: np.ndarray | None
+    positions: np.ndarray
+    energies: list
+    states: list | None = None
+    whole: Segment | None = None
+    """The block whose states ``start`` on this segment holds (``None``: itself)."""
+    start: int = 0
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def part(self, start: int, end: int) -> Segment:
+        """States ``start`` to ``end - 1``."""
+        cut = {name: None if (x := getattr(self, name)) is None else x[start:end] for name in _SLICED}
+        return replace(self, **cast(dict[str, Any], cut), whole=self.whole or self, start=self.start + start)
+
+    def record_args(self, j: int) -> tuple:
+        """State ``j`` as :meth:`Sink.record`'s arguments."""
+        if self.states is None:  # a static state
+            return (self.step[j], self.t[j], self.q[j], None, self.positions[j], self.energies[j])
+        state = self.states[j]
+        return (state.step, state.t, state.q, state.v, self.positions[j], self.energies[j])
+
+
+_SLICED = ("step", "t", "q", "v", "positions", "energies", "states")
+
+
 class _Recorder:
     """The sink that fills a :class:`Solution`."""
 
@@ -305,27 +342,34 @@ class _Recorder:
         self.tracker = angle_tracker(shapes_of(solution.problem))
         self.bodies: list[dict[str, float]] = []
         self.t: list[float] = []
-        self.positions: list[np.ndarray] = []
+        self._positions: list[np.ndarray] = []  # (m, k, 2) per segment
         self.energy_t: list[float] = []
         self.energies: list[dict[str, float]] = []
         self.states: list | None = [] if keep_states else None
 
-    def record(self, step, t, q, v, positions, energies) -> None:
-        self.t.append(t)
-        self.positions.append(positions)
-        if self.tracker is not None:
-            self.bodies.append(self.tracker.columns(q))
+    def record_segment(self, segment: Segment) -> None:
+        self.t.extend(segment.t)
+        self._positions.append(segment.positions)
+        for j in range(len(segment)) if self.tracker is not None or self.states is not None else ():
+            _, t, q, v, _, _ = segment.record_args(j)
+            if self.tracker is not None:
+                self.bodies.append(self.tracker.columns(q))
+            if self.states is not None:
+                self.states.append((t, q, v))
         # The solve loop hands the same dict on until it computes new energies.
-        if energies is not None and (not self.energies or self.energies[-1] is not energies):
-            self.energy_t.append(t)
-            self.energies.append(energies)
-        if self.states is not None:
-            self.states.append((t, q, v))
+        for t, energies in zip(segment.t, segment.energies):
+            if energies is not None and (not self.energies or self.energies[-1] is not energies):
+                self.energy_t.append(t)
+                self.energies.append(energies)
+
+    def positions(self) -> np.ndarray:
+        """``(len(t), len(names), 2)``: the sensor positions of the states recorded."""
+        return np.concatenate([np.zeros((0, len(self.names), 2)), *self._positions])
 
     def finish(self) -> None:
         s = self.solution
         s.t = np.array(self.t)
-        table = np.array(self.positions).reshape(len(self.t), len(self.names), 2)
+        table = self.positions().reshape(len(self.t), len(self.names), 2)
         s.sensors = {name: table[:, i] for i, name in enumerate(self.names)}
         s.energy_t = np.array(self.energy_t)
         s.energies = (
@@ -379,13 +423,14 @@ def solve(
 
 class _Feed:
     """Hands accepted states, with their sensor positions, to every sink and then to the
-    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`).
+    recorder: one at a time (:meth:`__call__`) or a block at once (:meth:`block`), a
+    :class:`Segment` at a time.
 
     Sinks with a ``flush`` method hold what they write (``sensors.csv``'s rows): they
     see a segment of states first and write it in one call, then the other sinks (the
-    VTK series, the joints' reactions) and the recorder see its states one by one. A
-    holding sink that fails drops the segment, which no other sink has seen: the files,
-    the arrays and the counts stay at the segment's start."""
+    VTK series, the joints' reactions) and the recorder see it. A holding sink that
+    fails drops the segment, which no other sink has seen: the files, the arrays and
+    the counts stay at the segment's start."""
 
     def __init__(self, problem: Problem, recorder: _Recorder, sinks: Sequence[Sink]) -> None:
         # the recorder last: a sink that fails to write leaves the arrays (and so the
@@ -394,47 +439,52 @@ class _Feed:
         self._holding = [sink for sink in sinks if hasattr(sink, "flush")]
         self._direct = [sink for sink in sinks if not hasattr(sink, "flush")]
 
-    def __call__(self, step, t, q, v, energies, state: Any = None) -> None:
-        """One state, recorded at once."""
+    def __call__(self, step: int, t: float, q: np.ndarray) -> None:
+        """One state of a static run (no velocities, energies or integrator state), at once."""
         positions = self.problem.positions(q, self.problem.sensors)
-        self._segment([(state, (step, t, q, v, positions, energies))], None)
+        self._segment(Segment([step], [t], q[None], None, positions[None], [None]), None)
 
     def block(self, block: StateBlock, energies: list, every: int, commit: Any) -> None:
         """The states of ``block`` (``energies[j]`` the dict of state ``j``), their sensor
         positions computed at once, in segments that end at an output step (``step %
-        every == 0``) or at the block's end; ``commit(state)`` after the recorder took
-        ``state``."""
-        positions = self.problem.positions_of(block.q, self.problem.sensors)
-        segment: list[tuple[Any, tuple]] = []
-        last = len(block) - 1
-        for j, state in enumerate(block):
-            segment.append((state, (state.step, state.t, state.q, state.v, positions[j], energies[j])))
-            if j == last or state.step % every == 0:
-                self._segment(segment, commit)
-                segment = []
+        every == 0``) or at the block's end; ``commit(states)`` after the recorder took
+        a segment's ``states``."""
+        states, positions = block.states, self.problem.positions_of(block.q, self.problem.sensors)
+        steps = [state.step for state in states]
+        whole = Segment(steps, [state.t for state in states], block.q, block.v, positions, energies, states)
+        start, last = 0, len(states) - 1
+        for j, step in enumerate(steps):
+            if j == last or step % every == 0:
+                self._segment(whole if start == 0 and j == last else whole.part(start, j + 1), commit)
+                start = j + 1
 
-    def _segment(self, segment: list[tuple[Any, tuple]], commit: Any) -> None:
+    def _segment(self, segment: Segment, commit: Any) -> None:
         try:
-            for state, args in segment:
-                self._give(self._holding, args, state)
+            self._give(self._holding, segment)
             for sink in self._holding:
                 sink.flush()
         except BaseException:
             for sink in self._holding:
                 getattr(sink, "discard", lambda: None)()
             raise
-        for state, args in segment:
-            self._give(self._direct, args, state)
-            self.recorder.record(*args)
+        # with direct sinks a state at a time (one that fails stops there), else at once
+        for part in [segment.part(j, j + 1) for j in range(len(segment))] if self._direct else [segment]:
+            self._give(self._direct, part)
+            self.recorder.record_segment(part)
             if commit is not None:
-                commit(state)
+                commit(part.states)
 
     @staticmethod
-    def _give(sinks: list, args: tuple, state: Any) -> None:
+    def _give(sinks: list, segment: Segment) -> None:
         for sink in sinks:
-            sink.record(*args)
-            if state is not None and hasattr(sink, "record_state"):  # e.g. the joints' reactions
-                sink.record_state(state)
+            if hasattr(sink, "record_segment"):
+                sink.record_segment(segment)
+                continue
+            states = segment.states if hasattr(sink, "record_state") else None  # e.g. the joints' reactions
+            for j in range(len(segment)):
+                sink.record(*segment.record_args(j))
+                if states is not None:
+                    sink.record_state(states[j])
 
 
 def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> None:
@@ -451,7 +501,7 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
     q, factor, row = problem.q0, 0.0, 0
     watch = _BendWatch(problem, solution, "load factor")
     with critical():
-        feed(0, 0.0, q, None, None)
+        feed(0, 0.0, q)
     negative = [0]  # the stress-free reference of a supported structure
     points: dict[str, list[tuple[int, float]]] = {kind: [] for kind in V.CRITICAL_KINDS}
     try:
@@ -459,7 +509,7 @@ def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> No
             with critical():  # a state is recorded whole: arrays, files and counts agree
                 row += 1
                 q, factor = state.q, state.factor
-                feed(row, factor, q, None, None)
+                feed(row, factor, q)
                 watch(factor, q)
                 negative.append(state.negative)
                 if state.kind in points:
@@ -499,6 +549,16 @@ class _BendWatch:
         self.mesh = problem.mesh if problem.mesh.n_elements else None
         self.solution, self.variable, self.unit = solution, variable, unit
 
+    def candidates(self, qs: np.ndarray, rows: list[int]) -> list[int]:
+        """The ``rows`` (of the states ``qs``) to ask :meth:`__call__` of: the others' shrink
+        of many states at once is above the limit by far more than round-off (the same decision)."""
+        if self.mesh is None or not len(rows):
+            return []
+        from ..solver.mesh import DIRECTOR_SHRINK_LIMIT
+
+        near = (self.mesh.director_shrink(qs) < DIRECTOR_SHRINK_LIMIT * (1.0 + 1e-6)).any(axis=1)
+        return [rows[i] for i in np.flatnonzero(near).tolist()]
+
     def __call__(self, when: float, q: np.ndarray) -> None:
         if self.mesh is None:
             return
@@ -532,8 +592,9 @@ def _critical_points(
     rows = np.array([r for r, _ in points], dtype=int)
     names = [s.name for s in problem.sensors]
     reference = problem.positions(problem.q0, problem.sensors)
+    table = recorder.positions()
     displacements = {
-        name: np.array([recorder.positions[r][i] - reference[i] for r in rows]).reshape(len(rows), 2)
+        name: np.array([table[r][i] - reference[i] for r in rows]).reshape(len(rows), 2)
         for i, name in enumerate(names)
     }
     return CriticalPoints(rows, np.array([f for _, f in points]), displacements)
@@ -565,16 +626,18 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
     energies = problem.energies(problem.q0, strain=strain)
     last = None
 
-    def commit(state: Any) -> None:  # a state recorded: the counts follow
+    flagged: set[int] = set()  # the steps the bend watch looks at exactly (_BendWatch.candidates)
+
+    def commit(states: list) -> None:  # a segment recorded: the counts follow
         nonlocal last
-        if state.step % sc.every == 0:
-            watch(state.t, state.q)
-        drift = getattr(state, "constraint_error", None)
-        if drift is not None:
-            solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
-        solution.steps = state.step
-        solution.newton_iterations += state.iterations
-        last = state
+        for state in states:
+            if state.step in flagged:
+                watch(state.t, state.q)
+            drift = getattr(state, "constraint_error", None)
+            if drift is not None:
+                solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
+        solution.newton_iterations += sum(state.iterations for state in states)
+        last, solution.steps = states[-1], states[-1].step
 
     try:
         for block in blocks:
@@ -593,6 +656,8 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
                     if k < len(due) and due[k] == j:
                         energies, k = computed[k], k + 1
                     shown.append(energies)
+                shows = [j for j, state in enumerate(block) if state.step % sc.every == 0]
+                flagged = {block.states[j].step for j in watch.candidates(block.q[shows], shows)}
                 feed.block(block, shown, sc.every, commit)
             state = block.states[-1]
             bar.update(state.t, f"t = {state.t:.4g} s")

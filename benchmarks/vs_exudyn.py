@@ -16,7 +16,7 @@ other jobs it moves less than the wall time; ``--wall`` prints wall time):
 - bezbeam, structural shear beam, Bézier and ANCF element, compiled engine (the default,
   ``engine = "auto"``), as ``bezbeam run`` steps (see ``bezbeam_run``): the engine's
   set-up (``make_engine``) and the whole ``generalized_alpha_blocks`` generator (initial
-  accelerations, every step, the states a block), the tip of every 10th step read from
+  accelerations, every step, a block's columns), the tip of every 10th step read from
   each block by one ``Problem.positions_of``;
 - Exudyn (benchmarks/exudyn_pendulum.py): ObjectBeamGeometricallyExact2D (the shear
   deformable 2D beam) and, for orientation, ObjectANCFCable2D; SolveDynamic (its set-up,
@@ -92,11 +92,11 @@ def bezbeam_run(elements: int, element: str, t_end: float, dt: float = 1e-3, eve
 
     Timed, from the engine's set-up to the last state: ``make_engine`` (the layout, the
     engine's arrays), then ``generalized_alpha_blocks`` (initial acceleration, the
-    engine's runs of up to ``run_steps`` steps, the states of each block) and, per block,
+    engine's runs of up to ``run_steps`` steps, each block's columns: no state objects) and, per block,
     the tip of its states at a multiple of ``every`` steps by one
     ``Problem.positions_of`` (the solve loop's call, on those rows only: the same
     samples as Exudyn's, which stores the tip every 10 steps); Newton iterations summed
-    over the states. Not timed: the scenario and the problem (``build_problem``)."""
+    over the blocks' ``iterations``. Not timed: the scenario and the problem (``build_problem``)."""
     from bezbeam.io.scenario import read_scenario
     from bezbeam.solver.dynamics import AlphaParameters, generalized_alpha_blocks, make_engine
     from bezbeam.study.build import build_problem
@@ -108,13 +108,12 @@ def bezbeam_run(elements: int, element: str, t_end: float, dt: float = 1e-3, eve
     start, cpu = time.perf_counter(), time.process_time()
     engine = make_engine(problem, alpha=AlphaParameters.from_rho(0.8))
     for block in generalized_alpha_blocks(problem, t_end, dt, rho_inf=0.8, engine=engine):
-        states = block.states
-        iterations += sum(state.iterations for state in states)
-        due = -states[0].step % every  # the block's first state at a multiple of every (steps count up by 1)
-        if due < len(states):
+        iterations += sum(block.iterations)
+        due = -block.step[0] % every  # the block's first state at a multiple of every (steps count up by 1)
+        if due < len(block):
             tips.append(problem.positions_of(block.q[due::every], sensors)[:, 0])
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
-    steps = states[-1].step
+    steps = block.step[-1]
     return {
         "us_per_step": wall / steps * 1e6,
         "cpu_us_per_step": cpu / steps * 1e6,

@@ -119,3 +119,78 @@ def test_held_rows_are_the_rows_written_one_by_one(tmp_path):
     held.close()
     assert (tmp_path / "held.csv").read_bytes() == (tmp_path / "one.csv").read_bytes()
     assert (tmp_path / "one.csv").read_bytes() == ("\r\n".join(expected) + "\r\n").encode()
+
+
+class _SingleSteps:
+    """The engine without its runs: every step by ``step``, every state built one by one
+    (``record``) as an eager block of its own."""
+
+    def __init__(self, engine) -> None:
+        self._engine = engine
+
+    run = None
+
+    def __getattr__(self, name):
+        return getattr(self._engine, name)
+
+
+def _fields(state):
+    """A state's fields with their types (arrays: dtype, shape, contiguity)."""
+    out = []
+    for x in state:
+        if isinstance(x, np.ndarray):
+            out.append((np.ndarray, x.dtype, x.shape, x.flags.c_contiguous, x.tobytes()))
+        else:
+            out.append((type(x), x))
+    return out
+
+
+@pytest.mark.parametrize("name", ["pendulum.toml", "pendulum_ancf.toml"])
+def test_a_blocks_lazy_states_are_the_eager_ones(name):
+    """A block of an engine run (no rigid bodies) holds columns and makes its states when
+    asked: the same values and types (Python floats and ints, array rows) as the states
+    built one at a time by the integrator's single steps; its columns are the states'."""
+    setup = _setup(name, elements=4)
+    sc, problem = setup.scenario, setup.problem
+    t_end = 30 * sc.dt
+    lazy = _run(setup, t_end)
+    runs = [b for b in lazy if len(b) > 1]
+    assert runs and all(b._states is None for b in runs)  # nothing made yet
+    eager = list(
+        generalized_alpha_blocks(problem, t_end, sc.dt, sc.rho_inf, engine=_SingleSteps(setup.stepper))
+    )
+    assert all(len(b) == 1 and b._states is not None for b in eager)
+    states = [s for b in lazy for s in b]
+    assert len(states) == len(eager) == 31
+    for state, block in zip(states, eager):
+        assert _fields(state) == _fields(block.states[0])
+    for block in lazy:
+        assert block.t == [s.t for s in block] and block.step == [s.step for s in block]
+        assert block.iterations == [s.iterations for s in block] and block.h == [s.h for s in block]
+        assert block.constraint_error == [s.constraint_error for s in block]
+        for j, state in enumerate(block):
+            assert np.shares_memory(state.q, block.q[j]) or len(block) == 1
+            for a, b in ((state.q, block.q[j]), (state.v, block.v[j]), (state.qdd, block.qdd[j])):
+                assert a.tobytes() == b.tobytes()
+
+
+def test_a_run_without_state_sinks_makes_no_states(monkeypatch, tmp_path):
+    """``sensors.csv``, the VTK series and the arrays take a block's columns: only the
+    single-step blocks (here the initial state's) hold state objects."""
+    import bezbeam.solver.dynamics.integrator as integrator
+    from bezbeam.study.run import run
+
+    made = []
+
+    class Counted(integrator.DynamicState):
+        __slots__ = ()
+
+        def __new__(cls, *args):
+            made.append(args[5])
+            return super().__new__(cls, *args)
+
+    monkeypatch.setattr(integrator, "DynamicState", Counted)
+    scenario = read_scenario(SAMPLES / "pendulum.toml").with_overrides(elements=4, t_end=0.2, plot=False)
+    result = run(scenario, tmp_path / "out")
+    assert result.status == "ok" and result.summary["steps"] == 200
+    assert made == [0]

@@ -300,9 +300,11 @@ def angle_tracker(shapes: BodyShapes | None) -> AngleTracker | None:
 
 @dataclass(frozen=True)
 class Segment:
-    """Consecutive accepted states: ``step``, ``t`` (lists), ``q``, ``v`` (``(m, ndof)``;
-    ``v`` and the integrator's ``states`` ``None`` in a static run), sensor ``positions``
-    ``(m, len(sensors), 2)``, ``energies[j]`` (state ``j``'s dict or ``None``)."""
+    """Consecutive accepted states: ``step``, ``t`` (lists), ``q``, ``v`` (``(m, ndof)``),
+    sensor ``positions`` ``(m, len(sensors), 2)``, ``energies[j]`` (state ``j``'s dict or
+    ``None``), Newton ``iterations`` and constraint errors (``drift``) of the integrator's
+    states, made only if asked for (``states``, of the ``block``; ``None``, as ``v``, and
+    the columns empty in a static run)."""
 
     step: list[int]
     t: list[float]
@@ -310,7 +312,9 @@ class Segment:
     v: np.ndarray | None
     positions: np.ndarray
     energies: list
-    states: list | None = None
+    iterations: list[int] = field(default_factory=list)
+    drift: list[float] = field(default_factory=list)
+    block: StateBlock | None = None
     whole: Segment | None = None
     """The block whose states ``start`` on this segment holds (``None``: itself)."""
     start: int = 0
@@ -323,15 +327,18 @@ class Segment:
         cut = {name: None if (x := getattr(self, name)) is None else x[start:end] for name in _SLICED}
         return replace(self, **cast(dict[str, Any], cut), whole=self.whole or self, start=self.start + start)
 
+    @property
+    def states(self) -> list | None:
+        """The integrator's states (:class:`~bezbeam.solver.dynamics.DynamicState`)."""
+        return None if self.block is None else self.block.states[self.start : self.start + len(self)]
+
     def record_args(self, j: int) -> tuple:
         """State ``j`` as :meth:`Sink.record`'s arguments."""
-        if self.states is None:  # a static state
-            return (self.step[j], self.t[j], self.q[j], None, self.positions[j], self.energies[j])
-        state = self.states[j]
-        return (state.step, state.t, state.q, state.v, self.positions[j], self.energies[j])
+        v = None if self.v is None else self.v[j]
+        return (self.step[j], self.t[j], self.q[j], v, self.positions[j], self.energies[j])
 
 
-_SLICED = ("step", "t", "q", "v", "positions", "energies", "states")
+_SLICED = ("step", "t", "q", "v", "positions", "energies", "iterations", "drift")
 
 
 class _Recorder:
@@ -447,12 +454,11 @@ class _Feed:
     def block(self, block: StateBlock, energies: list, every: int, commit: Any) -> None:
         """The states of ``block`` (``energies[j]`` the dict of state ``j``), their sensor
         positions computed at once, in segments that end at an output step (``step %
-        every == 0``) or at the block's end; ``commit(states)`` after the recorder took
-        a segment's ``states``."""
-        states, positions = block.states, self.problem.positions_of(block.q, self.problem.sensors)
-        steps = [state.step for state in states]
-        whole = Segment(steps, [state.t for state in states], block.q, block.v, positions, energies, states)
-        start, last = 0, len(states) - 1
+        every == 0``) or at the block's end; ``commit(segment)`` after the recorder took it."""
+        positions, steps = self.problem.positions_of(block.q, self.problem.sensors), block.step
+        columns = (block.iterations, block.constraint_error, block)
+        whole = Segment(steps, block.t, block.q, block.v, positions, energies, *columns)
+        start, last = 0, len(steps) - 1
         for j, step in enumerate(steps):
             if j == last or step % every == 0:
                 self._segment(whole if start == 0 and j == last else whole.part(start, j + 1), commit)
@@ -472,7 +478,7 @@ class _Feed:
             self._give(self._direct, part)
             self.recorder.record_segment(part)
             if commit is not None:
-                commit(part.states)
+                commit(part)
 
     @staticmethod
     def _give(sinks: list, segment: Segment) -> None:
@@ -488,14 +494,15 @@ class _Feed:
 
 
 def _static(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> None:
-    from ..solver.continuation import arc_length, load_stability
+    from ..solver.continuation import PathState, arc_length, load_stability
     from ..solver.static import solve_static
 
     sc, problem = setup.scenario, setup.problem
     if sc.path_following == "arc-length":
         states = arc_length(problem, steps=sc.steps)
-    elif problem.quadratic.count:  # rigid bodies: load steps without the stability count
-        states = _unchecked(solve_static(problem, steps=sc.steps))
+    elif problem.quadratic.count:  # rigid bodies: load steps as path states, their stability not computed
+        loaded = solve_static(problem, steps=sc.steps)
+        states = (PathState(s.factor, s.q, s.iterations, s.residual, 0.0, 0, "regular") for s in loaded)
     else:
         states = load_stability(problem, solve_static(problem, steps=sc.steps))
     q, factor, row = problem.q0, 0.0, 0
@@ -577,14 +584,6 @@ class _BendWatch:
             self.mesh = None  # once
 
 
-def _unchecked(states: Any) -> Any:
-    """Load steps as path states whose stability is not computed (``negative`` 0)."""
-    from ..solver.continuation import PathState
-
-    for state in states:
-        yield PathState(state.factor, state.q, state.iterations, state.residual, 0.0, 0, "regular")
-
-
 def _critical_points(
     problem: Problem, points: list[tuple[int, float]], recorder: _Recorder
 ) -> CriticalPoints:
@@ -619,32 +618,28 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
         method = {"radau": "Radau", "bdf": "BDF"}[sc.integrator]
         states = solve_ivp_states(problem, sc.t_end, sc.dt, method, q0=q0, v0=setup.v0)
         blocks = (StateBlock([state]) for state in states)
-    strain = None if stepper is None else stepper.strain_energy
-    strains = None if stepper is None else stepper.strain_energies
+    strain, strains = (None, None) if stepper is None else (stepper.strain_energy, stepper.strain_energies)
     bar = Progress(sc.t_end, not progress)
     watch = _BendWatch(problem, solution, "t", " s")
     energies = problem.energies(problem.q0, strain=strain)
     last = None
-
     flagged: set[int] = set()  # the steps the bend watch looks at exactly (_BendWatch.candidates)
 
-    def commit(states: list) -> None:  # a segment recorded: the counts follow
+    def commit(part: Segment) -> None:  # a segment recorded: the counts follow
         nonlocal last
-        for state in states:
-            if state.step in flagged:
-                watch(state.t, state.q)
-            drift = getattr(state, "constraint_error", None)
-            if drift is not None:
-                solution.constraint_drift = max(solution.constraint_drift or 0.0, float(drift))
-        solution.newton_iterations += sum(state.iterations for state in states)
-        last, solution.steps = states[-1], states[-1].step
+        assert part.v is not None
+        for j in [j for j, step in enumerate(part.step) if step in flagged] if flagged else ():
+            watch(part.t[j], part.q[j])
+        solution.constraint_drift = max(solution.constraint_drift or 0.0, *map(float, part.drift))
+        solution.newton_iterations += sum(part.iterations)
+        last, solution.steps = (part.q[-1], part.v[-1]), part.step[-1]
 
     try:
         for block in blocks:
             with critical():  # a block is recorded whole: arrays, files and counts agree
                 # the energies of the states that show them, at once (the same dict is
                 # handed on to the states between: see _Recorder)
-                due = [j for j, state in enumerate(block) if sc.energies or state.step % sc.every == 0]
+                due = [j for j, step in enumerate(block.step) if sc.energies or step % sc.every == 0]
                 if len(due) == len(block):
                     computed = problem.energies_of(block.q, block.v, strains)
                 elif due:
@@ -656,18 +651,17 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
                     if k < len(due) and due[k] == j:
                         energies, k = computed[k], k + 1
                     shown.append(energies)
-                shows = [j for j, state in enumerate(block) if state.step % sc.every == 0]
-                flagged = {block.states[j].step for j in watch.candidates(block.q[shows], shows)}
+                shows = [j for j, step in enumerate(block.step) if step % sc.every == 0]
+                flagged = {block.step[j] for j in watch.candidates(block.q[shows], shows)}
                 feed.block(block, shown, sc.every, commit)
-            state = block.states[-1]
-            bar.update(state.t, f"t = {state.t:.4g} s")
+            bar.update(block.t[-1], f"t = {block.t[-1]:.4g} s")
         assert last is not None
-        energies = problem.energies(last.q, last.v, strain)
+        energies = problem.energies(*last, strain)
     finally:
         bar.close()
         solution.final_energies = energies
         if last is not None:
-            solution.q, solution.v = last.q, last.v
+            solution.q, solution.v = last
 
 
 def _modes(setup: Setup, solution: Solution) -> None:

@@ -152,27 +152,30 @@ def generalized_alpha_blocks(
             done = runner(state, np.array(hs), ts, newton, guess)
             out, full, its = done.out, done.full, done.its
             counts, qs, vs, qdds = its.tolist(), full[:, 0], full[:, 1], full[:, 2]  # views of the rows
-            block = []
-            for j in range(done.accepted):
-                step += 1
-                if not problem.bodies:
-                    block.append(DynamicState(ts[j], qs[j], vs[j], qdds[j], counts[j], step, hs[j]))
-                    continue
-                block.append(
-                    DynamicState(
-                        ts[j],
-                        qs[j],
-                        vs[j],
-                        qdds[j],
-                        counts[j],
-                        step,
-                        hs[j],
-                        problem.constraint_error(qs[j], ts[j]),
-                        done.multipliers[j].copy(),
-                    )
+            m = done.accepted
+            if m and not problem.bodies:  # the columns; the states made when asked for
+                yield StateBlock.of_columns(
+                    ts[:m], list(range(step + 1, step + m + 1)), counts[:m], hs[:m], qs[:m], vs[:m], qdds[:m]
                 )
-            if block:
-                yield StateBlock(block, qs[: len(block)], vs[: len(block)])
+                step += m
+            elif m:
+                block = []
+                for j in range(m):
+                    step += 1
+                    block.append(
+                        DynamicState(
+                            ts[j],
+                            qs[j],
+                            vs[j],
+                            qdds[j],
+                            counts[j],
+                            step,
+                            hs[j],
+                            problem.constraint_error(qs[j], ts[j]),
+                            done.multipliers[j].copy(),
+                        )
+                    )
+                yield StateBlock(block, qs[:m], vs[:m])
             if done.accepted:
                 last = done.accepted - 1
                 qdd_prev, h_prev = (out[last - 1, 3] if last else qdd), hs[last]
@@ -222,22 +225,90 @@ def generalized_alpha_blocks(
 
 
 class StateBlock:
-    """Accepted states in order (``states``) with their full coordinates and velocities
-    as ``(m, ndof)`` arrays (``q``, ``v``: row ``j`` is ``states[j].q``, ``.v``; views of
-    an engine run's array, or stacked from the states)."""
+    """Accepted states in order: the columns ``t``, ``step``, ``iterations``, ``h``
+    (lists of Python numbers) and the full coordinates, velocities and accelerations as
+    ``(m, ndof)`` arrays ``q``, ``v``, ``qdd`` (row ``j`` is state ``j``'s: views of an
+    engine run's array, or stacked from the states), and the
+    :class:`~.system.DynamicState` objects ``states`` (iterating the block gives them).
 
-    __slots__ = ("states", "_q", "_v")
+    A block of an engine run without rigid bodies is made of the columns
+    (:meth:`of_columns`) and makes its states only when they are asked for (the same
+    objects, values and types as built one by one); a block made of states takes its
+    columns from them."""
+
+    __slots__ = ("_states", "_t", "_step", "_iterations", "_h", "_q", "_v", "_qdd")
 
     def __init__(
         self, states: list[DynamicState], q: np.ndarray | None = None, v: np.ndarray | None = None
     ) -> None:
-        self.states, self._q, self._v = states, q, v
+        self._states: list[DynamicState] | None = states
+        self._t: list[float] | None = None
+        self._step: list[int] | None = None
+        self._iterations: list[int] | None = None
+        self._h: list[float] | None = None
+        self._q, self._v = q, v
+        self._qdd: np.ndarray | None = None
+
+    @classmethod
+    def of_columns(
+        cls,
+        t: list[float],
+        step: list[int],
+        iterations: list[int],
+        h: list[float],
+        q: np.ndarray,
+        v: np.ndarray,
+        qdd: np.ndarray,
+    ) -> StateBlock:
+        """The block of these columns (states without rigid bodies: no constraint error
+        or multipliers)."""
+        block = cls.__new__(cls)
+        block._states = None
+        block._t, block._step, block._iterations, block._h = t, step, iterations, h
+        block._q, block._v, block._qdd = q, v, qdd
+        return block
+
+    @property
+    def states(self) -> list[DynamicState]:
+        if self._states is None:
+            q, v, qdd = self._q, self._v, self._qdd
+            assert self._t is not None and self._step is not None and self._iterations is not None
+            assert self._h is not None and q is not None and v is not None and qdd is not None
+            self._states = [
+                DynamicState(t, q[j], v[j], qdd[j], its, step, h)
+                for j, (t, its, step, h) in enumerate(zip(self._t, self._iterations, self._step, self._h))
+            ]
+        return self._states
 
     def __len__(self) -> int:
-        return len(self.states)
+        return len(self._states) if self._states is not None else len(self._t or ())
 
     def __iter__(self) -> Iterator[DynamicState]:
         return iter(self.states)
+
+    @property
+    def t(self) -> list[float]:
+        if self._t is None:
+            self._t = [s.t for s in self.states]
+        return self._t
+
+    @property
+    def step(self) -> list[int]:
+        if self._step is None:
+            self._step = [s.step for s in self.states]
+        return self._step
+
+    @property
+    def iterations(self) -> list[int]:
+        if self._iterations is None:
+            self._iterations = [s.iterations for s in self.states]
+        return self._iterations
+
+    @property
+    def h(self) -> list[float]:
+        if self._h is None:
+            self._h = [s.h for s in self.states]
+        return self._h
 
     @property
     def q(self) -> np.ndarray:
@@ -250,6 +321,19 @@ class StateBlock:
         if self._v is None:
             self._v = np.stack([s.v for s in self.states])
         return self._v
+
+    @property
+    def qdd(self) -> np.ndarray:
+        if self._qdd is None:
+            self._qdd = np.stack([s.qdd for s in self.states])
+        return self._qdd
+
+    @property
+    def constraint_error(self) -> list[float]:
+        """The states' ``constraint_error`` (0.0 in a block of columns: no rigid bodies)."""
+        if self._states is None:
+            return [0.0] * len(self)
+        return [s.constraint_error for s in self._states]
 
 
 def schedule(

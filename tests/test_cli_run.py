@@ -7,6 +7,9 @@ import pytest
 
 from bezbeam.cli import main
 from bezbeam.io.results import read_sensors
+from command_process import ROOT, command_process
+
+SAMPLE = ROOT / "samples" / "pendulum.toml"
 
 CANTILEVER = """
 title = "cantilever"
@@ -362,22 +365,10 @@ def test_the_commands_own_process_freezes_the_imports_and_main_from_python_does_
     imports into the collector's permanent generation (``gc.freeze``) before the run and
     again before it exits; :func:`main` called from Python leaves the collector alone."""
     import gc
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
 
-    sample = Path(__file__).resolve().parents[1] / "samples" / "pendulum.toml"
-    args = [str(sample), "-q", "--no-vtk", "--no-plot", "--t-end", "0.01", "--elements", "4"]
-    code = (
-        "import atexit, gc, sys\n"
-        "atexit.register(lambda: print('frozen', gc.get_freeze_count()))\n"  # runs last
-        f"sys.argv = ['bezbeam', 'run', *{args!r}, '-o', {str(tmp_path / 'own')!r}]\n"
-        "from bezbeam.cli import entry\n"
-        "entry()\n"
-    )
-    env = {**os.environ, "BEZBEAM_SERVER": "0"}
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    args = [str(SAMPLE), "-q", "--no-vtk", "--no-plot", "--t-end", "0.01", "--elements", "4"]
+    report = "import gc\nprint('frozen', gc.get_freeze_count())"
+    done = command_process(["run", *args, "-o", str(tmp_path / "own")], tmp_path, report=report)
     assert done.returncode == 0, done.stderr
     assert int(done.stdout.split()[-1]) > 10_000  # numpy's, SciPy's and bezbeam's objects
     before = gc.get_freeze_count()
@@ -390,29 +381,18 @@ def test_the_commands_own_process_loads_numpys_test_and_fortran_helpers_only_whe
     """``bezbeam.cli.lean_numpy``: in the console command's process numpy.testing and
     numpy.f2py (with unittest) are lazy modules that a run never executes, and they work
     when something uses them; :func:`main` called from Python leaves them alone."""
-    import os
-    import subprocess
     import sys
-    from pathlib import Path
 
     import numpy.testing
 
-    sample = Path(__file__).resolve().parents[1] / "samples" / "pendulum.toml"
-    args = [str(sample), "-q", "--no-vtk", "--t-end", "0.01", "--elements", "4", "-o", str(tmp_path)]
-    code = (
-        "import atexit, sys\n"
-        "def report():\n"
-        "    print('loaded', 'unittest' in sys.modules, 'numpy.f2py.crackfortran' in sys.modules)\n"
-        "    import numpy\n"
-        "    numpy.testing.assert_allclose(1.0, 1.0)\n"
-        "    print('works', 'unittest' in sys.modules, callable(numpy.f2py.run_main))\n"
-        "atexit.register(report)\n"
-        f"sys.argv = ['bezbeam', 'run', *{args!r}]\n"
-        "from bezbeam.cli import entry\n"
-        "entry()\n"
-    )
-    env = {**os.environ, "BEZBEAM_SERVER": "0"}
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    args = [str(SAMPLE), "-q", "--no-vtk", "--t-end", "0.01", "--elements", "4", "-o", str(tmp_path)]
+    report = """
+        print('loaded', 'unittest' in sys.modules, 'numpy.f2py.crackfortran' in sys.modules)
+        import numpy
+        numpy.testing.assert_allclose(1.0, 1.0)
+        print('works', 'unittest' in sys.modules, callable(numpy.f2py.run_main))
+    """
+    done = command_process(["run", *args], tmp_path, report=report)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split()[-6:] == ["loaded", "False", "False", "works", "True", "True"]
     module = sys.modules["numpy.testing"]
@@ -425,34 +405,22 @@ def test_the_commands_own_process_starts_openblas_with_one_thread_unless_the_use
     before numpy loads OpenBLAS (its process then has no BLAS worker thread), and leaves
     a user's own OPENBLAS_NUM_THREADS / OMP_NUM_THREADS alone."""
     import os
-    import subprocess
     import sys
 
-    code = (
-        "import atexit, os, sys\n"
-        "def report():\n"
-        "    import numpy\n"
-        "    print(os.environ.get('OPENBLAS_NUM_THREADS'), len(os.listdir('/proc/self/task')))\n"
-        "atexit.register(report)\n"
-        "sys.argv = ['bezbeam', '--version']\n"
-        "from bezbeam.cli import entry\n"
-        "entry()\n"
-    )
-    base = {
-        k: v
-        for k, v in os.environ.items()
-        if k not in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
-    }
+    from bezbeam.cli import BLAS_THREADS
+
+    report = """
+        import os, numpy
+        print(os.environ.get('OPENBLAS_NUM_THREADS'), len(os.listdir('/proc/self/task')))
+    """
+    base = {k: v for k, v in os.environ.items() if k not in BLAS_THREADS}
     runs = {}
     for name, extra in (
         ("own", {}),
         ("omp", {"OMP_NUM_THREADS": "2"}),
         ("user", {"OPENBLAS_NUM_THREADS": "2"}),
     ):
-        env = {**base, **extra, "BEZBEAM_SERVER": "0"}
-        done = subprocess.run(
-            [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
-        )
+        done = command_process(["--version"], tmp_path, report=report, env={**base, **extra}, timeout=120)
         assert done.returncode == 0, done.stderr
         value, threads = done.stdout.split()[-2:]
         runs[name] = (value, int(threads))

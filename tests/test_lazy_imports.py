@@ -7,12 +7,11 @@ tests/test_formula.py, tests/test_cli_run.py run those)."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from command_process import first_importers
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "samples"
@@ -37,29 +36,8 @@ BEAMS_ONLY = (
 )
 STATIC = ("bezbeam.solver.dynamics",)  # a static run steps no dynamics
 
-# Records who imports a module of UNUSED first: the innermost frame outside importlib (numba,
-# which the suite's JIT kernels import, imports csv and, with coverage installed, socket
-# itself: only bezbeam's own imports count for the standard library's modules).
-CODE = """
-import sys, importlib.abc
-seen = {}
-class Who(importlib.abc.MetaPathFinder):
-    def find_spec(self, name, path, target=None):
-        if name in UNUSED and name not in seen:
-            f = sys._getframe(1)
-            while f and ("importlib" in f.f_code.co_filename or "<frozen" in f.f_code.co_filename):
-                f = f.f_back
-            seen[name] = f.f_code.co_filename if f else "?"
-        return None
-sys.meta_path.insert(0, Who())
-from bezbeam.cli import entry
-try:
-    entry()
-except SystemExit as exc:
-    status = exc.code
-print(status)
-print(" ".join(sorted(m for m, who in seen.items() if m.startswith("bezbeam") or "bezbeam" in who)))
-"""
+# numba, which the suite's JIT kernels import, imports csv and, with coverage installed,
+# socket itself: only bezbeam's own imports count for the standard library's modules.
 
 
 @pytest.mark.parametrize(
@@ -70,16 +48,10 @@ def test_a_run_imports_no_module_it_does_not_use(sample, unused, tmp_path):
     args = ["run", str(SAMPLES / f"{sample}.toml"), "-q", "--no-vtk", "-o", str(tmp_path / "out")]
     if sample != "arch":
         args += ["--elements", "8", "--t-end", "0.02"]
-    code = f"UNUSED = {unused!r}\n" + CODE
-    # no server's socket where the command would look for one
-    env = {**os.environ, "BEZBEAM_SERVER_SOCKET": str(tmp_path / "no-server.sock")}
-    env.pop("BEZBEAM_SERVER", None)
-    done = subprocess.run(
-        [sys.executable, "-c", code, *args], capture_output=True, text=True, cwd=ROOT, env=env, check=False
-    )
-    status, imported = (done.stdout.splitlines() + ["", ""])[:2]
-    assert status == "0", done.stderr
-    assert imported == "", f"{sample}: imported {imported}"
+    done, seen = first_importers(args, tmp_path, unused)
+    assert done.returncode == 0, done.stderr
+    imported = sorted(m for m, who in seen.items() if m.startswith("bezbeam") or "bezbeam" in who)
+    assert imported == [], f"{sample}: imported {imported}"
 
 
 @pytest.mark.parametrize(

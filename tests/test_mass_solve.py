@@ -6,8 +6,6 @@ scipy.linalg, scipy.sparse.linalg or scipy.sparse.csgraph."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +21,7 @@ from bezbeam.solver.dynamics.compiled import kernels
 from bezbeam.solver.loads import Gravity
 from bezbeam.solver.problem import Problem, Support
 from bezbeam.study.build import build_problem
+from command_process import first_importers
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "samples"
@@ -145,36 +144,15 @@ def test_a_singular_mass_matrix_is_a_solver_error():
         engine.solve_mass(np.ones(engine.n_free))
 
 
-# Records who imports a module of DENSE: the innermost frame of the import outside
-# importlib and SciPy (numba, imported by the JIT kernels, imports scipy.linalg itself;
-# the ahead-of-time kernels of an installation import no numba: tests/test_aot.py).
-HOOK = """
-import sys, importlib.abc
-seen = {}
-class Who(importlib.abc.MetaPathFinder):
-    def find_spec(self, name, path, target=None):
-        if name in DENSE and name not in seen:
-            f = sys._getframe(1)
-            while f and ("importlib" in f.f_code.co_filename or "/scipy/" in f.f_code.co_filename):
-                f = f.f_back
-            seen[name] = f.f_code.co_filename if f else "?"
-        return None
-sys.meta_path.insert(0, Who())
-from bezbeam.cli import main
-status = main(sys.argv[1:])
-assert status == 0, status
-print(sorted((m, w) for m, w in seen.items() if "bezbeam" in w))
-"""
-
-
 @pytest.mark.parametrize("sample", ["pendulum", "pendulum_ancf"])
 def test_a_pendulum_run_imports_no_dense_scipy(sample, tmp_path):
     """``bezbeam run`` of the pendulum (compiled engine, sensors, energies, the plot)
     imports none of scipy.linalg, scipy.sparse.linalg, scipy.sparse.csgraph itself."""
     args = ["run", str(SAMPLES / f"{sample}.toml"), "--elements", "8", "--t-end", "0.02", "-q"]
     args += ["--no-vtk", "-o", str(tmp_path / "out")]
-    code = f"DENSE = {DENSE!r}\n" + HOOK
-    out = subprocess.run(
-        [sys.executable, "-c", code, *args], check=True, capture_output=True, text=True, cwd=ROOT
-    ).stdout
-    assert out.strip() == "[]"
+    # an import inside SciPy on bezbeam's behalf is bezbeam's (numba, which the JIT kernels
+    # import, imports scipy.linalg itself; an installation's ahead-of-time kernels import
+    # no numba: tests/test_aot.py)
+    done, seen = first_importers(args, tmp_path, DENSE, skip=("importlib", "<frozen", "/scipy/"))
+    assert done.returncode == 0, done.stderr
+    assert sorted(m for m, who in seen.items() if "bezbeam" in who) == []

@@ -18,7 +18,8 @@ SAMPLES = ROOT / "samples"
 
 # Not for a scenario of beams alone, without formulas: the formula package, the parser
 # of [[body]] / connects-joints / [[spring]] and its plate areas, the bodies' study
-# module; not for a command line that parsed: difflib (did-you-mean hints), csv (read
+# module and the solver's bodies (their dataclasses); the scenario's parts a beam of
+# these does without (curve joints, masses, section resultants); not for a command line that parsed: difflib (did-you-mean hints), csv (read
 # only for a tabulated time function); not without a server's socket file: socket; the
 # other commands' modules.
 BEAMS_ONLY = (
@@ -26,6 +27,8 @@ BEAMS_ONLY = (
     "bezbeam.io.scenario.bodies",
     "bezbeam.isogeo.area",
     "bezbeam.study.mechanism",
+    "bezbeam.solver.bodies",
+    "bezbeam.io.scenario.parts",
     "difflib",
     "csv",
     "socket",

@@ -29,9 +29,6 @@ from dataclasses import dataclass, field
 
 from .loads import TimeFunction, constant
 
-BODY_DOFS = 4
-"""Coordinates of a rigid body: ``x, y, c, s``."""
-
 
 @dataclass(frozen=True)
 class RigidBody:

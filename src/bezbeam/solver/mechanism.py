@@ -23,15 +23,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
-from .bodies import BODY_DOFS, Attachment, BodyJoint, RigidBody
 from .constraints import LinearConstraint
 from .drives import QUARTER, DrivenSupport, Motion
 from .joints import joint_constraints
 from .mesh import BeamMesh
+
+if TYPE_CHECKING:  # .bodies is imported by the problems with bodies (a beam's run makes none)
+    from .bodies import Attachment, BodyJoint, RigidBody
+
+BODY_DOFS = 4
+"""Coordinates of a rigid body: ``x, y, c, s``."""
 
 ATTACHMENTS = ("node", "body", "ground")
 BODY_JOINTS = ("revolute", "prismatic", "fixed")

@@ -5,13 +5,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from ..isogeo import ReferenceMesh, closest_point
 from .assembly import Assembler
-from .bodies import Attachment, BodyJoint, BodyTorque, RigidBody, Spring
 from .constraints import SUPPORTS, Elimination, LinearConstraint, eliminate, support_constraints
 from .drives import Drive, Motion, driven_support, slider_constraint
 from .elastic import elastic_model
@@ -22,6 +22,9 @@ from .mechanism import Mechanism, driven_body_support, joint_rows, unit_rows
 from .mesh import BeamMesh, build_mesh
 from .quadratic import QuadraticConstraints, independent
 from .section import Section
+
+if TYPE_CHECKING:  # .bodies is imported by the problems with bodies (a beam's run makes none)
+    from .bodies import Attachment, BodyJoint, BodyTorque, RigidBody, Spring
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ sensors of a :class:`~bezbeam.io.scenario.Scenario` as a
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -13,12 +13,14 @@ from ..errors import FormulaDomainError, GeometryError, InputError
 from ..io.scenario import Scenario, SupportSpec
 from ..isogeo import as_chain, mesh_chains
 from ..solver import loads as solver_loads
-from ..solver.bodies import BodyTorque
 from ..solver.drives import Motion, rigid_velocity
 from ..solver.graph import components
 from ..solver.mass import PointMass
 from ..solver.problem import Problem, Support
 from ..solver.section import Material, Section
+
+if TYPE_CHECKING:  # imported by the scenarios with torques on bodies
+    from ..solver.bodies import BodyTorque
 
 
 def build_problem(scenario: Scenario) -> Problem:
@@ -57,6 +59,8 @@ def build_problem(scenario: Scenario) -> Problem:
     for ld in scenario.loads:
         time = time_function(ld.time, scenario.t_end if scenario.analysis == "dynamic" else 1.0)
         if ld.type == "torque":
+            from ..solver.bodies import BodyTorque
+
             assert ld.body is not None
             torques.append(BodyTorque(bodies.index(ld.body), ld.torque, time))
         elif ld.type == "gravity":

@@ -27,8 +27,8 @@ import numpy as np
 from .. import vocabulary as V
 
 
-@dataclass(frozen=True)
-class Estimate:
+@dataclass(frozen=True, eq=False, repr=False)  # read, never compared or printed: no __eq__,
+class Estimate:  # __hash__, __repr__ made (each costs the import ~0.06 ms)
     """Elements, solver steps (time steps, load steps or modes) and the estimated seconds
     of set-up and of solving."""
 

@@ -20,7 +20,8 @@ from .. import vocabulary as V
 from ..errors import InputError
 from ..io.scenario import Scenario
 from ..isogeo import as_chain, closest_point
-from ..solver.bodies import BODY_DOFS, Attachment, BodyJoint, RigidBody, Spring
+from ..solver.bodies import Attachment, BodyJoint, RigidBody, Spring
+from ..solver.mechanism import BODY_DOFS
 
 
 @dataclass

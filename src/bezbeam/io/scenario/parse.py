@@ -30,15 +30,7 @@ from .schema import REQUIRED, Table, as_vector, did_you_mean, type_name
 
 if TYPE_CHECKING:  # .bodies is imported by the scenarios with bodies, body joints, springs
     from .bodies import BodyJointSpec, BodySpec, SpringSpec
-
-
-@dataclass(frozen=True)
-class JointSpec:
-    """A joint between curves (``rigid`` or ``pin``); ``key`` its table (``joint[3]``)."""
-
-    at: tuple[float, float]
-    type: str
-    key: str = ""
+    from .parts import JointSpec, MassSpec, Resultants  # by those with these parts
 
 
 @dataclass(frozen=True)
@@ -61,27 +53,6 @@ class LoadSpec:
     curve: str | None = None
     body: str | None = None
     torque: float = 0.0
-
-
-@dataclass(frozen=True)
-class MassSpec:
-    """``[[mass]]``: ``mass`` (kg) and ``inertia`` (kg m^2 about the node) at a node."""
-
-    at: Where
-    mass: float
-    inertia: float = V.MASS_INERTIA
-
-
-@dataclass(frozen=True)
-class Resultants:
-    """``[section]`` given by its resultants (SI): axial, shear and bending stiffness,
-    mass and rotary inertia per unit length."""
-
-    EA: float
-    kGA: float
-    EI: float
-    rhoA: float
-    rhoI: float
 
 
 OVERRIDES = {
@@ -380,6 +351,8 @@ def _section(sec: Table) -> dict[str, Any]:
                 sec.where,
                 f"missing key '{missing[0]}' (the resultants {', '.join(names)} go together)",
             )
+        from .parts import Resultants
+
         values = {k: sec.number(k, positive=True) for k in names}
         out["resultants"] = Resultants(**values)
         out["height"] = sec.number("height", None, positive=True)
@@ -503,7 +476,11 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
         kinks = isinstance(mesh_raw, dict) and mesh_raw.get("continuity") == "C0"
         curves, names = _geometry(top.table("geometry"), kinks)
     curve_joints, connecting = split_joints(top)
-    joints = [JointSpec(*parse_curve_joint(joint), key=joint.where) for joint in curve_joints]
+    joints: list[JointSpec] = []
+    if curve_joints:
+        from .parts import JointSpec
+
+        joints = [JointSpec(*parse_curve_joint(joint), key=joint.where) for joint in curve_joints]
     section = _section(top.table("section"))
     resultants = section["resultants"]
     E: float | None = None
@@ -576,6 +553,8 @@ def parse_scenario(file: str, data: dict, *, reuse: Scenario | None = None) -> S
     loads = tuple(_load(t, names, tuple(b.name for b in bodies)) for t in top.tables("load"))
     masses = []
     for m in top.tables("mass"):
+        from .parts import MassSpec
+
         masses.append(
             MassSpec(
                 _where(m, "at"), m.number("mass", positive=True), _not_negative(m, "inertia", V.MASS_INERTIA)

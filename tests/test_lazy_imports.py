@@ -81,3 +81,57 @@ def test_one_commands_parser_reads_its_command_lines_as_the_whole_parser(module,
     if module == "run":
         argv = ["run", "a.toml", "--elements", "8", "-q", "--no-vtk", "-o", "out"]
         assert vars(build_parser().parse_args(argv)) == vars(build_parser(module).parse_args(argv))
+
+
+PARTS = """
+title = "L-frame of resultants with a mass"
+[geometry]
+[[geometry.curve]]
+name = "post"
+bezier = [[0.0, 0.0], [0.0, 0.3333333333333333], [0.0, 0.6666666666666666], [0.0, 1.0]]
+[[geometry.curve]]
+name = "beam"
+bezier = [[0.0, 1.0], [0.3333333333333333, 1.0], [0.6666666666666666, 1.0], [1.0, 1.0]]
+[[joint]]
+at = [0.0, 1.0]
+type = "pin"
+[section]
+EA = 1.0e4
+kGA = 1.0e4
+EI = 500.0
+rhoA = 1.0
+rhoI = 10.0
+[[mass]]
+at = "end"
+mass = 2.0
+[[support]]
+at = "start"
+type = "clamp"
+"""
+
+
+def test_the_scenario_parts_are_the_frozen_dataclasses_of_the_package(tmp_path):
+    """``JointSpec``, ``MassSpec``, ``Resultants`` (:mod:`bezbeam.io.scenario.parts`,
+    imported by the scenarios that have them): the package exports them, a scenario that
+    has them holds them, compares and prints them, and pickles (a sweep's workers)."""
+    import dataclasses
+    import pickle
+
+    import bezbeam.io.scenario as package
+    from bezbeam.io.scenario import JointSpec, Resultants, read_scenario
+    from bezbeam.io.scenario.parts import MassSpec
+
+    assert package.__all__.count("JointSpec") == package.__all__.count("Resultants") == 1
+    with pytest.raises(AttributeError, match="no attribute 'MassSpec'"):
+        _ = package.MassSpec  # exported by the module only, as before
+    path = tmp_path / "frame.toml"
+    path.write_text(PARTS)
+    sc = read_scenario(path)
+    assert sc.joints == (JointSpec((0.0, 1.0), "pin", key="joint[0]"),)
+    assert sc.resultants == Resultants(1.0e4, 1.0e4, 500.0, 1.0, 10.0)
+    assert sc.masses == (MassSpec("end", 2.0),)
+    assert repr(sc.masses[0]) == "MassSpec(at='end', mass=2.0, inertia=0.0)"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.resultants.EA = 1.0
+    again = pickle.loads(pickle.dumps(sc))
+    assert (again.joints, again.resultants, again.masses) == (sc.joints, sc.resultants, sc.masses)

@@ -22,6 +22,7 @@ from math import comb
 import numpy as np
 
 from ..errors import GeometryError
+from . import sets
 
 
 def check_spline(degree: int, knots: np.ndarray, n_points: int) -> np.ndarray:
@@ -97,7 +98,7 @@ def bezier_extraction(degree: int, knots: np.ndarray) -> tuple[np.ndarray, np.nd
     operators = np.array([C.T for C in ops])
     first = np.array(firsts)
     # Drop the trailing operator created by the final knots (it covers no span).
-    spans = int(np.sum(np.diff(np.unique(U[p : m - p])) > 0))
+    spans = int(np.sum(np.diff(sets.unique(U[p : m - p])) > 0))
     return operators[:spans], first[:spans]
 
 

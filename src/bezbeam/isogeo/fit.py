@@ -29,6 +29,7 @@ from math import comb
 import numpy as np
 
 from ..errors import GeometryError
+from . import sets
 from .bspline import (
     bezier_extraction,
     bezier_point,
@@ -169,7 +170,7 @@ def approximate(
     """
     if not tol > 0:
         raise GeometryError(f"tolerance must be positive, got {tol}")
-    cuts = np.unique(np.concatenate([[t0, t1], [] if breaks is None else np.asarray(breaks, float)]))
+    cuts = sets.unique(np.concatenate([[t0, t1], [] if breaks is None else np.asarray(breaks, float)]))
     cuts = cuts[(cuts >= t0) & (cuts <= t1)]
     todo = list(zip(cuts[:-1], cuts[1:]))[::-1]
     out: list[tuple[float, float, np.ndarray, float]] = []
@@ -393,7 +394,7 @@ def to_cubic_chain(
     if np.ptp(k[: degree + 1]) > 0 or np.ptp(k[-degree - 1 :]) > 0:  # unclamped: clamp it, exactly
         k, P, w = sub_spline(degree, k, P, k[degree], k[-degree - 1], w)
     rational = w is not None and np.ptp(w) > 0
-    breaks = np.unique(k[degree : len(k) - degree])
+    breaks = sets.unique(k[degree : len(k) - degree])
     if not rational and degree <= 3:
         segs = np.array([to_cubic(s) for s in extract_bezier(degree, k, P)])
         return CubicChain(segs, np.column_stack([breaks[:-1], breaks[1:]]), 0.0, True)

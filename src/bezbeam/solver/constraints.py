@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from ..isogeo import GeometryError
+from ..isogeo import GeometryError, sets
 from .graph import components
 from .mesh import BeamMesh
 
@@ -134,7 +134,7 @@ def eliminate(ndof: int, constraints: list[LinearConstraint], tol: float = 1e-12
         p_cols.append(rows[j])
         p_vals.append(X[i, j])
     dependent = np.concatenate(dependent_all)
-    free = np.setdiff1d(np.arange(ndof), dependent)
+    free = sets.difference(np.arange(ndof), dependent)
     col_of = np.full(ndof, -1)
     col_of[free] = np.arange(len(free))
     zr, zc, zv = [free], [np.arange(len(free))], [np.ones(len(free))]

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from ..isogeo import sets
 from .constraints import Elimination, LinearConstraint
 from .loads import TimeFunction
 from .mesh import BeamMesh
@@ -140,7 +141,7 @@ class Drive:
         self.P = P[:, rows].tocsr() if rows.size else sp.csr_matrix((self.ndof, 0))
         """``(ndof, k)``: the driven rows' right-hand sides to ``h``."""
         self.b0 = np.concatenate([d.rhs(0.0, 0.0)[0] for d in driven]) if driven else np.zeros(0)
-        self.dofs = np.unique(self.P.nonzero()[0])
+        self.dofs = sets.unique(self.P.nonzero()[0])
         """The coordinates a drive moves."""
         self._last: tuple[tuple[float, float | None], tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..isogeo import GeometryError
+from ..isogeo import GeometryError, sets
 from ..vocabulary import JOINT_TYPES
 from .constraints import LinearConstraint
 from .mesh import BeamMesh
@@ -28,7 +28,7 @@ def joint_constraints(
     (ea, xa), (eb, xb) = mesh.node_location(node_a), mesh.node_location(node_b)
     cols_a, La = mesh.point_basis(ea, xa)
     cols_b, Lb = mesh.point_basis(eb, xb)
-    cols = np.union1d(cols_a, cols_b)
+    cols = sets.union(cols_a, cols_b)
     ia, ib = np.searchsorted(cols, cols_a), np.searchsorted(cols, cols_b)
 
     def on(cols_at: np.ndarray, block: np.ndarray) -> np.ndarray:

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ..isogeo import sets
 from .bodies import BodyJoint
 from .graph import components
 
@@ -112,7 +113,7 @@ class JointReactions:
         # only the groups of the reported joints' rows are solved.
         self.row_group, self.col_group = _groups(A)
         joint_rows = np.concatenate([np.zeros(0, dtype=int), *self.linear_rows])
-        self.groups = np.unique(self.row_group[joint_rows])
+        self.groups = sets.unique(self.row_group[joint_rows])
         self.rows, self.cols = self._select(self.groups)
         AT = A[self.rows][:, self.cols].toarray().T
         self.pinv = np.linalg.pinv(AT) if AT.size else np.zeros((AT.shape[1], AT.shape[0]))
@@ -131,10 +132,10 @@ class JointReactions:
         def pairs_of(att: Any) -> np.ndarray:
             D, _ = source.attachment_point(att)
             E, _ = source.attachment_rotation(att)
-            cols = np.union1d(sp.csr_matrix(D).indices, sp.csr_matrix(E).indices)
-            return np.unique(cols // 2)
+            cols = sets.union(sp.csr_matrix(D).indices, sp.csr_matrix(E).indices)
+            return sets.unique(cols // 2)
 
-        pairs = np.setdiff1d(pairs_of(report), pairs_of(other))
+        pairs = sets.difference(pairs_of(report), pairs_of(other))
         D, d = source.attachment_point(report)
         return _Side(
             pairs,
@@ -165,8 +166,8 @@ class JointReactions:
         # fitted: the quadratic rows couple the groups whose coordinates they touch
         g_cols = np.flatnonzero(np.abs(Gd).sum(axis=0))
         touched = self.col_group[g_cols]
-        rows, cols = self._select(np.union1d(self.groups, touched[touched >= 0]))
-        cols = np.union1d(cols, g_cols)
+        rows, cols = self._select(sets.union(self.groups, touched[touched >= 0]))
+        cols = sets.union(cols, g_cols)
         stacked = np.vstack([self.A[rows][:, cols].toarray(), Gd[:, cols]]).T
         sol = np.linalg.lstsq(stacked, C[cols], rcond=None)[0]
         nu[rows] = sol[: len(rows)]
@@ -174,8 +175,8 @@ class JointReactions:
 
     def _select(self, groups: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The rows and the columns of ``groups``."""
-        return np.flatnonzero(np.isin(self.row_group, groups)), np.flatnonzero(
-            np.isin(self.col_group, groups)
+        return np.flatnonzero(sets.member(self.row_group, groups)), np.flatnonzero(
+            sets.member(self.col_group, groups)
         )
 
     def __call__(

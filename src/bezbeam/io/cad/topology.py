@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...isogeo import sets
 from ...isogeo.fit import closest_on_cubic, distance_to_cubic
 from ...isogeo.vec import cross2, dot2
 
@@ -135,7 +136,7 @@ def split_at_nodes(pieces: list[Piece], nodes: np.ndarray, tol: float) -> list[P
                 continue
             u, d = closest_on_cubic(seg, near)
             length = float(np.linalg.norm(seg[3] - seg[0])) or float(np.ptp(seg, axis=0).max())
-            for uk in np.unique(u[d <= tol]):
+            for uk in sets.unique(u[d <= tol]):
                 ends = (uk <= 0 or uk >= 1) or min(uk, 1 - uk) * length <= tol
                 if ends and (0 < k or uk > 0.5) and (k < len(p.segments) - 1 or uk < 0.5):
                     cuts.append((k, 0.0 if uk < 0.5 else 1.0))  # an interior segment end

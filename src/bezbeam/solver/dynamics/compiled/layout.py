@@ -13,6 +13,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
+from ....isogeo import sets
 from ...elastic import StructuralModel
 from ...mesh import BeamMesh
 from ...problem import Problem
@@ -105,7 +106,7 @@ def band_layout(problem: Problem, index: np.ndarray) -> Layout:
     n, n_free = dofs.shape[0], Z.shape[1]
     # the elements' coordinates: distinct (element, free coordinate) pairs, sorted
     entry_row = np.repeat(np.arange(12 * n), np.diff(Zel.indptr))
-    pairs = np.unique(entry_row // 12 * n_free + Zel.indices)
+    pairs = sets.unique(entry_row // 12 * n_free + Zel.indices)
     element, column = pairs // n_free, pairs % n_free
     touched = np.bincount(element, minlength=n)
     clique = int(touched.max(initial=1))

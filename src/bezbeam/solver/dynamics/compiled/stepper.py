@@ -9,6 +9,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ....errors import SolverError
+from ....isogeo import sets
 from ....vocabulary import CONSTRAINT_TOL
 from ...loads import Constant, constant
 from ...problem import Problem
@@ -80,7 +81,7 @@ class CompiledEngine:
         perm, pos, width = layout.perm, layout.pos, layout.width
         identity = not bool(np.any(perm != np.arange(perm.size)))
         self.map = ElementMap(
-            *element_map(layout, elim.q_p[dofs.ravel()], np.isin(dofs.ravel(), problem.drive.dofs))
+            *element_map(layout, elim.q_p[dofs.ravel()], sets.member(dofs.ravel(), problem.drive.dofs))
         )
         fixed = self.map.fixed
         Z = elim.Z if elim.Z.format == "csr" else elim.Z.tocsr()
@@ -131,7 +132,7 @@ class CompiledEngine:
         self.drive = problem.drive
         moved_dofs = self.drive.dofs
         self._moved = moved_dofs
-        self._emap_moved = np.nonzero(np.isin(dofs.ravel(), moved_dofs))[0]
+        self._emap_moved = np.nonzero(sets.member(dofs.ravel(), moved_dofs))[0]
         if moved_dofs.size:
             P = self.drive.P.tocsr()
             self._P_moved = P[moved_dofs].toarray()
@@ -144,7 +145,7 @@ class CompiledEngine:
         self._inertia_rows, self._inertia = np.zeros(0, dtype=np.int64), np.zeros((0, self.drive.P.shape[1]))
         if self.drive.active:  # (read with drives only)
             ZtMP = drive_inertia(problem).tocsr()
-            self._inertia_rows = np.unique(ZtMP.nonzero()[0])
+            self._inertia_rows = sets.unique(ZtMP.nonzero()[0])
             self._inertia = ZtMP[self._inertia_rows].toarray()
         self._moment_rows = sp.vstack([L for L, _, _ in self._moments]).tocsr() if self._moments else None
         self._rates: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -521,7 +522,7 @@ def quadratic_arrays(problem: Problem, pos: np.ndarray, steps: int) -> Quadratic
     m, nf = quad.count, elim.n_free
     Z = elim.Z if elim.Z.format == "csr" else elim.Z.tocsr()
     rows = quad.rows
-    touched = np.unique(
+    touched = sets.unique(
         np.concatenate(
             [np.zeros(0, dtype=np.int64)]
             + [

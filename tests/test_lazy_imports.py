@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from command_process import first_importers
+from command_process import command_process, first_importers
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "samples"
@@ -135,3 +135,53 @@ def test_the_scenario_parts_are_the_frozen_dataclasses_of_the_package(tmp_path):
         sc.resultants.EA = 1.0
     again = pickle.loads(pickle.dumps(sc))
     assert (again.joints, again.resultants, again.masses) == (sc.joints, sc.resultants, sc.masses)
+
+
+# A module of bezbeam.cli.UNUSED_NUMPY that ran is a plain module; one that did not is
+# still the lazy module's own class (importlib.util.LazyLoader), which type() shows
+# without executing it.
+STILL_LAZY = """
+import types
+for name in {names!r}:
+    print('executed', name, type(sys.modules.get(name, types)) is types.ModuleType)
+"""
+SMALL = ("numpy.char", "numpy.strings", "numpy.rec", "numpy.ctypeslib", "numpy.core")
+
+
+@pytest.mark.parametrize(
+    ("sample", "args", "unexecuted"),
+    [
+        ("arch", [], ("numpy.ma", *SMALL)),  # static
+        ("frame_svg", [], ("numpy.ma", *SMALL)),  # static, from an SVG drawing
+        ("pendulum", ["--engine", "numpy", "--elements", "8", "--t-end", "0.02"], ("numpy.ma", *SMALL)),
+        # the compiled engine: numba's first look at an array (its typeof) asks numpy.ma
+        ("pendulum", ["--elements", "8", "--t-end", "0.02"], SMALL),
+        ("four_bar", ["--t-end", "0.005"], SMALL),
+    ],
+)
+def test_a_run_executes_none_of_numpys_unused_submodules(sample, args, unexecuted, tmp_path):
+    """``bezbeam.cli.lean_numpy``: the masked-array module and numpy's string, record,
+    ctypes and ``numpy.core`` modules stay lazy modules that a run does not execute
+    (bezbeam's set operations are :mod:`bezbeam.isogeo.sets`), and numpy.ma works when
+    something uses it afterwards, as one module (numpy.ma.core imported first included)."""
+    from bezbeam.cli import UNUSED_NUMPY
+
+    assert set(unexecuted) <= set(UNUSED_NUMPY)
+    argv = ["run", str(SAMPLES / f"{sample}.toml"), "-q", "--no-vtk", "-o", str(tmp_path / "out"), *args]
+    report = (
+        STILL_LAZY.format(names=unexecuted)
+        + """
+import numpy, numpy.ma.core
+x = numpy.ma.masked_array([1.0, 2.0, 4.0], mask=[0, 1, 0])
+print('works', float(x.sum()), numpy.ma.MaskedArray is numpy.ma.core.MaskedArray)
+"""
+    )
+    done = command_process(argv, tmp_path, report=report)
+    assert done.returncode == 0, done.stderr
+    executed = [
+        line.split()[1]
+        for line in done.stdout.splitlines()
+        if line.endswith(" True") and line.startswith("executed")
+    ]
+    assert executed == [], f"{sample}: executed {executed}"
+    assert done.stdout.split()[-3:] == ["works", "5.0", "True"]

@@ -131,10 +131,63 @@ def main(argv: Sequence[str] | None = None) -> int:
 _OWN_PROCESS = {"own": False}
 
 
-UNUSED_NUMPY = ("numpy.f2py", "numpy.testing")
-"""numpy's submodules that a command does not use and whose import costs: Fortran
-wrapping and the test helpers (with unittest). numpy.random, numpy.ma and
-numpy.polynomial are not among them: SciPy, numpy itself and bezbeam use them."""
+UNUSED_NUMPY = (
+    "numpy.f2py",
+    "numpy.testing",
+    "numpy.ma",
+    "numpy.char",
+    "numpy.strings",
+    "numpy.rec",
+    "numpy.ctypeslib",
+    "numpy.core",
+)
+"""numpy's submodules that a command need not execute and whose import costs: Fortran
+wrapping and the test helpers (with unittest); masked arrays (12 ms), which no static
+run of the samples executes: bezbeam's set operations do without them
+(:mod:`bezbeam.isogeo.sets`), while numba's first look at an array argument (its
+``typeof``), scipy.linalg's argument checks (modes, buckling) and scipy.sparse's
+diagonal matrices do execute numpy.ma, so the dynamic, modal and buckling runs still load
+it, when first used; and the string, record, ctypes and old ``numpy.core`` modules, which
+no sample's run executes. Not among them: numpy.random (SciPy uses it at import),
+numpy.fft (SciPy's array-API layer imports it), numpy.polynomial (bezbeam's Gauss rules,
+:mod:`bezbeam.solver.quadrature`)."""
+
+
+class _Loaded:
+    """The loader of a module that a lazy package's own code imported while the import
+    system was finding that same module (the package executes when the import reads its
+    ``__path__``): it hands back the module already in ``sys.modules``, and keeps its
+    spec, instead of executing the module a second time."""
+
+    def __init__(self, module: Any) -> None:
+        self.module = module
+        self.spec = module.__spec__
+
+    def create_module(self, spec: Any) -> Any:
+        return self.module
+
+    def exec_module(self, module: Any) -> None:
+        module.__spec__ = self.spec
+
+
+class _LoadedFinder:
+    """``import numpy.ma.core`` as the first touch of a lazy ``numpy.ma``: the import
+    system checks ``sys.modules`` for numpy.ma.core, then reads numpy.ma's ``__path__``,
+    which executes numpy.ma, which imports numpy.ma.core; without this finder the import
+    would then execute numpy.ma.core once more, and numpy.ma.MaskedArray would not be
+    numpy.ma.core.MaskedArray."""
+
+    def __init__(self, packages: Sequence[str]) -> None:
+        self.prefixes = tuple(f"{package}." for package in packages)
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> Any:
+        module = sys.modules.get(name)
+        if module is None or target is not None or not name.startswith(self.prefixes):
+            return None
+        import importlib.util
+
+        package = hasattr(module, "__path__")
+        return importlib.util.spec_from_loader(name, _Loaded(module), is_package=package)
 
 
 def lean_numpy() -> None:
@@ -144,16 +197,19 @@ def lean_numpy() -> None:
     attributes, as a normal import would have, and not before. SciPy's array-API layer,
     imported with scipy.sparse, reads every public attribute of numpy, and numpy imports
     each submodule when that attribute is read: numpy.f2py and numpy.testing took
-    0.05-0.06 s of a pendulum run of 0.3-0.5 s on this machine, and neither runs (README,
-    performance). Called
-    once the arguments are parsed (``bezbeam --help`` imports no numpy); :func:`main`
-    called from Python (tests, a served worker, a user's script) leaves numpy alone."""
+    0.05-0.06 s of a pendulum run of 0.3-0.5 s on this machine, numpy.ma and the string,
+    record, ctypes and ``numpy.core`` modules another 0.015 s (README, performance). A
+    first ``import numpy.ma.core`` (a submodule that the lazy package imports itself)
+    gives the one module numpy.ma made (:class:`_LoadedFinder`). Called once the arguments
+    are parsed (``bezbeam --help`` imports no numpy); :func:`main` called from Python
+    (tests, a served worker, a user's script) leaves numpy alone."""
     if not _OWN_PROCESS["own"]:
         return
     import importlib.util
 
     import numpy
 
+    lazy = []
     for name in UNUSED_NUMPY:
         if name in sys.modules:
             continue
@@ -165,6 +221,9 @@ def lean_numpy() -> None:
         sys.modules[name] = module
         spec.loader.exec_module(module)  # only marks it: the code runs at first use
         setattr(numpy, name.rpartition(".")[2], module)  # numpy's own __getattr__ not called
+        lazy.append(name)
+    if lazy:
+        sys.meta_path.insert(0, _LoadedFinder(lazy))
 
 
 def settle() -> None:

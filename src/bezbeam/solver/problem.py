@@ -140,7 +140,11 @@ class Problem:
         if self.masses:
             self.M = (self.M + point_mass_matrix(self.mesh, self.masses)).tocsr()
         if self.bodies:
-            self.M = sp.block_diag((self.M, sp.diags(self.mechanism.mass_diagonal())), format="csr")
+            d = self.mechanism.mass_diagonal()
+            on = np.flatnonzero(d)  # sp.diags(d), whose constructor asks numpy.ma, keeps these
+            self.M = sp.block_diag(
+                (self.M, sp.csr_matrix((d[on], (on, on)), shape=(d.size, d.size))), format="csr"
+            )
         self.supports: list[Support] = list(supports or [])
         self.joints: list[tuple[int, int, str]] = list(joints or [])
         rows: list[LinearConstraint] = list(constraints or [])

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .bezier import as_chain, bernstein
+from .gauss import leggauss
 
 
 @dataclass(frozen=True)
@@ -47,7 +48,7 @@ def area_properties(points: np.ndarray) -> AreaProperties:
     chain = as_chain(np.asarray(points, dtype=float))  # (n, 4, 2)
     if not is_closed(np.asarray(points, dtype=float)):
         raise GeometryError("the curve is not closed (its end is not its start)")
-    x_gauss, w_gauss = np.polynomial.legendre.leggauss(8)
+    x_gauss, w_gauss = leggauss(8)
     t = 0.5 * (x_gauss + 1.0)
     w = 0.5 * w_gauss
     r = np.einsum("tj,kjc->ktc", bernstein(t), chain)

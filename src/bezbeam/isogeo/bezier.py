@@ -12,8 +12,9 @@ import math
 import numpy as np
 
 from ..errors import GeometryError
+from .gauss import leggauss
 
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+_GL_X, _GL_W = leggauss(16)
 _GL_X = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
 

@@ -6,10 +6,12 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..isogeo.gauss import leggauss
+
 
 @lru_cache(maxsize=32)
 def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
-    x, w = np.polynomial.legendre.leggauss(n)
+    x, w = leggauss(n)
     x, w = 0.5 * (x + 1.0), 0.5 * w
     x.flags.writeable = False
     w.flags.writeable = False

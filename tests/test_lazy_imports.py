@@ -146,42 +146,57 @@ for name in {names!r}:
     print('executed', name, type(sys.modules.get(name, types)) is types.ModuleType)
 """
 SMALL = ("numpy.char", "numpy.strings", "numpy.rec", "numpy.ctypeslib", "numpy.core")
+NUMPY_UNUSED = ("numpy.ma", "numpy.polynomial", *SMALL)
+MA_WORKS = """
+import numpy, numpy.ma.core
+x = numpy.ma.masked_array([1.0, 2.0, 4.0], mask=[0, 1, 0])
+print('works', float(x.sum()), numpy.ma.MaskedArray is numpy.ma.core.MaskedArray)
+"""
+
+
+def _executed(sample, args, names, tmp_path, env=None):
+    """The modules of ``names`` that ``bezbeam run SAMPLE ARGS`` executed; numpy.ma works
+    afterwards, as one module (numpy.ma.core imported first included)."""
+    from bezbeam.cli import UNUSED_NUMPY
+
+    assert set(names) <= set(UNUSED_NUMPY)
+    argv = ["run", str(SAMPLES / f"{sample}.toml"), "-q", "--no-vtk", "-o", str(tmp_path / "out"), *args]
+    done = command_process(argv, tmp_path, report=STILL_LAZY.format(names=names) + MA_WORKS, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-3:] == ["works", "5.0", "True"]
+    lines = done.stdout.splitlines()
+    return [line.split()[1] for line in lines if line.startswith("executed") and line.endswith(" True")]
 
 
 @pytest.mark.parametrize(
     ("sample", "args", "unexecuted"),
     [
-        ("arch", [], ("numpy.ma", *SMALL)),  # static
-        ("frame_svg", [], ("numpy.ma", *SMALL)),  # static, from an SVG drawing
-        ("pendulum", ["--engine", "numpy", "--elements", "8", "--t-end", "0.02"], ("numpy.ma", *SMALL)),
-        # the compiled engine: numba's first look at an array (its typeof) asks numpy.ma
+        ("arch", [], NUMPY_UNUSED),  # static
+        ("frame_svg", [], NUMPY_UNUSED),  # static, from an SVG drawing
+        ("pendulum", ["--engine", "numpy", "--elements", "8", "--t-end", "0.02"], NUMPY_UNUSED),
+        ("four_bar", ["--engine", "numpy", "--t-end", "0.003"], NUMPY_UNUSED),
+        # numba's JIT (the suite runs without the ahead-of-time kernels): numba's import
+        # executes numpy.polynomial, its first look at an array argument (typeof) numpy.ma
         ("pendulum", ["--elements", "8", "--t-end", "0.02"], SMALL),
         ("four_bar", ["--t-end", "0.005"], SMALL),
+        ("arch_step", [], ("numpy.polynomial", *SMALL)),  # modes: scipy.linalg.eigh asks numpy.ma
     ],
 )
 def test_a_run_executes_none_of_numpys_unused_submodules(sample, args, unexecuted, tmp_path):
-    """``bezbeam.cli.lean_numpy``: the masked-array module and numpy's string, record,
+    """``bezbeam.cli.lean_numpy``: numpy.ma, numpy.polynomial and numpy's string, record,
     ctypes and ``numpy.core`` modules stay lazy modules that a run does not execute
-    (bezbeam's set operations are :mod:`bezbeam.isogeo.sets`), and numpy.ma works when
-    something uses it afterwards, as one module (numpy.ma.core imported first included)."""
-    from bezbeam.cli import UNUSED_NUMPY
+    (bezbeam's set operations are :mod:`bezbeam.isogeo.sets`, its Gauss rules
+    :mod:`bezbeam.isogeo.gauss`); numpy.ma works when something uses it afterwards."""
+    assert _executed(sample, args, unexecuted, tmp_path) == []
 
-    assert set(unexecuted) <= set(UNUSED_NUMPY)
-    argv = ["run", str(SAMPLES / f"{sample}.toml"), "-q", "--no-vtk", "-o", str(tmp_path / "out"), *args]
-    report = (
-        STILL_LAZY.format(names=unexecuted)
-        + """
-import numpy, numpy.ma.core
-x = numpy.ma.masked_array([1.0, 2.0, 4.0], mask=[0, 1, 0])
-print('works', float(x.sum()), numpy.ma.MaskedArray is numpy.ma.core.MaskedArray)
-"""
-    )
-    done = command_process(argv, tmp_path, report=report)
-    assert done.returncode == 0, done.stderr
-    executed = [
-        line.split()[1]
-        for line in done.stdout.splitlines()
-        if line.endswith(" True") and line.startswith("executed")
-    ]
-    assert executed == [], f"{sample}: executed {executed}"
-    assert done.stdout.split()[-3:] == ["works", "5.0", "True"]
+
+def test_a_compiled_run_with_the_ahead_of_time_kernels_executes_no_unused_numpy(tmp_path, cold_warm_up):
+    """With the ahead-of-time kernels (an installed bezbeam: ``python -m bezbeam.study.warm``)
+    no numba dispatcher looks at the arguments, and a compiled run of the pendulum or of the
+    four-bar mechanism executes none of :data:`NUMPY_UNUSED`, numpy.ma included."""
+    env, _ = cold_warm_up
+    for sample, args in (
+        ("pendulum", ["--elements", "8", "--t-end", "0.02"]),
+        ("four_bar", ["--t-end", "0.005"]),
+    ):
+        assert _executed(sample, args, NUMPY_UNUSED, tmp_path / sample, env=env) == [], sample

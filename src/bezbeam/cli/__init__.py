@@ -140,6 +140,7 @@ UNUSED_NUMPY = (
     "numpy.rec",
     "numpy.ctypeslib",
     "numpy.core",
+    "numpy.polynomial",
 )
 """numpy's submodules that a command need not execute and whose import costs: Fortran
 wrapping and the test helpers (with unittest); masked arrays (12 ms), which no static
@@ -148,9 +149,10 @@ run of the samples executes: bezbeam's set operations do without them
 ``typeof``), scipy.linalg's argument checks (modes, buckling) and scipy.sparse's
 diagonal matrices do execute numpy.ma, so the dynamic, modal and buckling runs still load
 it, when first used; and the string, record, ctypes and old ``numpy.core`` modules, which
-no sample's run executes. Not among them: numpy.random (SciPy uses it at import),
-numpy.fft (SciPy's array-API layer imports it), numpy.polynomial (bezbeam's Gauss rules,
-:mod:`bezbeam.solver.quadrature`)."""
+no sample's run executes; numpy.polynomial, whose Gauss-Legendre rules bezbeam takes from
+a table of their values for the orders its runs use (:mod:`bezbeam.isogeo.gauss`). Not
+among them: numpy.random (SciPy uses it at import) and numpy.fft (SciPy's array-API
+layer imports it)."""
 
 
 class _Loaded:

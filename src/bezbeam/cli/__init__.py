@@ -143,16 +143,15 @@ UNUSED_NUMPY = (
     "numpy.polynomial",
 )
 """numpy's submodules that a command need not execute and whose import costs: Fortran
-wrapping and the test helpers (with unittest); masked arrays (12 ms), which no static
-run of the samples executes: bezbeam's set operations do without them
-(:mod:`bezbeam.isogeo.sets`), while numba's first look at an array argument (its
-``typeof``), scipy.linalg's argument checks (modes, buckling) and scipy.sparse's
-diagonal matrices do execute numpy.ma, so the dynamic, modal and buckling runs still load
-it, when first used; and the string, record, ctypes and old ``numpy.core`` modules, which
-no sample's run executes; numpy.polynomial, whose Gauss-Legendre rules bezbeam takes from
-a table of their values for the orders its runs use (:mod:`bezbeam.isogeo.gauss`). Not
-among them: numpy.random (SciPy uses it at import) and numpy.fft (SciPy's array-API
-layer imports it)."""
+wrapping and the test helpers (with unittest); masked arrays (11 ms), which bezbeam's own
+code does not execute (its set operations are :mod:`bezbeam.isogeo.sets`) but
+scipy.linalg's argument checks (modes, buckling) and numba's ``typeof`` of an array (the
+JIT, when the ahead-of-time kernels are not there) do, when they run; numpy.polynomial
+(3.5 ms), whose Gauss-Legendre rules of the orders a run uses come from a table
+(:mod:`bezbeam.isogeo.gauss`), and which numba's import executes; the string, record,
+ctypes and old ``numpy.core`` modules (2 ms), which no sample's run executes. Not among
+them: numpy.random (SciPy uses it at import) and numpy.fft (SciPy's array-API layer
+imports it)."""
 
 
 class _Loaded:
@@ -199,8 +198,9 @@ def lean_numpy() -> None:
     attributes, as a normal import would have, and not before. SciPy's array-API layer,
     imported with scipy.sparse, reads every public attribute of numpy, and numpy imports
     each submodule when that attribute is read: numpy.f2py and numpy.testing took
-    0.05-0.06 s of a pendulum run of 0.3-0.5 s on this machine, numpy.ma and the string,
-    record, ctypes and ``numpy.core`` modules another 0.015 s (README, performance). A
+    0.05-0.06 s of a pendulum run of 0.3-0.5 s on this machine, numpy.ma, numpy.polynomial
+    and the string, record, ctypes and ``numpy.core`` modules another 0.02 s (README,
+    performance). A
     first ``import numpy.ma.core`` (a submodule that the lazy package imports itself)
     gives the one module numpy.ma made (:class:`_LoadedFinder`). Called once the arguments
     are parsed (``bezbeam --help`` imports no numpy); :func:`main` called from Python

@@ -154,9 +154,9 @@ class Drive:
         if not self.supports:
             z = np.zeros(0)
             return z, z, z
-        key = (t, scale)
-        if self._last is not None and self._last[0] == key:
-            return self._last[1]
+        key, last = (t, scale), self._last  # read once: the solve loop's thread may ask too
+        if last is not None and last[0] == key:
+            return last[1]
         if len(self.supports) == 1:
             b, bd, bdd = self.supports[0].rhs(t, scale)
         else:

@@ -15,6 +15,7 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
@@ -24,6 +25,8 @@ from ..errors import InputError, OutputError, SolverError
 from ..io.scenario import Scenario
 from ..solver.problem import Problem
 from ..viz.progress import Progress
+from .ahead import ahead
+from .ahead import enabled as ahead_enabled
 from .build import build_problem, check_initial_motion, check_static, initial_velocity
 from .interrupts import critical, decided, raise_pending
 
@@ -611,13 +614,13 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
         q0 = equilibrium.q
     if sc.integrator == "generalized-alpha":
         assert stepper is not None
-        blocks: Any = generalized_alpha_blocks(
-            problem, sc.t_end, sc.dt, sc.rho_inf, q0=q0, v0=setup.v0, engine=stepper
-        )
+        pipelined = stepper.name == "compiled" and ahead_enabled()  # its blocks one ahead (.ahead)
+        args = (problem, sc.t_end, sc.dt, sc.rho_inf)
+        make: Any = partial(generalized_alpha_blocks, *args, q0=q0, v0=setup.v0, engine=stepper)
     else:
         method = {"radau": "Radau", "bdf": "BDF"}[sc.integrator]
         states = solve_ivp_states(problem, sc.t_end, sc.dt, method, q0=q0, v0=setup.v0)
-        blocks = (StateBlock([state]) for state in states)
+        pipelined, make = False, lambda stop: (StateBlock([state]) for state in states)
     strain, strains = (None, None) if stepper is None else (stepper.strain_energy, stepper.strain_energies)
     bar = Progress(sc.t_end, not progress)
     watch = _BendWatch(problem, solution, "t", " s")
@@ -635,27 +638,28 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
         last, solution.steps = (part.q[-1], part.v[-1]), part.step[-1]
 
     try:
-        for block in blocks:
-            with critical():  # a block is recorded whole: arrays, files and counts agree
-                # the energies of the states that show them, at once (the same dict is
-                # handed on to the states between: see _Recorder)
-                due = [j for j, step in enumerate(block.step) if sc.energies or step % sc.every == 0]
-                if len(due) == len(block):
-                    computed = problem.energies_of(block.q, block.v, strains)
-                elif due:
-                    computed = problem.energies_of(block.q[due], block.v[due], strains)
-                else:
-                    computed = []
-                shown, k = [], 0
-                for j in range(len(block)):
-                    if k < len(due) and due[k] == j:
-                        energies, k = computed[k], k + 1
-                    shown.append(energies)
-                shows = [j for j, step in enumerate(block.step) if step % sc.every == 0]
-                flagged = {block.step[j] for j in watch.candidates(block.q[shows], shows)}
-                feed.block(block, shown, sc.every, commit)
-            bar.update(block.t[-1], f"t = {block.t[-1]:.4g} s")
-        assert last is not None
+        with ahead(make, pipelined) as blocks:
+            for block in blocks:
+                with critical():  # a block is recorded whole: arrays, files and counts agree
+                    # the energies of the states that show them, at once (the same dict is
+                    # handed on to the states between: see _Recorder)
+                    due = [j for j, step in enumerate(block.step) if sc.energies or step % sc.every == 0]
+                    if len(due) == len(block):
+                        computed = problem.energies_of(block.q, block.v, strains)
+                    elif due:
+                        computed = problem.energies_of(block.q[due], block.v[due], strains)
+                    else:
+                        computed = []
+                    shown, k = [], 0
+                    for j in range(len(block)):
+                        if k < len(due) and due[k] == j:
+                            energies, k = computed[k], k + 1
+                        shown.append(energies)
+                    shows = [j for j, step in enumerate(block.step) if step % sc.every == 0]
+                    flagged = {block.step[j] for j in watch.candidates(block.q[shows], shows)}
+                    feed.block(block, shown, sc.every, commit)
+                bar.update(block.t[-1], f"t = {block.t[-1]:.4g} s")
+        assert last is not None  # (the worker has ended: the engine's arrays are free)
         energies = problem.energies(*last, strain)
     finally:
         bar.close()

@@ -18,7 +18,7 @@ work at once (the solve loop: sensor positions and energies).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -63,6 +63,7 @@ def generalized_alpha_blocks(
     max_halvings: int = MAX_HALVINGS,
     modified: bool = True,
     engine: str | Engine = ENGINE,
+    stop: Callable[[], bool] | None = None,
 ) -> Iterator[StateBlock]:
     """Yield the states after every accepted step from ``t = 0`` to ``t_end``, in blocks:
     the steps of one engine run at a time (:class:`StateBlock`; a single step's block
@@ -84,7 +85,9 @@ def generalized_alpha_blocks(
     (:mod:`bezbeam.solver.drives`). With rigid bodies the quadratic constraints are held
     by multipliers (:class:`.numpy_step.ConstrainedEngine`): the velocities are projected
     onto them at the start, and every state carries ``constraint_error`` (the drift:
-    its maximum over the run is what a run reports) and ``multipliers``.
+    its maximum over the run is what a run reports) and ``multipliers``. Once ``stop()``
+    is true the generator ends before its next engine call (its consumer has gone:
+    :func:`bezbeam.study.ahead.ahead`).
     """
     if not dt > 0 or not t_end > 0:
         raise ValueError("dt and t_end must be positive")
@@ -146,6 +149,8 @@ def generalized_alpha_blocks(
     k = 0  # steps done
     while k < n_steps:
         failed = False  # the whole step k + 1 already failed (in a run)
+        if stop is not None and stop():
+            return
         if runner is not None:
             hs, ts = schedule(t, k, min(run_steps, n_steps - k), dt, t_end, n_steps)
             guess = 2 * qdd - qdd_prev if qdd_prev is not None and h_prev == hs[0] else None
@@ -199,6 +204,8 @@ def generalized_alpha_blocks(
                 # Predict the acceleration by linear extrapolation when the step size repeats.
                 guess = 2 * qdd - qdd_prev if pieces == 1 and qdd_prev is not None and h_prev == h else None
                 for _ in range(pieces):
+                    if stop is not None and stop():
+                        return
                     result = stepper.step(trial, h, newton, guess)
                     guess = None
                     if result is None:

@@ -34,7 +34,8 @@ import json
 import os
 import platform
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from importlib.machinery import EXTENSION_SUFFIXES
 from pathlib import Path
 from typing import Any
@@ -289,6 +290,30 @@ def jit(namespace: dict[str, Any]) -> dict[str, Any]:
 # -- the build (numba.pycc), at installation ---------------------------------------------
 
 
+@contextmanager
+def _release_gil(functions: set[int]) -> Iterator[None]:
+    """While numba.pycc compiles: the extension's wrapper of every function whose ``id``
+    is in ``functions`` (those the JIT compiles with ``nogil=True``) releases the GIL
+    during the call, as the JIT's does. numba.pycc gives its exports one ``Flags()`` of
+    its own, without ``release_gil`` (``ModuleCompiler._cull_exports``); the flag is set
+    per export in its call of ``compile_extra``. It changes the wrapper only (the
+    CPython one: ``numba.core.callwrapper``), not the compiled function."""
+    import numba.pycc.compiler as pycc
+
+    original = pycc.compile_extra
+
+    def compile_extra(typingctx: Any, targetctx: Any, func: Any, *args: Any, **kwargs: Any) -> Any:
+        flags = args[2]  # (args, return type, flags)
+        flags.release_gil = id(func) in functions
+        return original(typingctx, targetctx, func, *args, **kwargs)
+
+    pycc.compile_extra = compile_extra
+    try:
+        yield
+    finally:
+        pycc.compile_extra = original
+
+
 def compile_part(part: str, dispatchers: dict[str, Any], digest: str | None = None) -> Path:
     """Compile the kernels of ``PARTS[part]`` (numba's JIT dispatchers, by name, with the
     signatures they have compiled) into ``folder()``; the extension's path. Replaces
@@ -315,7 +340,11 @@ def compile_part(part: str, dispatchers: dict[str, Any], digest: str | None = No
                 described.setdefault(kernel, []).append(tuple(describe_type(a) for a in signature.args))
         if not described:
             raise RuntimeError(f"{part}: no signature compiled yet (run the warm-up first)")
-        cc.compile()
+        releasing = {
+            id(dispatchers[k].py_func) for k in PARTS[part] if dispatchers[k].targetoptions.get("nogil")
+        }
+        with _release_gil(releasing):
+            cc.compile()
         built = next(Path(tmp).glob(name + "*"))
         target = where / (name + EXTENSION_SUFFIXES[0])
         os.replace(built, target)

@@ -1576,7 +1576,9 @@ def _entry_kernel(source_key: str, bodies: bool) -> Any:
         return function
 
     uncounted = njit(cache=True, **_UNCOUNTED)(copy(ga_steps, {"step": step_bodies if bodies else step}))
-    return njit(cache=True)(copy(ga_run, {"_steps": uncounted}))
+    # nogil: the call releases the GIL (its extension too: aot.compile_part), so the
+    # solve loop's Python work on the last block runs meanwhile (bezbeam.study.ahead)
+    return njit(cache=True, nogil=True)(copy(ga_run, {"_steps": uncounted}))
 
 
 ga_run = _entry_kernel(SOURCE_KEY, False)

@@ -85,6 +85,7 @@ SLOW = {
     "test_bezbeam_mechanism_converges_to_exudyns": "a mechanism at 8, 16 and 32 elements over its whole run (0.5-2 min)",
     "test_double_pendulum_energy_is_conserved_with_rho_inf_1": "the double pendulum over 1 s at two steps (about 30 s)",
     "test_ahead_of_time_runs_are_the_jit_runs": "compiles the JIT and the ahead-of-time kernels into an empty cache",
+    "test_the_ahead_of_time_kernel_releases_the_gil": "the ahead-of-time kernels built into an empty cache (shared)",
 }
 
 

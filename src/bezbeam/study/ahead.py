@@ -36,7 +36,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, TypeVar
+from typing import Any, Generic, TypeVar
 
 from .interrupts import critical
 
@@ -63,12 +63,12 @@ def enabled() -> bool:
     return os.environ.get(AHEAD_ENV, "1").strip() != "0"
 
 
-class Ahead:
+class Ahead(Generic[T]):
     """The worker thread and its queue of one (see the module): iterate it for the
     blocks; ``kernel_idle_s`` is how long the worker waited with a block done for the
     loop to take the last one, ``loop_idle_s`` how long the loop waited for a block."""
 
-    def __init__(self, make: Callable[[Callable[[], bool]], Iterator[T]]) -> None:
+    def __init__(self, make: Callable[..., Iterator[T]]) -> None:
         self._make = make
         self._queue: queue.Queue[tuple[str, Any]] = queue.Queue(maxsize=1)
         self._stop = threading.Event()
@@ -155,7 +155,7 @@ def _switch_interval(change: int) -> None:
 
 
 @contextmanager
-def ahead(make: Callable[[Callable[[], bool]], Iterator[T]], pipelined: bool = True) -> Iterator[Iterator[T]]:
+def ahead(make: Callable[..., Iterator[T]], pipelined: bool = True) -> Iterator[Iterator[T]]:
     """The items of ``make(stop=stop)`` (a generator that ends before its next engine call
     once ``stop()`` is true): with ``pipelined``, computed one ahead on a worker thread
     (:class:`Ahead`; stopped and joined when the block is left); else the generator

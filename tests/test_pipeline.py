@@ -24,6 +24,13 @@ SAMPLES = Path(__file__).resolve().parents[1] / "samples"
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 
 
+@pytest.fixture(autouse=True)
+def two_cores(monkeypatch, request):
+    """The pipelined path on any machine (on one core it runs, only not faster)."""
+    if request.node.name != "test_one_core_runs_on_one_thread" and hasattr(os, "sched_getaffinity"):
+        monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+
+
 def engine_threads() -> list[threading.Thread]:
     return [t for t in threading.enumerate() if t.name == "bezbeam-engine" and t.is_alive()]
 
@@ -324,3 +331,14 @@ def test_a_loop_that_stops_early_closes_the_generator():
             if x == 3:
                 break
     assert closed.is_set() and not engine_threads()
+
+
+def test_one_core_runs_on_one_thread(monkeypatch):
+    monkeypatch.setenv(ah.AHEAD_ENV, "1")
+    assert ah.enabled() == (len(os.sched_getaffinity(0)) > 1)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0})
+    assert not ah.enabled()
+    monkeypatch.setenv(ah.AHEAD_ENV, "0")
+    monkeypatch.undo()
+    monkeypatch.setenv(ah.AHEAD_ENV, "0")
+    assert not ah.enabled()

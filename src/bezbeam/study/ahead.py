@@ -59,8 +59,10 @@ _switch_lock = threading.Lock()
 
 
 def enabled() -> bool:
-    """Whether the solve loop may run the engine ahead (``BEZBEAM_AHEAD`` is not 0)."""
-    return os.environ.get(AHEAD_ENV, "1").strip() != "0"
+    """Whether the solve loop may run the engine ahead: ``BEZBEAM_AHEAD`` is not 0 and
+    the process may run on more than one core (on one, the threads would only take turns)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return os.environ.get(AHEAD_ENV, "1").strip() != "0" and cores > 1
 
 
 class Ahead(Generic[T]):

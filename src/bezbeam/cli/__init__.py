@@ -286,5 +286,34 @@ def entry() -> None:
         sys.exit(served)
     status = main()
     interrupts.ignore()
-    settle()  # the interpreter's last collections skip the objects of the command
+    leave(status)
+
+
+def leave(status: int) -> None:
+    """End the console command's process with ``status``, its work done: stdout and
+    stderr flushed, the functions registered with :mod:`atexit` run (as at the
+    interpreter's shutdown: logging's, a coverage tool's), then :func:`os._exit`. The
+    interpreter's shutdown would next tear down every module of numpy, SciPy and
+    bezbeam object by object, which no file of the command needs: 7-9 ms of every
+    ``bezbeam`` process on this machine (README, performance). The normal shutdown
+    (:func:`sys.exit`) when a thread other than a daemon still runs (its work is waited
+    for) or the streams cannot be flushed (Python reports that as it always does)."""
+    import atexit
+    import threading
+
+    settle()  # whichever way: the last collections skip the objects of the command
+    others = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon]
+    if not others:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except (OSError, ValueError):
+            pass
+        else:
+            atexit._run_exitfuncs()  # CPython's own, the function its shutdown calls
+            try:
+                sys.stdout.flush()
+                sys.stderr.flush()
+            finally:
+                os._exit(status)
     sys.exit(status)

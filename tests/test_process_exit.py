@@ -28,7 +28,9 @@ _MADE = "sys._teardown_mark = _Mark()"
 def test_a_command_ends_without_tearing_the_interpreter_down_and_says_everything(tmp_path):
     marked = tmp_path / "teardown"
     report = _MADE + "\nprint('atexit ran')"
-    done = command_process(["info", str(SAMPLE)], tmp_path, before=_MARK.format(path=str(marked)), report=report)
+    done = command_process(
+        ["info", str(SAMPLE)], tmp_path, before=_MARK.format(path=str(marked)), report=report
+    )
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
     assert lines[0] == f"{SAMPLE}: Flexible pendulum (Bezier element)"  # the whole output, in order

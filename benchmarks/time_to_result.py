@@ -15,7 +15,9 @@ ratios. ``uptime``'s load is printed with every table.
   generalized-alpha rho_inf = 0.8) with N elements:
   ``bezbeam run samples/pendulum.toml --elements N --no-vtk`` (every other default
   output: sensors.csv with the energies the sample asks for, summary.json,
-  sensors.png), the same with ``--no-plot``, and the Exudyn script (import exudyn,
+  sensors.png), the same on one thread (``BEZBEAM_AHEAD=0``: the kernel not run one
+  block ahead on a second thread, :mod:`bezbeam.study.ahead`), the same with
+  ``--no-plot``, and the Exudyn script (import exudyn,
   build the ObjectBeamGeometricallyExact2D model of benchmarks/exudyn_pendulum.py,
   SolveDynamic, the tip every 10 steps into a CSV), and ``bezbeam run`` handed to a warm
   server (``bezbeam serve``, started once before the table; its worker's peak memory
@@ -270,10 +272,11 @@ def pendulum(elements: list[int], repeat: int, work: Path) -> None:
     log = work / "server.sock.log"
     print(f"\n## Whole process, flexible pendulum, 1 s, dt 1e-3 (load {load()})\n")
     print(
-        "| N | bezbeam run | --no-plot | served (`bezbeam serve`) | Exudyn script | ratio | ratio --no-plot"
-        " | ratio served | solve bezbeam / Exudyn | peak RSS bezbeam / --no-plot / served worker / Exudyn |"
+        "| N | bezbeam run | one thread (BEZBEAM_AHEAD=0) | --no-plot | served (`bezbeam serve`) | Exudyn script"
+        " | ratio | ratio one thread | ratio --no-plot | ratio served | solve bezbeam / one thread / Exudyn"
+        " | peak RSS bezbeam / --no-plot / served worker / Exudyn |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     served_memory: list[tuple[int, float, list[tuple[float, float, float]]]] = []
     try:
         for n in elements:
@@ -286,6 +289,9 @@ def pendulum(elements: list[int], repeat: int, work: Path) -> None:
 
             cases = {
                 "plot": lambda common=common, n=n: bezbeam(common, work / f"b{n}", env),
+                "single": lambda common=common, n=n: bezbeam(
+                    common, work / f"o{n}", {**env, "BEZBEAM_AHEAD": "0"}
+                ),
                 "noplot": lambda common=common, n=n: bezbeam([*common, "--no-plot"], work / f"n{n}", env),
                 "served": lambda common=common, n=n: bezbeam(common, work / f"s{n}", served_env),
                 "exudyn": exu,
@@ -298,10 +304,11 @@ def pendulum(elements: list[int], repeat: int, work: Path) -> None:
             if len(peaks) != repeat:
                 raise RuntimeError(f"{log}: {len(peaks)} served runs logged, {repeat} expected")
             served_memory.append((n, statistics.median(peaks), at_exit))
-            b, q, v, e = (med(seen[k], 0) for k in ("plot", "noplot", "served", "exudyn"))
+            b, o, q, v, e = (med(seen[k], 0) for k in ("plot", "single", "noplot", "served", "exudyn"))
             print(
-                f"| {n} | {b:.2f} s | {q:.2f} s | {v:.2f} s | {e:.2f} s | {b / e:.1f}x | {q / e:.1f}x |"
-                f" {v / e:.2f}x | {med(seen['noplot'], 2):.2f} / {med(seen['exudyn'], 2):.2f} s |"
+                f"| {n} | {b:.2f} s | {o:.2f} s | {q:.2f} s | {v:.2f} s | {e:.2f} s | {b / e:.2f}x | {o / e:.2f}x |"
+                f" {q / e:.2f}x | {v / e:.2f}x | {med(seen['plot'], 2):.3f} / {med(seen['single'], 2):.3f} /"
+                f" {med(seen['exudyn'], 2):.3f} s |"
                 f" {med(seen['plot'], 1):.0f} / {med(seen['noplot'], 1):.0f} /"
                 f" {statistics.median(peaks):.0f} / {med(seen['exudyn'], 1):.0f} MB |",
                 flush=True,

@@ -1,7 +1,11 @@
 """Curves and the maps between Bézier control nets and ANCF nodal coordinates.
 
-Needs only numpy and scipy; knows nothing of the solver or of file formats.
+Needs only numpy and scipy; knows nothing of the solver or of file formats. The fits
+(:mod:`.fit`: ``CubicChain``, ``approximate``, ``to_cubic_chain``) are imported on first
+use: a scenario of lines and Bézier curves never fits one (about 1 ms at every import).
 """
+
+from typing import TYPE_CHECKING, Any
 
 from ..errors import GeometryError
 from .bezier import (
@@ -32,7 +36,6 @@ from .bspline import (
     sub_spline,
     to_cubic,
 )
-from .fit import CubicChain, approximate, to_cubic_chain
 from .reference import ReferenceMesh, join_beams, mesh_chain, mesh_chains, reference_mesh
 from .transform import (
     CONTINUITIES,
@@ -49,6 +52,20 @@ from .transform import (
     element_maps_inverse,
     nets_to_ancf,
 )
+
+if TYPE_CHECKING:
+    from .fit import CubicChain, approximate, to_cubic_chain
+
+_FIT = ("CubicChain", "approximate", "to_cubic_chain")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _FIT:
+        from . import fit
+
+        return getattr(fit, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "CONTINUITIES",

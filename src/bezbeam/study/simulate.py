@@ -56,7 +56,7 @@ class Sink(Protocol):
     ) -> None: ...
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Setup:
     """A scenario ready to solve: its problem and the engine that will run it."""
 
@@ -135,7 +135,7 @@ def _check_count(scenario: Scenario, problem: Problem) -> None:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CriticalPoints:
     """Limit or bifurcation points of a static path: their ``row`` in ``Solution.t`` (the
     state at the point is recorded there), ``load_factor`` and the ``(k, 2)``
@@ -160,7 +160,9 @@ class CriticalPoints:
         ]
 
 
-@dataclass
+# Compared by identity (the generated == compared the arrays field by field and raised
+# for two solutions), with a short repr: the generated methods cost every import 0.6 ms.
+@dataclass(eq=False, repr=False)
 class Solution:
     """What a solve produced, as arrays.
 
@@ -223,6 +225,12 @@ class Solution:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    def __repr__(self) -> str:
+        return (
+            f"<Solution {self.scenario.title!r}: {self.status}, {len(self.t)} states,"
+            f" {self.steps} steps, engine {self.engine}>"
+        )
 
     @property
     def load_factor(self) -> np.ndarray:
@@ -301,7 +309,7 @@ def angle_tracker(shapes: BodyShapes | None) -> AngleTracker | None:
     return AngleTracker(shapes)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False, repr=False)
 class Segment:
     """Consecutive accepted states: ``step``, ``t`` (lists), ``q``, ``v`` (``(m, ndof)``),
     sensor ``positions`` ``(m, len(sensors), 2)``, ``energies[j]`` (state ``j``'s dict or

@@ -8,7 +8,7 @@ coordinates, or why the engine cannot run the problem. NumPy and SciPy only.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -17,11 +17,12 @@ from ....isogeo import sets
 from ...elastic import StructuralModel
 from ...mesh import BeamMesh
 from ...problem import Problem
+from ..alpha import Named
 
 MAX_BANDWIDTH = 96  # beyond it the banded factorisation loses to a sparse LU
 
 
-class Rows(NamedTuple):
+class Rows(Named):
     """The arrays of a CSR matrix (``indptr``, ``indices``, ``data``); ``canonical``:
     every row's columns strictly increasing."""
 
@@ -31,7 +32,7 @@ class Rows(NamedTuple):
     canonical: bool
 
 
-class Layout(NamedTuple):
+class Layout(Named):
     """The free coordinates in the banded numbering."""
 
     Zel: Rows  # element DOF -> free coordinate (12 n x n_free), without explicit zeros
@@ -40,7 +41,7 @@ class Layout(NamedTuple):
     width: int  # half-bandwidth of M + c K in the banded numbering
 
 
-class Plan(NamedTuple):
+class Plan(Named):
     """What the compiled engine computes once per problem before it builds its arrays."""
 
     nodes: np.ndarray  # node-vector index (n, 6), see element_vectors

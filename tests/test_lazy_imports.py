@@ -19,7 +19,8 @@ SAMPLES = ROOT / "samples"
 # Not for a scenario of beams alone, without formulas: the formula package, the parser
 # of [[body]] / connects-joints / [[spring]] and its plate areas, the bodies' study
 # module and the solver's bodies (their dataclasses); the scenario's parts a beam of
-# these does without (curve joints, masses, section resultants); not for a command line that parsed: difflib (did-you-mean hints), csv (read
+# these does without (curve joints, masses, section resultants); the curve fits (a
+# line or a Bézier net is fitted by none); not for a command line that parsed: difflib (did-you-mean hints), csv (read
 # only for a tabulated time function); not without a server's socket file: socket; the
 # other commands' modules.
 BEAMS_ONLY = (
@@ -29,6 +30,7 @@ BEAMS_ONLY = (
     "bezbeam.study.mechanism",
     "bezbeam.solver.bodies",
     "bezbeam.io.scenario.parts",
+    "bezbeam.isogeo.fit",
     "difflib",
     "csv",
     "socket",
@@ -38,6 +40,7 @@ BEAMS_ONLY = (
     ),
 )
 STATIC = ("bezbeam.solver.dynamics",)  # a static run steps no dynamics
+COMPILED = ("bezbeam.solver.dynamics.numpy_step",)  # a run on the compiled engine: not the NumPy one
 
 # numba, which the suite's JIT kernels import, imports csv and, with coverage installed,
 # socket itself: only bezbeam's own imports count for the standard library's modules.
@@ -45,7 +48,11 @@ STATIC = ("bezbeam.solver.dynamics",)  # a static run steps no dynamics
 
 @pytest.mark.parametrize(
     ("sample", "unused"),
-    [("pendulum", BEAMS_ONLY), ("pendulum_ancf", BEAMS_ONLY), ("arch", BEAMS_ONLY + STATIC)],
+    [
+        ("pendulum", BEAMS_ONLY + COMPILED),
+        ("pendulum_ancf", BEAMS_ONLY + COMPILED),
+        ("arch", BEAMS_ONLY + STATIC),
+    ],
 )
 def test_a_run_imports_no_module_it_does_not_use(sample, unused, tmp_path):
     args = ["run", str(SAMPLES / f"{sample}.toml"), "-q", "--no-vtk", "-o", str(tmp_path / "out")]

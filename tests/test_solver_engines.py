@@ -109,14 +109,13 @@ def test_engine_belongs_to_its_problem_and_parameters():
 
 def test_compiled_step_loads_from_numba_cache():
     """A second process finds ga_run in numba's cache; its key covers alpha.py and
-    loads.moment_terms, whose formulas it compiles (numba's cache sees only the kernels'
-    own file)."""
-    from bezbeam.solver import loads
-    from bezbeam.solver.dynamics import alpha
+    loads.py, whose formulas it compiles (numba's cache sees only the kernels' own
+    file)."""
     from bezbeam.solver.dynamics.compiled import kernels
 
-    source = inspect.getsource(alpha) + inspect.getsource(loads.moment_terms)
-    assert kernels.SOURCE_KEY == hashlib.sha256(source.encode()).hexdigest()
+    solver = PENDULUM.parents[1] / "src" / "bezbeam" / "solver"
+    source = (solver / "dynamics" / "alpha.py").read_bytes() + (solver / "loads.py").read_bytes()
+    assert kernels.SOURCE_KEY == hashlib.sha256(source).hexdigest()
     code = (
         "from pathlib import Path; from bezbeam.io.scenario import read_scenario;"
         " from bezbeam.study.build import build_problem;"
@@ -131,3 +130,58 @@ def test_compiled_step_loads_from_numba_cache():
     ]
     hits, misses = map(int, runs[1].stdout.split())
     assert (hits, misses) == (1, 0), runs[1].stdout
+
+
+def test_named_makes_the_named_tuple_that_typing_makes():
+    """``alpha.Named`` (the dynamics' named tuples, the compiled kernels' arguments among
+    them) gives the class ``typing.NamedTuple`` gives: fields, defaults, docstring,
+    methods, constructor and module, a field without default after one with is refused."""
+    from typing import NamedTuple
+
+    from bezbeam.solver.dynamics.alpha import Named
+
+    class A(Named):
+        """Two fields."""
+
+        x: float
+        y: np.ndarray | None = None
+        """The second."""
+
+        def twice(self) -> float:
+            return 2 * self.x
+
+    class B(NamedTuple):
+        """Two fields."""
+
+        x: float
+        y: np.ndarray | None = None
+        """The second."""
+
+        def twice(self) -> float:
+            return 2 * self.x
+
+    for cls in (A, B):
+        assert cls.__mro__[1:] == (tuple, object) and cls.__module__ == __name__
+        assert cls._fields == ("x", "y") and cls._field_defaults == {"y": None}
+        assert cls.__doc__ == "Two fields." and cls.__qualname__.endswith(cls.__name__)
+        assert list(inspect.signature(cls).parameters) == ["x", "y"]
+        a = cls(1.5)
+        assert a == (1.5, None) and a.twice() == 3.0 and a._replace(y=2)._asdict() == {"x": 1.5, "y": 2}
+    with pytest.raises(TypeError, match="without a default follows"):
+
+        class C(Named):
+            x: float = 0.0
+            y: float
+
+    from bezbeam.solver.dynamics import alpha, system
+    from bezbeam.solver.dynamics.compiled import kernels, layout, stepper
+
+    made = [
+        c
+        for m in (alpha, system, kernels, layout, stepper)
+        for c in vars(m).values()
+        if isinstance(c, type) and issubclass(c, tuple) and c.__module__ == m.__name__
+    ]
+    assert len(made) == 19
+    for c in made:
+        assert c._fields == tuple(c.__annotations__), c

@@ -160,9 +160,7 @@ class CriticalPoints:
         ]
 
 
-# Compared by identity (the generated == compared the arrays field by field and raised
-# for two solutions), with a short repr: the generated methods cost every import 0.6 ms.
-@dataclass(eq=False, repr=False)
+@dataclass(eq=False)  # == by identity: the generated one raised on two solutions' arrays
 class Solution:
     """What a solve produced, as arrays.
 
@@ -225,12 +223,6 @@ class Solution:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
-
-    def __repr__(self) -> str:
-        return (
-            f"<Solution {self.scenario.title!r}: {self.status}, {len(self.t)} states,"
-            f" {self.steps} steps, engine {self.engine}>"
-        )
 
     @property
     def load_factor(self) -> np.ndarray:

@@ -17,7 +17,6 @@ from ...vocabulary import ENGINE, ENGINES, RHO_INF
 from ..problem import Problem
 from .alpha import AlphaParameters, Newton, StepState
 from .compiled.layout import plan
-from .numpy_step import numpy_engine
 
 
 class Engine(Protocol):
@@ -73,11 +72,15 @@ def make_engine(problem: Problem, name: str = ENGINE, alpha: AlphaParameters | N
         raise ValueError(f"unknown engine {name!r}; use one of {ENGINES}")
     par = AlphaParameters.from_rho(RHO_INF) if alpha is None else alpha
     if name == "numpy":
+        from .numpy_step import numpy_engine  # imported by the runs on it alone
+
         return numpy_engine(problem, par)
     found = plan(problem)
     if isinstance(found, str):
         if name == "compiled":
             raise ValueError(f"the compiled engine cannot run this problem: {found}")
+        from .numpy_step import numpy_engine
+
         return numpy_engine(problem, par, note=found)
     try:
         from .compiled.stepper import CompiledEngine

@@ -66,8 +66,8 @@ else:
         ones with defaults, methods, docstrings; the type checker sees ``NamedTuple``):
         the class is the :func:`collections.namedtuple` that ``typing.NamedTuple`` makes,
         the same type for numba (which keys a named tuple's type by its class and reads
-        its ``_fields``), without ``typing``'s check of every annotation (about 0.1 ms a
-        class at import: the dynamics define 19, the compiled engine's arguments)."""
+        its ``_fields``), without ``typing``'s check of every annotation (the dynamics'
+        19, the compiled engine's arguments among them: 2.2 -> 1.3 ms at import)."""
 
 
 REFACTOR_RATIO = 0.25

@@ -289,6 +289,17 @@ def entry() -> None:
     leave(status)
 
 
+def flush_streams() -> bool:
+    """Flush stdout and stderr; whether both could be (not a pipe its reader closed, nor
+    a closed stream)."""
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        return False
+    return True
+
+
 def leave(status: int) -> None:
     """End the console command's process with ``status``, its work done: stdout and
     stderr flushed, the functions registered with :mod:`atexit` run (as at the
@@ -303,17 +314,8 @@ def leave(status: int) -> None:
 
     settle()  # whichever way: the last collections skip the objects of the command
     others = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon]
-    if not others:
-        try:
-            sys.stdout.flush()
-            sys.stderr.flush()
-        except (OSError, ValueError):
-            pass
-        else:
-            atexit._run_exitfuncs()  # CPython's own, the function its shutdown calls
-            try:
-                sys.stdout.flush()
-                sys.stderr.flush()
-            finally:
-                os._exit(status)
+    if not others and flush_streams():
+        atexit._run_exitfuncs()  # CPython's own, the function its shutdown calls
+        flush_streams()  # what the atexit functions wrote
+        os._exit(status)
     sys.exit(status)

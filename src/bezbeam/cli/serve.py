@@ -316,7 +316,7 @@ def _worker(conn: Any, fds: list[int], request: dict[str, Any]) -> None:
     import threading
 
     from ..study import interrupts
-    from . import main
+    from . import flush_streams, main
     from .client import send_message
 
     status = 1
@@ -366,11 +366,7 @@ def _worker(conn: Any, fds: list[int], request: dict[str, Any]) -> None:
         traceback.print_exc()
         status = 1
     finally:
-        try:
-            sys.stdout.flush()
-            sys.stderr.flush()
-        except (OSError, ValueError):
-            pass
+        flush_streams()
         try:
             send_message(conn, {"status": status})
         except OSError:

@@ -8,7 +8,6 @@ downward only, and that numba's cache serves the compiled step in a fresh proces
 
 import ast
 import hashlib
-import inspect
 import subprocess
 import sys
 from pathlib import Path
@@ -130,58 +129,3 @@ def test_compiled_step_loads_from_numba_cache():
     ]
     hits, misses = map(int, runs[1].stdout.split())
     assert (hits, misses) == (1, 0), runs[1].stdout
-
-
-def test_named_makes_the_named_tuple_that_typing_makes():
-    """``alpha.Named`` (the dynamics' named tuples, the compiled kernels' arguments among
-    them) gives the class ``typing.NamedTuple`` gives: fields, defaults, docstring,
-    methods, constructor and module, a field without default after one with is refused."""
-    from typing import NamedTuple
-
-    from bezbeam.solver.dynamics.alpha import Named
-
-    class A(Named):
-        """Two fields."""
-
-        x: float
-        y: np.ndarray | None = None
-        """The second."""
-
-        def twice(self) -> float:
-            return 2 * self.x
-
-    class B(NamedTuple):
-        """Two fields."""
-
-        x: float
-        y: np.ndarray | None = None
-        """The second."""
-
-        def twice(self) -> float:
-            return 2 * self.x
-
-    for cls in (A, B):
-        assert cls.__mro__[1:] == (tuple, object) and cls.__module__ == __name__
-        assert cls._fields == ("x", "y") and cls._field_defaults == {"y": None}
-        assert cls.__doc__ == "Two fields." and cls.__qualname__.endswith(cls.__name__)
-        assert list(inspect.signature(cls).parameters) == ["x", "y"]
-        a = cls(1.5)
-        assert a == (1.5, None) and a.twice() == 3.0 and a._replace(y=2)._asdict() == {"x": 1.5, "y": 2}
-    with pytest.raises(TypeError, match="without a default follows"):
-
-        class C(Named):
-            x: float = 0.0
-            y: float
-
-    from bezbeam.solver.dynamics import alpha, system
-    from bezbeam.solver.dynamics.compiled import kernels, layout, stepper
-
-    made = [
-        c
-        for m in (alpha, system, kernels, layout, stepper)
-        for c in vars(m).values()
-        if isinstance(c, type) and issubclass(c, tuple) and c.__module__ == m.__name__
-    ]
-    assert len(made) == 19
-    for c in made:
-        assert c._fields == tuple(c.__annotations__), c

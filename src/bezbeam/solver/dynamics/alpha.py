@@ -21,60 +21,21 @@ matrix, the Newton convergence test and the rule that refactorises that matrix. 
 functions are plain Python on floats and arrays, none calling another: the NumPy
 engine calls them, and the compiled engine's kernels compile these very functions
 with numba (``njit(alpha.converged)``), so each formula is written once. Nothing here
-imports numba or SciPy. :class:`Named` is how the dynamics define their named tuples.
+imports numba or SciPy.
 """
 
 from __future__ import annotations
 
 import math
-from collections import namedtuple
-from typing import TYPE_CHECKING, Any
+from typing import NamedTuple
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from typing import NamedTuple as Named
-else:
-
-    class _NamedType(type):
-        """The metaclass of :class:`Named`: a subclass's class statement makes a
-        :func:`collections.namedtuple`."""
-
-        _OWN = frozenset({"__module__", "__qualname__", "__annotations__", "__doc__"})
-
-        def __new__(mcls, name: str, bases: tuple[type, ...], ns: dict[str, Any]) -> type:
-            if not bases:
-                return super().__new__(mcls, name, bases, ns)
-            fields = tuple(ns.get("__annotations__", {}))
-            given = [f in ns for f in fields]
-            if any(given[i] and not given[i + 1] for i in range(len(fields) - 1)):
-                raise TypeError(f"{name}: a field without a default follows one with a default")
-            cls = namedtuple(
-                name, fields, defaults=[ns[f] for f in fields if f in ns], module=ns["__module__"]
-            )
-            cls.__qualname__ = ns.get("__qualname__", name)
-            cls.__annotations__ = ns.get("__annotations__", {})
-            if ns.get("__doc__"):
-                cls.__doc__ = ns["__doc__"]
-            for key, value in ns.items():
-                if key not in fields and key not in mcls._OWN:
-                    setattr(cls, key, value)
-            return cls
-
-    class Named(metaclass=_NamedType):
-        """The base of a named tuple, as ``typing.NamedTuple`` (fields annotated, trailing
-        ones with defaults, methods, docstrings; the type checker sees ``NamedTuple``):
-        the class is the :func:`collections.namedtuple` that ``typing.NamedTuple`` makes,
-        the same type for numba (which keys a named tuple's type by its class and reads
-        its ``_fields``), without ``typing``'s check of every annotation (the dynamics'
-        19, the compiled engine's arguments among them: 2.2 -> 1.3 ms at import)."""
-
 
 REFACTOR_RATIO = 0.25
 """Modified Newton refactorises when a correction exceeds this fraction of the one before."""
 
 
-class AlphaParameters(Named):
+class AlphaParameters(NamedTuple):
     """Generalized-alpha coefficients (a named tuple: the compiled kernels take it as is)."""
 
     alpha_m: float
@@ -93,7 +54,7 @@ class AlphaParameters(Named):
         return cls(float(am), float(af), float(gamma), float(0.25 * (gamma + 0.5) ** 2))
 
 
-class StepState(Named):
+class StepState(NamedTuple):
     """What a step carries on the free coordinates: ``u``, ``v``, the algorithmic
     acceleration ``a``, the acceleration ``qdd``, and the time ``t``."""
 
@@ -104,7 +65,7 @@ class StepState(Named):
     t: float
 
 
-class Newton(Named):
+class Newton(NamedTuple):
     """Newton settings of a step: absolute tolerance on the control nets, iterations, modified."""
 
     tol: float

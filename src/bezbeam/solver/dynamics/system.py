@@ -11,16 +11,16 @@ acceleration, multipliers and the velocities projected onto ``G v = 0``.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 
 from ...errors import SolverError
 from ..problem import Problem
-from .alpha import Named
 
 
-class DynamicState(Named):
+class DynamicState(NamedTuple):
     """An accepted time step: full coordinates ``q``, velocities ``v``, accelerations.
 
     (A named tuple: the integrator makes one a step, in half the time of a frozen

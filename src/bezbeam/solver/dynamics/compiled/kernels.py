@@ -26,14 +26,14 @@ import os
 import sys
 import types
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
 
 from ... import loads
 from .. import alpha as ga
-from ..alpha import AlphaParameters, Named, Newton, StepState
+from ..alpha import AlphaParameters, Newton, StepState
 from . import aot, cache_dir
 
 # With ahead-of-time extensions of these very sources (:mod:`.aot`), the kernels are
@@ -55,7 +55,7 @@ else:
 # their own, because numba's cache would not see a change of their fields there.)
 
 
-class Csr(Named):
+class Csr(NamedTuple):
     """A CSR matrix as its three arrays (``int64`` ``indptr``, ``indices``)."""
 
     indptr: np.ndarray
@@ -63,7 +63,7 @@ class Csr(Named):
     data: np.ndarray
 
 
-class ModelArrays(Named):
+class ModelArrays(NamedTuple):
     """The structural model of :func:`.kernels.structural_forces`, per element and point."""
 
     Sx: np.ndarray
@@ -90,7 +90,7 @@ class ModelArrays(Named):
     """Whether the arc-strain correction is on."""
 
 
-class ElementMap(Named):
+class ElementMap(NamedTuple):
     """Element DOF ``r = 2 (6 e + j) + c`` of element vector ``j``, component ``c``: ``fixed[r]``
     (supported), ``u[simple[r]]`` (a free coordinate itself: ``simple[r] >= 0``), or, where
     ``simple[r] == -2`` (a coordinate that a joint or constraint eliminated),
@@ -106,7 +106,7 @@ class ElementMap(Named):
     fixed_rate: np.ndarray
 
 
-class Moments(Named):
+class Moments(NamedTuple):
     """The point moments' directors on the free coordinates (banded numbering): moment
     ``k`` acts on ``d = (d_0, d_1)``, ``d_c = off[r] + sum_p w[p] u[idx[p]]`` over ``p``
     in ``ptr[r]:ptr[r + 1]``, ``r = 2 k + c`` (the rows of ``L Z``, CSR; ``off = L q_p``)."""
@@ -117,14 +117,14 @@ class Moments(Named):
     off: np.ndarray
 
 
-class Mass(Named):
+class Mass(NamedTuple):
     """The free mass matrix in the banded numbering: CSR and its lower band."""
 
     M: Csr
     band: np.ndarray
 
 
-class Expansion(Named):
+class Expansion(NamedTuple):
     """From the banded numbering to the full coordinates: free coordinate ``i`` is row
     ``pos[i]`` (``permuted``: whether that is not the identity); ``q = q_p + Z u``."""
 
@@ -134,7 +134,7 @@ class Expansion(Named):
     q_p: np.ndarray
 
 
-class Factors(Named):
+class Factors(NamedTuple):
     """The banded ``L D L^T`` factors of ``M + c K_T`` and ``state = [valid, h, ...]``
     (kept across steps: modified Newton); ``state[2:]`` holds the quadratic rows and
     their factors (:func:`pack_quadratic`, as ``int64``)."""
@@ -143,7 +143,7 @@ class Factors(Named):
     state: np.ndarray
 
 
-class Work(Named):
+class Work(NamedTuple):
     """Element work arrays: vectors ``ev (n, 6, 2)``, forces ``fe (n, 12)``, tangents
     ``Ke (n, 12, 12)``, velocities ``evd (n, 6, 2)`` (material damping)."""
 
@@ -153,7 +153,7 @@ class Work(Named):
     evd: np.ndarray
 
 
-class Springs(Named):
+class Springs(NamedTuple):
     """The spring-dampers (:class:`bezbeam.solver.springs.SpringForces`) on the free
     coordinates (banded numbering): ``sizes[0]`` translational ones, then the rotational
     ones; ``sizes[1]`` is 1 if any spring damps. Translational spring ``s`` has the
@@ -173,7 +173,7 @@ class Springs(Named):
     sizes: np.ndarray
 
 
-class Pressure(Named):
+class Pressure(NamedTuple):
     """The follower pressures on the free coordinates (banded numbering): pressure ``k``
     adds ``p_k (P_k u)`` to the force, ``P_k = Z^T P Z`` the rows ``k nf .. (k + 1) nf``
     of ``P`` (CSR), and ``-c p_k`` times the lower band ``band[k]`` of its symmetric part
@@ -184,7 +184,7 @@ class Pressure(Named):
     band: np.ndarray
 
 
-class Quadratic(Named):
+class Quadratic(NamedTuple):
     """The quadratic constraints ``g_i(q) = 1/2 q^T H_i q + a_i . q - b_i`` of rigid bodies
     (:class:`bezbeam.solver.quadratic.QuadraticConstraints`), ``m`` rows, on the ``nt``
     full coordinates ``tdof`` they touch: there ``q_t = q_p[tdof[t]] + sum_p tw[p]

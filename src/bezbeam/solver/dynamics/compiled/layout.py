@@ -8,7 +8,7 @@ coordinates, or why the engine cannot run the problem. NumPy and SciPy only.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -17,12 +17,11 @@ from ....isogeo import sets
 from ...elastic import StructuralModel
 from ...mesh import BeamMesh
 from ...problem import Problem
-from ..alpha import Named
 
 MAX_BANDWIDTH = 96  # beyond it the banded factorisation loses to a sparse LU
 
 
-class Rows(Named):
+class Rows(NamedTuple):
     """The arrays of a CSR matrix (``indptr``, ``indices``, ``data``); ``canonical``:
     every row's columns strictly increasing."""
 
@@ -32,7 +31,7 @@ class Rows(Named):
     canonical: bool
 
 
-class Layout(Named):
+class Layout(NamedTuple):
     """The free coordinates in the banded numbering."""
 
     Zel: Rows  # element DOF -> free coordinate (12 n x n_free), without explicit zeros
@@ -41,7 +40,7 @@ class Layout(Named):
     width: int  # half-bandwidth of M + c K in the banded numbering
 
 
-class Plan(Named):
+class Plan(NamedTuple):
     """What the compiled engine computes once per problem before it builds its arrays."""
 
     nodes: np.ndarray  # node-vector index (n, 6), see element_vectors

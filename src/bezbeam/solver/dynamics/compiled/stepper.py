@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -12,7 +13,7 @@ from ....isogeo import sets
 from ....vocabulary import CONSTRAINT_TOL
 from ...loads import Constant, constant
 from ...problem import Problem
-from ..alpha import AlphaParameters, Named, Newton, StepState
+from ..alpha import AlphaParameters, Newton, StepState
 from ..system import drive_inertia
 from . import kernels
 from .kernels import (
@@ -394,7 +395,7 @@ class CompiledEngine:
         return h + Z @ u, Z @ v + hd, Z @ qdd + hdd
 
 
-class Run(Named):
+class Run(NamedTuple):
     """Steps of :meth:`CompiledEngine.run`: ``len(its)`` steps taken (those asked for, or
     fewer: up to a time at which a load's time function raises), the first ``accepted``
     converged; step ``j`` has ``out[j]`` (free ``u, v, a, qdd``), ``full[j]`` (full ``q,

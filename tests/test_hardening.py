@@ -507,6 +507,43 @@ again, as its first act). A signal before that is the interpreter's own: Python'
 and the import of ``bezbeam.cli`` (about 40 ms) print a KeyboardInterrupt traceback."""
 
 
+_CALLBACK_SIGNAL = """
+import os, signal, sys, time, weakref
+from bezbeam.study import interrupts
+interrupts.install()
+
+class Thing:
+    pass
+
+def disposed(ref):  # a weakref callback, called from C: no finaliser's name in the frames
+    os.kill(os.getpid(), signal.SIGINT)
+    for _ in range(10_000):  # the handler runs here, inside the callback
+        pass
+
+try:
+    with interrupts.interrupts():
+        thing = Thing()
+        ref = weakref.ref(thing, disposed)
+        del thing
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline:
+            time.sleep(0.001)
+    print("not interrupted")
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+
+
+def test_a_signal_inside_a_weakref_callback_is_held_and_raised_after_it():
+    """A signal whose handler runs inside a weakref callback (as numba's disposal of a
+    type, seen in the set-up trials below): Python would print "Exception ignored" and
+    lose the interrupt; it is held and raised once the callback is done."""
+    done = subprocess.run(
+        [sys.executable, "-c", _CALLBACK_SIGNAL], capture_output=True, text=True, timeout=60, check=False
+    )
+    assert (done.stdout, done.stderr) == ("interrupted\n", "")
+
+
 def start_run(scenario: Path, out: Path, *extra: str, ready: bool = False) -> subprocess.Popen:
     process = subprocess.Popen(
         [sys.executable, "-c", READY, "run", str(scenario), "-o", str(out), "-q", *extra],

@@ -10,7 +10,9 @@ by :func:`interrupts` for a run called from Python. A signal becomes
   weakref callback). There an exception would leave a half-initialised module (a later
   ImportError, a crash at exit) or be printed as "Exception ignored ... Traceback" and
   lost. Such a signal is held and raised as soon as the main thread is out of it (a
-  watcher thread sends it again), or at the section's end;
+  watcher thread sends it again), or at the section's end. A weakref callback or
+  finaliser called from C leaves no trace in the frames: the exception raised there
+  reaches ``sys.unraisablehook``, which holds the signal again instead of printing it;
 - outside :func:`interrupts` (the command starting up, or reporting its outcome) it is
   held, and raised when the work starts; once the run's files are final
   (:func:`mark_finished`) or the command has its exit status (:func:`ignore`) a signal
@@ -30,10 +32,12 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
+from typing import Any
 
 _state = {"depth": 0, "pending": 0, "live": 0, "finished": False, "resent": False}
 _SIGNALS = [signal.SIGINT] + ([signal.SIGTERM] if hasattr(signal, "SIGTERM") else [])
 _watcher: list[tuple[threading.Thread, int]] = []  # the thread and its pipe's write end
+_hook_before: list[Any] = [sys.unraisablehook]  # the unraisable hook :func:`install` replaced
 
 
 def _forked() -> None:
@@ -60,12 +64,34 @@ def _handler(signum: int, frame: FrameType | None) -> None:
     _state["pending"] = signum
     if _state["live"] and not _state["depth"] and _unsafe(frame) is None:
         _state["pending"] = 0
-        raise KeyboardInterrupt
-    if _watcher:  # wake the watcher; a pipe takes no lock (a nested signal cannot deadlock)
+        interrupt = KeyboardInterrupt()
+        interrupt.bezbeam_signal = signum  # type: ignore[attr-defined]  # (see _unraisable)
+        raise interrupt
+    _wake()
+
+
+def _wake() -> None:
+    """Wake the watcher; a pipe takes no lock (a nested signal cannot deadlock)."""
+    if _watcher:
         try:
             os.write(_watcher[0][1], b"\0")
         except OSError:  # full: it is awake already
             pass
+
+
+def _unraisable(unraisable: Any) -> None:
+    """``sys.unraisablehook`` while the handler is installed: the handler's
+    ``KeyboardInterrupt`` raised where Python cannot propagate an exception and would
+    print "Exception ignored" and lose it (a weakref callback or finaliser called from C
+    that :func:`_unsafe` cannot see in the frames, e.g. numba's disposal of a type) is
+    held again, and the watcher sends the signal once the main thread is out of there;
+    anything else goes to the hook found at :func:`install`."""
+    signum = getattr(unraisable.exc_value, "bezbeam_signal", 0)
+    if not signum:
+        _hook_before[0](unraisable)
+    elif not _state["finished"]:
+        _state["pending"] = signum
+        _wake()
 
 
 def _unsafe(frame: FrameType | None) -> str | None:
@@ -110,6 +136,9 @@ def install() -> None:
     work starts (:func:`interrupts`), then raised where it is safe."""
     for s in _SIGNALS:
         signal.signal(s, _handler)
+    if sys.unraisablehook is not _unraisable:
+        _hook_before[0] = sys.unraisablehook
+        sys.unraisablehook = _unraisable
     if not _watcher and hasattr(signal, "pthread_kill"):
         main = threading.main_thread().ident
         assert main is not None
@@ -205,4 +234,5 @@ def interrupts() -> Iterator[None]:
         if previous is not None:
             for s, handler in previous.items():
                 signal.signal(s, handler)
+            sys.unraisablehook = _hook_before[0]
             _state["pending"] = 0

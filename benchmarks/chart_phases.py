@@ -3,11 +3,13 @@ phases of :mod:`bezbeam.viz.chart` timed in CPU milliseconds inside the run.
 
     .venv/bin/python benchmarks/chart_phases.py [samples/pendulum.toml --elements 8] [--repeat 5]
 
-Each repeat is its own process (Pillow imported inside the run, as a user's run does);
+Each repeat is its own process, set up as the console command's (``cli.own_process``:
+aggdraw imported inside the run, as a user's run does);
 the median of each phase is printed. ``_plots`` is the whole of the pictures (import,
 drawing, PNG files); the phases below it overlap (``render`` holds the canvas
-``__init__``, the data ``draw``, ``frame``, ``legend`` and ``reduce``; ``save`` the PNG
-encoding ``png``). ``BEZBEAM_SRC=/other/checkout/src`` measures another checkout."""
+``__init__``, the data ``draw``, ``frame``, ``legend`` and ``pixels``; ``save`` the PNG
+encoding ``png``). ``BEZBEAM_SRC=/other/checkout/src`` measures another checkout (an
+older one, whose charts Pillow drew, gets its Pillow import and ``reduce`` timed)."""
 
 from __future__ import annotations
 
@@ -40,20 +42,26 @@ from bezbeam.study import run as R
 plots = R._plots
 def timed(*a, **k):
     t = time.process_time()
-    import PIL.Image, PIL.ImageDraw, PIL.ImageFont
-    T["import Pillow"] = 1e3 * (time.process_time() - t)
     from bezbeam.viz import chart
+    if hasattr(chart._Canvas, "pixels"):  # aggdraw's canvas
+        import aggdraw
+        T["import aggdraw"] = 1e3 * (time.process_time() - t)
+        wrap(chart._Canvas, "pixels")
+    else:  # an older checkout: Pillow's
+        import PIL.Image, PIL.ImageDraw, PIL.ImageFont
+        T["import Pillow"] = 1e3 * (time.process_time() - t)
+        wrap(PIL.Image.Image, "reduce")
     for name in ("render", "_polyline", "png", "save"):
         wrap(chart, name)
     wrap(chart._Canvas, "__init__")
     for name in ("draw", "frame", "legend"):
         wrap(chart._Axes, name)
-    wrap(PIL.Image.Image, "reduce")
     plots(*a, **k)
     T["_plots"] = 1e3 * (time.process_time() - t)
 R._plots = timed
-from bezbeam.cli import main
-status = main(sys.argv[1:])
+from bezbeam import cli
+cli.own_process()  # as the console command: its lazy modules (cli.UNUSED_MODULES) too
+status = cli.main(sys.argv[1:])
 print("PHASES " + json.dumps(T))
 sys.exit(status)
 """

@@ -86,7 +86,7 @@ T = time.perf_counter
 t0 = T()
 from bezbeam import cli
 cli.own_process()  # as the bezbeam command's process: one BLAS thread, numpy's test helpers lazy
-cli.lean_numpy()
+cli.lean_imports()
 import numpy, scipy.sparse
 t1 = T()
 from bezbeam.io.scenario import read_scenario
@@ -141,7 +141,7 @@ T = time.process_time
 t0 = T()
 from bezbeam import cli
 cli.own_process()  # as the bezbeam command's process: one BLAS thread, numpy's test helpers lazy
-cli.lean_numpy()
+cli.lean_imports()
 import numpy, scipy.sparse
 t1 = T()
 from pathlib import Path
@@ -171,7 +171,7 @@ def mark(label):
 mark("python")
 from bezbeam import cli
 cli.own_process()  # as the bezbeam command's process: one BLAS thread, numpy's test helpers lazy
-cli.lean_numpy()
+cli.lean_imports()
 import numpy
 mark("import numpy")
 from bezbeam.io.scenario import read_scenario

@@ -1,10 +1,11 @@
-"""The run's pictures drawn with Pillow (:mod:`bezbeam.viz.chart`): ticks and labels
+"""The run's pictures drawn with aggdraw (:mod:`bezbeam.viz.chart`): ticks and labels
 against matplotlib's own locator and formatter, lines where the data puts them, dashes,
-gaps at NaN, the legend away from the data, and the files of a run."""
+gaps at NaN, joints, the legend away from the data, clipping, and the files of a run
+(read back by Pillow's own PNG decoder)."""
 
 import numpy as np
 import pytest
-from PIL import Image, ImageDraw
+from PIL import Image
 
 from bezbeam.viz import chart, plots
 
@@ -63,7 +64,7 @@ def _box(width, height, title=False):
 
 
 def _pixels(image, colour, tolerance=60):
-    a = np.asarray(image.convert("RGB"), dtype=int)
+    a = np.asarray(image.convert("RGB") if hasattr(image, "convert") else image, dtype=int)
     near = np.abs(a - np.array(colour)).sum(axis=2) < tolerance
     rows, cols = np.nonzero(near)
     return cols + 0.5, rows + 0.5  # pixel centres
@@ -76,7 +77,7 @@ def test_a_line_lands_where_its_data_puts_it():
     panel = chart.Panel()
     panel.plot([0.0, 1.0], [0.0, 1.0], chart.colour(3))
     image = chart.render([panel], 6, 4)
-    assert image.size == (660, 440)
+    assert image.shape == (440, 660, 3) and image.dtype == np.uint8
     x0, y0, x1, y1 = _box(6, 4)
     a = np.array([x0 + (x1 - x0) * 0.05 / 1.1, y1 - (y1 - y0) * 0.05 / 1.1])  # (0, 0)
     b = np.array([x0 + (x1 - x0) * 1.05 / 1.1, y1 - (y1 - y0) * 1.05 / 1.1])  # (1, 1)
@@ -181,15 +182,15 @@ def test_png_writer_round_trips_through_pillows_reader(tmp_path):
     """chart.png (unfiltered rows, zlib) read back by Pillow's own PNG decoder gives the
     pixels written, and the file holds only IHDR, IDAT and IEND, as Pillow's writer did."""
     rng = np.random.default_rng(3)
-    noise = Image.fromarray(rng.integers(0, 256, (37, 53, 3), dtype=np.uint8))
+    noise = rng.integers(0, 256, (37, 53, 3), dtype=np.uint8)
     panel = chart.Panel("y", legend_size=8)
     panel.plot(np.linspace(0, 1, 101), np.sin(np.linspace(0, 6, 101)), chart.colour(0), label="sin")
-    for image in (noise, chart.render([panel], 6, 4, "x", "a title"), Image.new("L", (5, 3), 7)):
+    for image in (noise, chart.render([panel], 6, 4, "x", "a title"), np.full((3, 5, 3), 7, np.uint8)):
         path = tmp_path / "a.png"
         chart.save(image, path)
         back = Image.open(path)
-        assert back.format == "PNG" and back.mode == "RGB" and back.size == image.size
-        assert np.array_equal(np.asarray(back), np.asarray(image.convert("RGB")))
+        assert back.format == "PNG" and back.mode == "RGB" and back.size == image.shape[1::-1]
+        assert np.array_equal(np.asarray(back), image)
         data, kinds, i = path.read_bytes(), [], 8
         while i < len(data):
             (n,) = np.frombuffer(data[i : i + 4], ">u4")
@@ -198,33 +199,39 @@ def test_png_writer_round_trips_through_pillows_reader(tmp_path):
         assert kinds == [b"IHDR", b"IDAT", b"IEND"]
 
 
-def _stroke(points, width, joint):
-    image = Image.new("RGB", (200, 120), chart.WHITE)
-    draw = ImageDraw.Draw(image)
-    if joint == "mine":
-        chart._polyline(draw, np.asarray(points, float), chart.colour(0), width)
-    else:
-        draw.line([tuple(p) for p in points], fill=chart.colour(0), width=width, joint=joint)
-    return np.asarray(image)
-
-
-def test_a_polyline_gets_pillows_joints_at_its_sharp_turns():
-    """A zigzag (every turn sharp) has exactly the pixels of Pillow's line with a joint at
-    every vertex; a smooth arc sampled every 1.5 px (turns of 1.3 degrees) loses only
-    slivers under a pixel wide: a few pixels of the thousands of the line's."""
-    zigzag = [(10 + 20 * i, 30 + 50 * (i % 2) + 3 * i) for i in range(9)]
-    assert np.array_equal(_stroke(zigzag, 5, "mine"), _stroke(zigzag, 5, "curve"))
-    assert not np.array_equal(_stroke(zigzag, 5, None), _stroke(zigzag, 5, "curve"))  # joints matter
-    a = np.linspace(0.0, np.pi, 101)
-    arc = np.column_stack([100 + 70 * np.cos(a), 110 - 70 * np.sin(a)])  # 1.5 px apart
-    mine, pillow = _stroke(arc, 5, "mine"), _stroke(arc, 5, "curve")
-    line = np.count_nonzero((pillow != 255).any(axis=2))
-    assert line > 1000 and np.count_nonzero((mine != pillow).any(axis=2)) < 0.01 * line
+def test_a_polyline_is_joined_at_its_sharp_turns():
+    """A zigzag of 1.5-point strokes: the pixels at and around every vertex carry the
+    line's colour (the strokes are joined there, no notch at a turn), and away from the
+    vertices (where a mitred joint reaches further) the line stays within its half width
+    (plus the antialiasing pixel) of the path."""
+    panel = chart.Panel()
+    x = np.linspace(0.0, 1.0, 9)
+    y = (np.arange(9) % 2).astype(float)
+    panel.plot(x, y, chart.colour(0))
+    image = chart.render([panel], 6, 4)
+    x0, y0, x1, y1 = _box(6, 4)
+    vx = x0 + (x1 - x0) * (x + 0.05) / 1.1
+    vy = y1 - (y1 - y0) * (y + 0.05) / 1.1
+    a = image.astype(int)
+    for px, py in zip(vx[1:-1], vy[1:-1]):  # each turn's pixel and its neighbours
+        patch = a[int(py) - 1 : int(py) + 2, int(px) - 1 : int(px) + 2]
+        assert (np.abs(patch - np.array(chart.colour(0))).sum(axis=2) < 120).sum() >= 3, (px, py)
+    px, py = _pixels(image, chart.colour(0))
+    points = np.column_stack([px, py])
+    far = np.hypot(points[:, :1] - vx, points[:, 1:] - vy).min(axis=1) > 6.0
+    points = points[far]
+    d = np.full(len(points), np.inf)
+    for (ax, ay), (bx, by) in zip(np.column_stack([vx, vy])[:-1], np.column_stack([vx, vy])[1:]):
+        ab = np.array([bx - ax, by - ay])
+        t = np.clip(((points - [ax, ay]) @ ab) / (ab @ ab), 0.0, 1.0)
+        d = np.minimum(d, np.hypot(*(points - [ax, ay] - t[:, None] * ab).T))
+    assert d.max() < 1.5 * chart.DPI / 72 / 2 + 1.0
 
 
 def test_the_data_drawn_unclipped_or_on_a_clipping_layer_gives_the_same_pixels(monkeypatch):
     """Lines, dashes, a gap, markers and a reference line, drawn straight onto the canvas
-    (they keep inside the box) and forced onto the clipping layer: the same picture; a
+    (they keep inside the box) and forced onto the clipping layer: the same picture (a
+    few pixels differ by a level or four, AGG's accumulation of coverage); a
     marker at the data's corner of a small panel reaches over the box and is clipped."""
     panel = chart.Panel("y", hlines=[0.0])
     t = np.linspace(0.0, 1.0, 301)
@@ -237,7 +244,9 @@ def test_the_data_drawn_unclipped_or_on_a_clipping_layer_gives_the_same_pixels(m
     direct = np.asarray(chart.render([panel], 6, 4, "x", "t"))
     assert fits == [True]
     monkeypatch.setattr(chart, "_fits", lambda *a: False)
-    assert np.array_equal(direct, np.asarray(chart.render([panel], 6, 4, "x", "t")))
+    layered = chart.render([panel], 6, 4, "x", "t")
+    differ = np.abs(direct.astype(int) - layered).max(axis=2)
+    assert differ.max() <= 4 and np.count_nonzero(differ) < 1e-4 * differ.size  # AGG's rounding
     monkeypatch.undo()
     small = chart.Panel()
     small.plot([0.0, 1.0], [0.0, 1.0], chart.colour(3), marker="^", size=30)

@@ -378,7 +378,7 @@ def test_the_commands_own_process_freezes_the_imports_and_main_from_python_does_
 
 
 def test_the_commands_own_process_loads_numpys_test_and_fortran_helpers_only_when_used(tmp_path):
-    """``bezbeam.cli.lean_numpy``: in the console command's process numpy.testing and
+    """``bezbeam.cli.lean_imports``: in the console command's process numpy.testing and
     numpy.f2py (with unittest) are lazy modules that a run never executes, and they work
     when something uses them; :func:`main` called from Python leaves them alone."""
     import sys

@@ -144,7 +144,7 @@ def test_the_scenario_parts_are_the_frozen_dataclasses_of_the_package(tmp_path):
     assert (again.joints, again.resultants, again.masses) == (sc.joints, sc.resultants, sc.masses)
 
 
-# A module of bezbeam.cli.UNUSED_NUMPY that ran is a plain module; one that did not is
+# A module of bezbeam.cli.UNUSED_MODULES that ran is a plain module; one that did not is
 # still the lazy module's own class (importlib.util.LazyLoader), which type() shows
 # without executing it.
 STILL_LAZY = """
@@ -164,9 +164,9 @@ print('works', float(x.sum()), numpy.ma.MaskedArray is numpy.ma.core.MaskedArray
 def _executed(sample, args, names, tmp_path, env=None):
     """The modules of ``names`` that ``bezbeam run SAMPLE ARGS`` executed; numpy.ma works
     afterwards, as one module (numpy.ma.core imported first included)."""
-    from bezbeam.cli import UNUSED_NUMPY
+    from bezbeam.cli import UNUSED_MODULES
 
-    assert set(names) <= set(UNUSED_NUMPY)
+    assert set(names) <= set(UNUSED_MODULES)
     argv = ["run", str(SAMPLES / f"{sample}.toml"), "-q", "--no-vtk", "-o", str(tmp_path / "out"), *args]
     done = command_process(argv, tmp_path, report=STILL_LAZY.format(names=names) + MA_WORKS, env=env)
     assert done.returncode == 0, done.stderr
@@ -190,11 +190,31 @@ def _executed(sample, args, names, tmp_path, env=None):
     ],
 )
 def test_a_run_executes_none_of_numpys_unused_submodules(sample, args, unexecuted, tmp_path):
-    """``bezbeam.cli.lean_numpy``: numpy.ma, numpy.polynomial and numpy's string, record,
+    """``bezbeam.cli.lean_imports``: numpy.ma, numpy.polynomial and numpy's string, record,
     ctypes and ``numpy.core`` modules stay lazy modules that a run does not execute
     (bezbeam's set operations are :mod:`bezbeam.isogeo.sets`, its Gauss rules
     :mod:`bezbeam.isogeo.gauss`); numpy.ma works when something uses it afterwards."""
     assert _executed(sample, args, unexecuted, tmp_path) == []
+
+
+def test_a_run_draws_its_chart_without_pillows_image_module(tmp_path):
+    """aggdraw, which draws the run's charts (:mod:`bezbeam.viz.chart`), imports
+    ``PIL.ImageColor`` for colour names when it is imported; the charts give it numbers, so
+    in the console command's process ImageColor stays a lazy module and ``PIL.Image`` (11
+    ms with its EXIF enums) is never imported, while sensors.png is written; Pillow's
+    ImageColor works afterwards."""
+    out = tmp_path / "out"
+    argv = ["run", str(SAMPLES / "pendulum.toml"), "-q", "--no-vtk", "--elements", "4", "--t-end", "0.01"]
+    report = STILL_LAZY.format(names=("PIL.ImageColor",)) + (
+        "print('image', 'PIL.Image' in sys.modules)\n"
+        "from PIL import ImageColor\n"
+        "print('colour', ImageColor.getrgb('white') == (255, 255, 255))\n"
+    )
+    done = command_process([*argv, "-o", str(out)], tmp_path, report=report)
+    assert done.returncode == 0, done.stderr
+    assert "executed PIL.ImageColor False" in done.stdout
+    assert "image False" in done.stdout and "colour True" in done.stdout
+    assert (out / "sensors.png").read_bytes().startswith(b"\x89PNG")
 
 
 def test_a_compiled_run_with_the_ahead_of_time_kernels_executes_no_unused_numpy(tmp_path, cold_warm_up):

@@ -151,7 +151,7 @@ RENDER = False
 ENERGIES = False
 PLOT = True
 """Write the pictures of a run (``sensors.png``, static runs ``load_path.png``; drawn with
-Pillow, 0.04-0.06 s of CPU in a run); off saves that (benchmarks/time_to_result.py)."""
+aggdraw, about 0.02 s of CPU in a run); off saves that (benchmarks/time_to_result.py)."""
 NEWTON_TOL = 1e-10
 """Newton tolerance relative to the structure's size, measured on the control nets."""
 NEWTON_MAX_ITER = 12

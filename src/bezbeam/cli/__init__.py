@@ -110,7 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser(_COMMAND_MODULES.get(words[0]) if words else None)
     try:
         args = parser.parse_args(words)
-        lean_numpy()
+        lean_imports()
         with interrupts():  # the command's work: a signal stops it where that is safe
             return int(args.func(args))
     except SystemExit as exc:  # --help, --version and usage errors (parser.error)
@@ -131,7 +131,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 _OWN_PROCESS = {"own": False}
 
 
-UNUSED_NUMPY = (
+UNUSED_MODULES = (
     "numpy.f2py",
     "numpy.testing",
     "numpy.ma",
@@ -141,8 +141,9 @@ UNUSED_NUMPY = (
     "numpy.ctypeslib",
     "numpy.core",
     "numpy.polynomial",
+    "PIL.ImageColor",
 )
-"""numpy's submodules that a command need not execute and whose import costs: Fortran
+"""The modules that a command need not execute and whose import costs. numpy's: Fortran
 wrapping and the test helpers (with unittest); masked arrays (11 ms), which bezbeam's own
 code does not execute (its set operations are :mod:`bezbeam.isogeo.sets`) but
 scipy.linalg's argument checks (modes, buckling) and numba's ``typeof`` of an array (the
@@ -151,7 +152,9 @@ JIT, when the ahead-of-time kernels are not there) do, when they run; numpy.poly
 (:mod:`bezbeam.isogeo.gauss`), and which numba's import executes; the string, record,
 ctypes and old ``numpy.core`` modules (2 ms), which no sample's run executes. Not among
 them: numpy.random (SciPy uses it at import) and numpy.fft (SciPy's array-API layer
-imports it)."""
+imports it). Pillow's colour names (``PIL.ImageColor``, which imports ``PIL.Image``: 11 ms
+with its EXIF tags' enums): aggdraw, which draws the run's charts (:mod:`bezbeam.viz.chart`),
+imports it when it is imported, to parse colour names, and the charts give it numbers."""
 
 
 class _Loaded:
@@ -191,38 +194,43 @@ class _LoadedFinder:
         return importlib.util.spec_from_loader(name, _Loaded(module), is_package=package)
 
 
-def lean_numpy() -> None:
+def lean_imports() -> None:
     """In the ``bezbeam`` console command's own process (:func:`entry`), each module of
-    :data:`UNUSED_NUMPY` is put in place as a lazy module (:class:`importlib.util.LazyLoader`,
+    :data:`UNUSED_MODULES` is put in place as a lazy module (:class:`importlib.util.LazyLoader`,
     the standard library's mechanism): it is executed at the first use of any of its
-    attributes, as a normal import would have, and not before. SciPy's array-API layer,
-    imported with scipy.sparse, reads every public attribute of numpy, and numpy imports
-    each submodule when that attribute is read: numpy.f2py and numpy.testing took
-    0.05-0.06 s of a pendulum run of 0.3-0.5 s on this machine, numpy.ma, numpy.polynomial
-    and the string, record, ctypes and ``numpy.core`` modules another 0.02 s (README,
-    performance). A
-    first ``import numpy.ma.core`` (a submodule that the lazy package imports itself)
-    gives the one module numpy.ma made (:class:`_LoadedFinder`). Called once the arguments
-    are parsed (``bezbeam --help`` imports no numpy); :func:`main` called from Python
-    (tests, a served worker, a user's script) leaves numpy alone."""
+    attributes, as a normal import would have, and not before. It is also set as its
+    package's attribute, so that ``from package import module`` finds it there without
+    looking at it. SciPy's array-API layer, imported with scipy.sparse, reads every public
+    attribute of numpy, and numpy imports each submodule when that attribute is read:
+    numpy.f2py and numpy.testing took 0.05-0.06 s of a pendulum run of 0.3-0.5 s on this
+    machine, numpy.ma, numpy.polynomial and the string, record, ctypes and ``numpy.core``
+    modules another 0.02 s (README, performance). A first ``import numpy.ma.core`` (a
+    submodule that the lazy package imports itself) gives the one module numpy.ma made
+    (:class:`_LoadedFinder`). Called once the arguments are parsed (``bezbeam --help``
+    imports no numpy); :func:`main` called from Python (tests, a served worker, a user's
+    script) leaves the imports alone."""
     if not _OWN_PROCESS["own"]:
         return
     import importlib.util
 
-    import numpy
+    import numpy  # noqa: F401  (its submodules' parent, first)
 
     lazy = []
-    for name in UNUSED_NUMPY:
+    for name in UNUSED_MODULES:
         if name in sys.modules:
             continue
-        spec = importlib.util.find_spec(name)
+        try:
+            spec = importlib.util.find_spec(name)  # imports the package (numpy, PIL) if need be
+        except ImportError:
+            continue
         if spec is None or spec.loader is None:
             continue
         spec.loader = importlib.util.LazyLoader(spec.loader)
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         spec.loader.exec_module(module)  # only marks it: the code runs at first use
-        setattr(numpy, name.rpartition(".")[2], module)  # numpy's own __getattr__ not called
+        package, _, child = name.rpartition(".")
+        setattr(sys.modules[package], child, module)  # the package's own __getattr__ not called
         lazy.append(name)
     if lazy:
         sys.meta_path.insert(0, _LoadedFinder(lazy))
@@ -263,7 +271,7 @@ def one_blas_thread() -> None:
 def own_process() -> None:
     """This process is the ``bezbeam`` console command's own (:func:`entry`; a benchmark
     that times a run as the command does calls it too): :func:`one_blas_thread`, then
-    :func:`lean_numpy` (once the arguments are parsed) and :func:`settle` act."""
+    :func:`lean_imports` (once the arguments are parsed) and :func:`settle` act."""
     one_blas_thread()
     _OWN_PROCESS["own"] = True
 

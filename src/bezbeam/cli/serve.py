@@ -4,7 +4,7 @@
     bezbeam run samples/pendulum.toml     # now runs in a fork of the warm server
     bezbeam serve --status | --stop
 
-The server imports numpy, SciPy, Pillow, matplotlib, meshio, ezdxf, svgelements and
+The server imports numpy, SciPy, aggdraw, Pillow, matplotlib, meshio, ezdxf, svgelements and
 bezbeam once, runs the kernel warm-up (:mod:`bezbeam.study.warm`, which loads the
 ahead-of-time kernels, or numba and the compiled kernels from numba's cache where those
 are not built) and draws a throw-away chart and plot; then it waits on a Unix socket

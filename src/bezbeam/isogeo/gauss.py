@@ -3,7 +3,7 @@
 The orders that bezbeam's runs use by default (3 and 5 points along an element, 8 over a
 plate's edge, 16 for arc lengths at import) come from a table of leggauss's own float64
 values (the same bits: tests/test_gauss_rule.py), so that a run need not execute
-numpy.polynomial (3.5-5 ms at import on this machine; :data:`bezbeam.cli.UNUSED_NUMPY`); any
+numpy.polynomial (3.5-5 ms at import on this machine; :data:`bezbeam.cli.UNUSED_MODULES`); any
 other order is numpy's.
 """
 

@@ -4,7 +4,7 @@ and ``isin``, the same values, dtype and order, without numpy.ma.
 numpy's ``np.unique`` asks ``np.ma.is_masked`` of its argument (when no indices or counts
 are asked for), and ``union1d``, ``setdiff1d`` and ``isin`` (its sorting path) call it, so
 the first of them in a process executes numpy.ma (11-14 ms at import on this machine), which
-the ``bezbeam`` command otherwise leaves a lazy module (:data:`bezbeam.cli.UNUSED_NUMPY`).
+the ``bezbeam`` command otherwise leaves a lazy module (:data:`bezbeam.cli.UNUSED_MODULES`).
 These functions sort and compare as ``np.unique`` does (its sorting path, which for
 integers gives what its hash path gives, and for floats is its own path: signed zeros
 and NaNs come out alike); tests/test_sets.py compares them with numpy's on random and

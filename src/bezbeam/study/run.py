@@ -447,7 +447,7 @@ def _columns(solution: Solution) -> dict[str, np.ndarray]:
 
 
 def _plots(scenario: Scenario, solution: Solution, out: Path) -> None:
-    """The run's pictures (:mod:`bezbeam.viz.chart`, Pillow), with Ctrl-C held until
+    """The run's pictures (:mod:`bezbeam.viz.chart`, aggdraw), with Ctrl-C held until
     they are written: a signal inside the import of an image library's C extensions
     would leave it half-initialised (an ImportError, a crash at exit) instead of a
     clean interrupt."""

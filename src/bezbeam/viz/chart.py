@@ -1,23 +1,28 @@
-"""Line charts drawn straight with Pillow: the pictures every run writes.
+"""Line charts drawn straight with aggdraw (AGG): the pictures every run writes.
 
 ``sensors.png`` and ``load_path.png`` come with every run, so a run waits for them. With
 matplotlib a fresh process spends about 0.3 s importing it before the first line
 (``matplotlib.figure`` builds the property docs of every artist class; pyparsing, the
 font manager, mplot3d's registration) and 50-60 ms per figure drawing it; these charts
-need only lines, dashes, markers, ticks, a grid, a legend and labels, which Pillow
-(matplotlib's own image library) draws. The look follows matplotlib's defaults (its
-tab10 colours, its DejaVu Sans font, 5 % data margins, "nice" ticks with steps 1, 2,
-2.5, 5, 10, the legend where it covers the fewest data points); everything is drawn at
-twice the resolution and reduced, so lines are antialiased. The other plots
-(comparisons, convergence, curves) stay on matplotlib.
+need only lines, dashes, markers, ticks, a grid, a legend and labels. They are drawn by
+aggdraw, a small binding of the Anti-Grain Geometry library that matplotlib's own Agg
+backend renders with: antialiased strokes and FreeType text at the final resolution, on
+a canvas of its own (no Pillow image). The look follows matplotlib's defaults (its tab10
+colours, its DejaVu Sans font, 5 % data margins, "nice" ticks with steps 1, 2, 2.5, 5, 10,
+the legend where it covers the fewest data points). The other plots (comparisons,
+convergence, curves) stay on matplotlib.
 
-What the pendulum's sensors.png costs inside a run (CPU, a load of 2-3): Pillow's
-import 11-14 ms (``PIL.ExifTags``' enums a third of it), the supersampled canvas 3 ms,
-its reduction 3 ms, the 6 curves of 1001 points 2.5 ms, 30 texts 5 ms, the PNG 7 ms.
-Kept cheap: no joint computed in Python at every vertex (:func:`_polyline`), the PNG
-written here with zlib (:func:`png`: none of Pillow's image plugins imported), the
-data drawn straight onto the canvas when no clipping layer is needed (``_Axes.draw``),
-no ``np.union1d`` (which imports ``numpy.ma``, 8 ms), colours as tuples.
+What the pendulum's sensors.png costs inside a run of the console command, CPU, medians
+of 9 processes (``benchmarks/chart_phases.py``): aggdraw's import 2-3 ms (its
+``PIL.ImageColor`` left a lazy module, :data:`bezbeam.cli.UNUSED_MODULES`: aggdraw
+imports it for colour names and these charts give it numbers), the chart 11-16 ms (the
+data 3-5, the frames with their tick labels 2-3, the legends 1.5-2, the canvas's pixels
+2-3), the PNG 5-7 ms (:func:`png`, zlib); 18-25 ms in all. Drawn by Pillow at twice the
+resolution and reduced, the same chart took 45-52 ms (Pillow's import 12-17 ms, the
+drawing 22-25 ms, the PNG 8-10 ms). Kept cheap: the PNG written here with zlib from the
+canvas's bytes, the data drawn straight onto the canvas when no clipping layer is needed
+(``_Axes.draw``), no ``np.union1d`` (which imports ``numpy.ma``, 8 ms), colours as
+tuples (aggdraw parses a colour name through Pillow).
 """
 
 from __future__ import annotations
@@ -48,8 +53,8 @@ COLOURS: tuple[RGB, ...] = (
     (23, 190, 207),
 )  # matplotlib's default cycle (tab10)
 DPI = 110
-SCALE = 2  # drawn at twice the resolution, then reduced: antialiased lines
-WHITE = (255, 255, 255)  # a tuple: Pillow turns "white" into one through three regular expressions
+BLACK = (0, 0, 0)
+WHITE = (255, 255, 255)
 GRID = (231, 231, 231)  # matplotlib's grid colour #b0b0b0 at alpha 0.3 on white
 LOCATIONS = (  # matplotlib's order of legend places for loc="best"
     "upper right",
@@ -64,7 +69,6 @@ LOCATIONS = (  # matplotlib's order of legend places for loc="best"
     "center",
 )
 MINUS = "\u2212"
-JOINT_TURN = 10.0  # degrees: a polyline gets round joints where it turns by more
 PNG_LEVEL = 3  # zlib level of the PNG files: as fast as 1 on these charts, the size of Pillow's level 1
 
 
@@ -201,52 +205,175 @@ def data_limits(values: list[np.ndarray]) -> tuple[float, float]:
     return lo - pad, hi + pad
 
 
-@lru_cache(maxsize=16)
-def _font(pixels: int) -> Any:
-    from PIL import ImageFont
-
-    spec = importlib.util.find_spec("matplotlib")  # its DejaVu Sans, without importing it
+def _font_file() -> str | None:
+    """matplotlib's DejaVu Sans, found without importing matplotlib."""
+    spec = importlib.util.find_spec("matplotlib")
     if spec is not None and spec.submodule_search_locations:
         path = (
             Path(list(spec.submodule_search_locations)[0]) / "mpl-data" / "fonts" / "ttf" / "DejaVuSans.ttf"
         )
         if path.is_file():
-            return ImageFont.truetype(str(path), pixels)
-    return ImageFont.load_default(pixels)  # pragma: no cover - matplotlib is a dependency
+            return str(path)
+    return None  # pragma: no cover - matplotlib is a dependency
+
+
+@lru_cache(maxsize=32)
+def _font(pixels: float, fill: RGB = BLACK) -> Any:
+    import aggdraw
+
+    path = _font_file()
+    if path is None:  # pragma: no cover - matplotlib is a dependency
+        raise RuntimeError("the charts' font (matplotlib's DejaVuSans.ttf) is missing")
+    return aggdraw.Font(fill, path, pixels)
+
+
+@lru_cache(maxsize=64)
+def _pen(colour: RGB, width: float) -> Any:
+    import aggdraw
+
+    return aggdraw.Pen(colour, width)
+
+
+@lru_cache(maxsize=64)
+def _brush(colour: RGB) -> Any:
+    import aggdraw
+
+    return aggdraw.Brush(colour)
+
+
+@lru_cache(maxsize=1024)
+def _text_size(text: str, pixels: float) -> tuple[float, float]:
+    """Width (the advance) and height (ascender to descender) of ``text``, pixels."""
+    import aggdraw
+
+    width, height = aggdraw.Draw("L", (1, 1), 255).textsize(text, _font(pixels))
+    return float(width), float(height)
+
+
+@lru_cache(maxsize=16)
+def _ink_height(text: str, pixels: float) -> int:
+    """The rows of pixels that ``text``'s glyphs cover (a legend's row: ``"Xg"``)."""
+    return int(np.count_nonzero((_mask(text, pixels) > 0).any(axis=1)))
+
+
+def _mask(text: str, pixels: float) -> np.ndarray:
+    """The coverage (0..1) of ``text`` drawn horizontally on a surface of its own."""
+    import aggdraw
+
+    w, h = _text_size(text, pixels)
+    width, height = int(math.ceil(w)) + 2, int(math.ceil(h)) + 2
+    surface = aggdraw.Draw("L", (width, height), 255)
+    surface.text((1, 1), text, _font(pixels))
+    surface.flush()
+    gray = np.frombuffer(surface.tobytes(), np.uint8).reshape(height, width)
+    return (255 - gray.astype(np.float32)) / 255.0
+
+
+def _snap(v: float) -> float:
+    """A pixel's centre: an axis-aligned rule drawn there stays sharp."""
+    return math.floor(v) + 0.5
 
 
 class _Canvas:
-    """The supersampled image, with sizes in points and inches turned into pixels."""
+    """The image being drawn (an aggdraw surface), with sizes in points and inches
+    turned into pixels; ``text`` anchors as Pillow's (``"ma"``: middle, ascender)."""
 
     def __init__(self, width: float, height: float, dpi: float) -> None:
-        from PIL import Image, ImageDraw
+        import aggdraw
 
-        self.px_per_in = dpi * SCALE
-        self.image = Image.new("RGB", (round(width * dpi) * SCALE, round(height * dpi) * SCALE), WHITE)
-        self.draw = ImageDraw.Draw(self.image)
+        self.px_per_in = dpi
+        self.width, self.height = round(width * dpi), round(height * dpi)
+        self.draw = aggdraw.Draw("RGB", (self.width, self.height), WHITE)
+        self._turned: list[tuple[float, float, str, float]] = []  # vertical texts, drawn last
+
+    def layer(self, w: int, h: int) -> _Canvas:
+        """A white canvas of ``w`` x ``h`` pixels at this one's resolution (a clipping layer)."""
+        return _Canvas(w / self.px_per_in, h / self.px_per_in, self.px_per_in)
 
     def pt(self, points: float) -> float:
         return points * self.px_per_in / 72.0
 
-    def font(self, points: float) -> Any:
-        return _font(round(self.pt(points)))
+    def font(self, points: float, fill: RGB = BLACK) -> Any:
+        return _font(self.pt(points), fill)
 
-    def text(
-        self, xy: tuple[float, float], text: str, points: float, anchor: str, fill: RGB = (0, 0, 0)
-    ) -> None:
-        self.draw.text(xy, text, font=self.font(points), anchor=anchor, fill=fill)
+    def text_size(self, text: str, points: float) -> tuple[float, float]:
+        """Width (the advance) and height (ascender to descender) of ``text``, pixels."""
+        return _text_size(text, self.pt(points))
+
+    def text(self, xy: tuple[float, float], text: str, points: float, anchor: str, fill: RGB = BLACK) -> None:
+        w, h = self.text_size(text, points)
+        x = xy[0] - {"l": 0.0, "m": w / 2, "r": w}[anchor[0]]
+        y = xy[1] - {"a": 0.0, "m": h / 2, "d": h}[anchor[1]]
+        self.draw.text((x, y), text, self.font(points, fill))
 
     def vertical_text(self, right: float, middle: float, text: str, points: float) -> None:
         """Text turned by 90° (reading upwards), its right edge at ``right``."""
-        from PIL import Image, ImageDraw
+        self._turned.append((right, middle, text, points))
 
-        font = self.font(points)
-        left, top, x1, y1 = font.getbbox(text)
-        mask = Image.new("L", (int(x1 - left) + 2, int(y1 - top) + 2), 0)
-        ImageDraw.Draw(mask).text((-left + 1, -top + 1), text, font=font, fill=255)
-        mask = mask.rotate(90, expand=True)
-        box = (int(right - mask.width), int(middle - mask.height / 2))
-        self.image.paste((0, 0, 0), (*box, box[0] + mask.width, box[1] + mask.height), mask)
+    def line(self, points: Any, fill: RGB, width: float) -> None:
+        """A polyline through ``points`` (``[(x, y), ...]`` or an ``(n, 2)`` array)."""
+        self.draw.line(np.asarray(points, dtype=float).ravel().tolist(), _pen(fill, width))
+
+    def rule(self, a: tuple[float, float], b: tuple[float, float], fill: RGB, width: float) -> None:
+        """A horizontal or vertical line, on pixel centres across it (sharp)."""
+        if a[0] == b[0]:
+            a, b = (_snap(a[0]), a[1]), (_snap(b[0]), b[1])
+        else:
+            a, b = (a[0], _snap(a[1])), (b[0], _snap(b[1]))
+        self.draw.line((*a, *b), _pen(fill, width))
+
+    def polygon(self, points: list[tuple[float, float]], fill: RGB) -> None:
+        self.draw.polygon([v for p in points for v in p], _brush(fill))
+
+    def rectangle(
+        self,
+        box: tuple[float, float, float, float],
+        width: float,
+        radius: float = 0.0,
+        fill: RGB | None = None,
+        outline: RGB = BLACK,
+    ) -> None:
+        """A rectangle's outline (and fill), its edges on pixel centres."""
+        x0, y0, x1, y1 = (_snap(v) for v in box)
+        pen, brush = _pen(outline, width), (_brush(fill) if fill is not None else None)
+        if radius > 0:
+            self.draw.rounded_rectangle((x0, y0, x1, y1), radius, pen, brush)
+        elif brush is not None:
+            self.draw.rectangle((x0, y0, x1, y1), pen, brush)
+        else:
+            self.draw.rectangle((x0, y0, x1, y1), pen)
+
+    def pixels(self) -> np.ndarray:
+        """The picture: ``(height, width, 3)`` uint8, the vertical texts drawn in."""
+        self.draw.flush()
+        rgb = np.frombuffer(self.draw.tobytes(), np.uint8).reshape(self.height, self.width, 3).copy()
+        for right, middle, text, points in self._turned:
+            _paste_turned(rgb, right, middle, _mask(text, self.pt(points)))
+        return rgb
+
+    def paste(self, layer: np.ndarray, at: tuple[int, int]) -> None:
+        """Replace the pixels from ``at`` (x, y) by ``layer``'s (a clipping layer)."""
+        self.draw.flush()
+        rgb = np.frombuffer(self.draw.tobytes(), np.uint8).reshape(self.height, self.width, 3).copy()
+        x, y = at
+        h, w = layer.shape[:2]
+        rgb[y : y + h, x : x + w] = layer
+        self.draw.frombytes(rgb.tobytes())
+
+
+def _paste_turned(rgb: np.ndarray, right: float, middle: float, mask: np.ndarray) -> None:
+    """Black text of coverage ``mask`` turned by 90° onto ``rgb``, its right edge at
+    ``right`` and centred on ``middle`` (clipped to the picture)."""
+    turned = np.rot90(mask)
+    h, w = turned.shape
+    x0, y0 = int(round(right - w)), int(round(middle - h / 2))
+    xa, ya = max(x0, 0), max(y0, 0)
+    xb, yb = min(x0 + w, rgb.shape[1]), min(y0 + h, rgb.shape[0])
+    if xa >= xb or ya >= yb:
+        return
+    cover = turned[ya - y0 : yb - y0, xa - x0 : xb - x0, None]
+    region = rgb[ya:yb, xa:xb].astype(np.float32)
+    rgb[ya:yb, xa:xb] = (region * (1.0 - cover) + 0.5).astype(np.uint8)
 
 
 def _pieces(points: np.ndarray) -> list[np.ndarray]:
@@ -282,31 +409,6 @@ def _dense(points: np.ndarray, spacing: float) -> np.ndarray:
     return np.column_stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])])
 
 
-def _turns(points: np.ndarray) -> np.ndarray:
-    """The inner vertices of a polyline where it turns by more than :data:`JOINT_TURN`
-    degrees (measured as Pillow measures its joints' angles)."""
-    d = np.diff(points, axis=0)
-    angle = np.degrees(np.arctan2(d[:, 0], -d[:, 1])) % 360.0
-    turn = np.abs(angle[1:] - angle[:-1])
-    return np.flatnonzero(np.minimum(turn, 360.0 - turn) > JOINT_TURN) + 1
-
-
-def _polyline(draw: Any, points: np.ndarray, fill: RGB, width: int) -> None:
-    """A wide polyline with round joints where it turns by more than :data:`JOINT_TURN`.
-
-    Pillow draws every segment as its own quadrilateral and, with ``joint="curve"``, a pie
-    slice at every vertex from Python: 4 ms for a curve of 1001 points against 0.7 ms
-    without, most of the picture's drawing. A joint fills the wedge between two segments'
-    ends, ``width * sin(turn / 2)`` wide at the outer edge (0.4 px of the supersampled
-    canvas at 10 degrees and 5 px), so on a smooth curve sampled a pixel or two apart it
-    changes hardly a pixel; the sharp vertices get Pillow's own joint (their two segments
-    drawn again, with it: the same pixels as a joint drawn along the whole line)."""
-    draw.line(points.ravel().tolist(), fill=fill, width=width)
-    if width > 4:  # Pillow draws no joints on thinner lines
-        for i in _turns(points).tolist():
-            draw.line(points[i - 1 : i + 2].ravel().tolist(), fill=fill, width=width, joint="curve")
-
-
 def _fits(
     rules: list[tuple[float, bool, RGB]],
     strokes: list[tuple[np.ndarray, float]],
@@ -331,13 +433,13 @@ def _fits(
     return True
 
 
-def _marker(draw: Any, x: float, y: float, kind: str, size: float, fill: RGB) -> None:
+def _marker(canvas: _Canvas, x: float, y: float, kind: str, size: float, fill: RGB) -> None:
     r = size / 2.0
     if kind == "D":
         r *= 0.75
-        draw.polygon([(x, y - r), (x + r, y), (x, y + r), (x - r, y)], fill=fill)
+        canvas.polygon([(x, y - r), (x + r, y), (x, y + r), (x - r, y)], fill)
     else:  # "^"
-        draw.polygon([(x, y - r), (x + r, y + r), (x - r, y + r)], fill=fill)
+        canvas.polygon([(x, y - r), (x + r, y + r), (x - r, y + r)], fill)
 
 
 class _Axes:
@@ -369,7 +471,7 @@ class _Axes:
         x0, y0, x1, y1 = (int(round(v)) for v in self.box)
         w, h = x1 - x0, y1 - y0
         shift = np.array([x0, y0], dtype=float)
-        thin = max(1, round(c.pt(0.8)))
+        thin = c.pt(0.8)
         rules: list[tuple[float, bool, RGB]] = [  # (position, vertical, colour) in the box
             (float(self.to_px(np.array([t]), np.array([0.0]))[0, 0] - x0), True, GRID) for t in xticks
         ]
@@ -387,7 +489,7 @@ class _Axes:
                 strokes.append((finite, line, c.pt(line.size) / 2))
                 seen.append(finite + shift)
                 continue
-            width = max(1, round(c.pt(line.width)))
+            width = c.pt(line.width)
             for piece in _pieces(pts):
                 seen.append(_dense(piece, c.pt(3.0)) + shift)
                 pieces = (
@@ -398,50 +500,43 @@ class _Axes:
                         (np.vstack([stroke, stroke]) if len(stroke) == 1 else stroke, line, width / 2)
                     )
         inside = _fits(rules, [(p, reach) for p, _, reach in strokes], w, h, 2.0 + thin)
-        if inside:
-            draw, at = c.draw, shift
-        else:
-            from PIL import Image, ImageDraw
-
-            layer = Image.new("RGB", (w, h), WHITE)
-            draw, at = ImageDraw.Draw(layer), np.zeros(2)
+        target, at = (c, shift) if inside else (c.layer(w, h), np.zeros(2))
         ax, ay = float(at[0]), float(at[1])
         for r, vertical, fill in rules:
-            ends = [(r + ax, ay), (r + ax, ay + h - 1)] if vertical else [(ax, r + ay), (ax + w - 1, r + ay)]
-            draw.line(ends, fill=fill, width=thin)
+            ends = ((r + ax, ay), (r + ax, ay + h - 1)) if vertical else ((ax, r + ay), (ax + w - 1, r + ay))
+            target.rule(*ends, fill, thin)
         for p, line, _ in strokes:
             if line.marker:
                 for x, y in (p + at).tolist():
-                    _marker(draw, x, y, line.marker, c.pt(line.size), line.colour)
+                    _marker(target, x, y, line.marker, c.pt(line.size), line.colour)
             else:
-                _polyline(draw, p + at, line.colour, max(1, round(c.pt(line.width))))
+                target.line(p + at, line.colour, c.pt(line.width))
         if not inside:
-            c.image.paste(layer, (x0, y0))
+            c.paste(target.pixels(), (x0, y0))
         return seen
 
     def frame(self, xticks: np.ndarray, yticks: np.ndarray, xlabels: bool) -> float:
         """Spines, ticks and tick labels; returns the x of the widest y label's left edge."""
         c = self.canvas
         x0, y0, x1, y1 = self.box
-        width = max(1, round(c.pt(0.8)))
-        c.draw.rectangle([x0, y0, x1, y1], outline=(0, 0, 0), width=width)
+        width = c.pt(0.8)
+        c.rectangle((x0, y0, x1, y1), width)
         tick, pad = c.pt(3.5), c.pt(3.5)
         labels, note = tick_labels(xticks, self.xlim)
         for t, label in zip(xticks, labels):
             px = self.to_px(np.array([t]), np.array([0.0]))[0, 0]
-            c.draw.line([(px, y1), (px, y1 + tick)], fill=(0, 0, 0), width=width)
+            c.rule((px, y1), (px, y1 + tick), BLACK, width)
             if xlabels:
                 c.text((px, y1 + tick + pad), label, 10, "ma")
         if xlabels and note:
             c.text((x1, y1 + tick + pad + c.pt(12)), note, 10, "ra")
         labels, note = tick_labels(yticks, self.ylim)
         left = x0
-        font = c.font(10)
         for t, label in zip(yticks, labels):
             py = self.to_px(np.array([0.0]), np.array([t]))[0, 1]
-            c.draw.line([(x0 - tick, py), (x0, py)], fill=(0, 0, 0), width=width)
+            c.rule((x0 - tick, py), (x0, py), BLACK, width)
             c.text((x0 - tick - pad, py), label, 10, "rm")
-            left = min(left, x0 - tick - pad - font.getlength(label))
+            left = min(left, x0 - tick - pad - c.text_size(label, 10)[0])
         if note:
             c.text((x0, y0 - c.pt(2)), note, 10, "ld")
         return left
@@ -453,11 +548,10 @@ class _Axes:
         if not entries:
             return
         c = self.canvas
-        font = c.font(points)
         em = c.pt(points)
         handle, gap, border, spacing = 2.0 * em, 0.8 * em, 0.4 * em, 0.5 * em
-        row = font.getbbox("Xg")[3] - font.getbbox("Xg")[1]
-        width = 2 * border + handle + gap + max(font.getlength(e.label or "") for e in entries)
+        row = _ink_height("Xg", em)
+        width = 2 * border + handle + gap + max(c.text_size(e.label or "", points)[0] for e in entries)
         height = 2 * border + len(entries) * row + (len(entries) - 1) * spacing
         x0, y0, x1, y1 = self.box
         inset = 0.5 * em
@@ -480,20 +574,20 @@ class _Axes:
             if best is None or inside < best:
                 best, where = inside, (left, top)
         left, top = where
-        c.draw.rounded_rectangle(
-            [left, top, left + width, top + height],
+        c.rectangle(
+            (left, top, left + width, top + height),
+            c.pt(0.8),
             radius=0.2 * em,
-            fill=(255, 255, 255),
+            fill=WHITE,
             outline=(204, 204, 204),
-            width=max(1, round(c.pt(0.8))),
         )
         for i, e in enumerate(entries):
             y = top + border + i * (row + spacing) + row / 2
             hx = left + border
             if e.marker:
-                _marker(c.draw, hx + handle / 2, y, e.marker, c.pt(e.size), e.colour)
+                _marker(c, hx + handle / 2, y, e.marker, c.pt(e.size), e.colour)
             else:
-                c.draw.line([(hx, y), (hx + handle, y)], fill=e.colour, width=max(1, round(c.pt(e.width))))
+                c.line([(hx, y), (hx + handle, y)], e.colour, c.pt(e.width))
             c.text((hx + handle + gap, y), e.label or "", points, "lm")
 
 
@@ -504,14 +598,14 @@ def render(
     xlabel: str = "",
     title: str = "",
     dpi: float = DPI,
-) -> Any:
-    """The chart as a Pillow image: ``panels`` stacked, sharing the x axis (labelled on the
+) -> np.ndarray:
+    """The chart's pixels (``(height, width, 3)`` uint8): ``panels`` stacked, sharing the x axis (labelled on the
     lowest), ``width`` x ``height`` inches, margins fixed in inches (room for tick labels,
     axis labels and a title)."""
     c = _Canvas(width, height, dpi)
     inch = c.px_per_in
-    left, right = 0.95 * inch, c.image.width - 0.2 * inch
-    top, bottom = (0.4 if title else 0.2) * inch, c.image.height - 0.55 * inch
+    left, right = 0.95 * inch, c.width - 0.2 * inch
+    top, bottom = (0.4 if title else 0.2) * inch, c.height - 0.55 * inch
     n = len(panels)
     each = (bottom - top) / (n + 0.08 * (n - 1))
     xlim = data_limits([line.x for p in panels for line in p.lines])
@@ -531,21 +625,21 @@ def render(
             c.text(((left + right) / 2, y0 - c.pt(6)), title, 12, "md")
     if xlabel:
         c.text(((left + right) / 2, bottom + c.pt(3.5 + 3.5 + 10 + 4)), xlabel, 10, "ma")
-    return c.image.reduce(SCALE)
+    return c.pixels()
 
 
-def png(image: Any, level: int = PNG_LEVEL) -> bytes:
-    """The PNG file of an RGB ``image``: rows unfiltered, deflated at zlib ``level``.
+def png(rgb: np.ndarray, level: int = PNG_LEVEL) -> bytes:
+    """The PNG file of the ``(height, width, 3)`` uint8 pixels ``rgb``: rows unfiltered,
+    deflated at zlib ``level``.
 
     Pillow's own writer first imports its BMP, GIF, JPEG, PPM and PNG plugins
     (``Image.preinit``: 12-22 ms CPU at a load of 2-3) and then encodes the pendulum's
     sensors.png with adaptive row filters in 10-20 ms; unfiltered rows of a chart (white
     runs, few colours) deflate at level 3 in 3-4 ms, and the seven pictures of the samples
     checked come to 292 KB, as with Pillow at its level 1."""
-    rgb = image if image.mode == "RGB" else image.convert("RGB")
-    w, h = rgb.size
+    h, w = rgb.shape[:2]
     rows = np.zeros((h, 3 * w + 1), np.uint8)  # each row: filter type 0 (none), then RGB
-    rows[:, 1:] = np.frombuffer(rgb.tobytes(), np.uint8).reshape(h, 3 * w)
+    rows[:, 1:] = np.asarray(rgb, np.uint8).reshape(h, 3 * w)
 
     def chunk(kind: bytes, data: bytes) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
@@ -559,9 +653,9 @@ def png(image: Any, level: int = PNG_LEVEL) -> bytes:
     )
 
 
-def save(image: Any, path: str | os.PathLike[str]) -> None:
-    """Write the PNG (:func:`png`) atomically (:func:`bezbeam.io.files.atomic_write`: a
+def save(rgb: np.ndarray, path: str | os.PathLike[str]) -> None:
+    """Write the PNG of the pixels ``rgb`` (:func:`png`) atomically (:func:`bezbeam.io.files.atomic_write`: a
     failure is an ``OutputError`` naming ``path``, and leaves no temporary file)."""
     from ..io.files import atomic_write
 
-    atomic_write(path, png(image))
+    atomic_write(path, png(rgb))

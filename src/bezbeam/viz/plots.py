@@ -2,7 +2,7 @@
 and curves.
 
 The pictures of every run (``sensors.png``, ``load_path.png``: :func:`plot_sensors`,
-:func:`plot_load_path`) are drawn by :mod:`.chart` with Pillow: a run waits for them, and
+:func:`plot_load_path`) are drawn by :mod:`.chart` with aggdraw: a run waits for them, and
 matplotlib's import alone took longer than the solve of most static samples. The others
 use matplotlib on a bare :class:`matplotlib.figure.Figure` (Agg, no pyplot) with fixed
 margins."""
@@ -86,7 +86,7 @@ def plot_sensors(
     """Displacements of every sensor against time (or load factor), and the energies
     below when the columns have them: ``OUT/sensors.png``.
 
-    The picture of every run, so drawn by :mod:`.chart` (Pillow) instead of matplotlib."""
+    The picture of every run, so drawn by :mod:`.chart` (aggdraw) instead of matplotlib."""
     from . import chart
 
     names = [c[:-3] for c in columns if c.endswith("_ux")]
@@ -106,7 +106,7 @@ def plot_sensors(
 
 
 def warm() -> None:
-    """Draw the run's chart and a matplotlib figure into memory: loads Pillow, the font,
+    """Draw the run's chart and a matplotlib figure into memory: loads aggdraw, the fonts,
     the drawing code and matplotlib (its Figure and Agg canvas, for the comparison,
     convergence and curve plots); the warm server, :mod:`bezbeam.cli.serve`, does it once
     for every later command."""
@@ -139,7 +139,7 @@ def plot_load_path(
     """The load factor against each sensor's displacement (the component that moves
     more): ``OUT/load_path.png``. States with a negative eigenvalue of the tangent
     (unstable) are drawn dashed; limit points are triangles, bifurcation points diamonds.
-    Drawn by :mod:`.chart` (Pillow), as :func:`plot_sensors`."""
+    Drawn by :mod:`.chart` (aggdraw), as :func:`plot_sensors`."""
     from . import chart
 
     panel = chart.Panel("load factor", hlines=[0.0])

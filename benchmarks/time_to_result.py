@@ -127,7 +127,7 @@ rows = [
     ("first strain energy (a JIT loads the energy kernel here)", t7 - t6),
     ("a whole run without the plot (build, engine, 1000 steps, energies, sensors.csv, summary)", t8 - t7),
     ("  of it summary.json's wall_time_s (the solve loop)", result.summary["wall_time_s"]),
-    ("import Pillow, draw and write sensors.png (viz.chart)", t10 - t8),
+    ("import aggdraw, draw and write sensors.png (viz.chart)", t10 - t8),
 ]
 for label, seconds in rows:
     print(f"| {{label}} | {{seconds:.3f}} s |")
@@ -187,7 +187,7 @@ result = runner.run(scenario.with_overrides(plot=False), Path({out!r}))
 mark("a run without the plot (kernels loaded, 1000 steps, energies, sensors.csv)")
 from bezbeam.viz.plots import plot_sensors
 plot_sensors(runner._columns(result.solution), Path({out!r}) / "sensors.png", title=scenario.title)
-mark("sensors.png (Pillow, viz.chart)")
+mark("sensors.png (aggdraw, viz.chart)")
 print("numba|" + str("numba" in sys.modules) + "|" + str("llvmlite" in sys.modules))
 """
 
@@ -410,7 +410,7 @@ def sweep(cases: int, work: Path) -> None:
         "run_case, output.plot = false": lambda i: task(quiet, i),
         "run_case (sensors.png)": lambda i: task(scenario, i),
     }
-    for way in ways.values():  # warm the worker: imports, kernels, Pillow
+    for way in ways.values():  # warm the worker: imports, kernels, aggdraw
         way(-1)
     print(f"\n## Sweep: {cases} cases of N = 8, 0.05 s in a warm worker (load {load()})\n")
     print("| | per case | overhead per case |")

@@ -175,6 +175,40 @@ def test_continuum_fields(tmp_path):
     assert not set(STRUCTURAL) & set(meshes[-1].point_data.keys())
 
 
+@pytest.mark.parametrize(
+    ("model", "curvature"), [("structural", "mean"), ("structural", "gauss"), ("continuum", None)]
+)
+def test_a_body_sampler_reused_over_states_gives_a_fresh_samplings_arrays(tmp_path, model, curvature):
+    """``fields.BodySampler`` keeps what does not change from state to state (the faces'
+    shapes, the reference points, the quads; the structural model's stations,
+    ``StructuralModel._stations``): sampling three states one after another, and the
+    first again, gives bit for bit the arrays of each state sampled on a problem built
+    afresh; at the reference state the displacement and the strains are zero."""
+    from bezbeam.solver.fields import BodySampler
+
+    text = CURVED.format(element="bezier", model=model)
+    if curvature is not None:
+        text = text.replace("[model]\n", f'[model]\ncurvature = "{curvature}"\n')
+    scenario_file = tmp_path / "curved.toml"
+    scenario_file.write_text(text)
+    problem = build_problem(read_scenario(scenario_file))
+    rng = np.random.default_rng(5)
+    states = [problem.q0 + 0.01 * rng.standard_normal(problem.q0.shape) for _ in range(3)]
+    sampler = BodySampler(problem, 5)
+    seen = [sampler(q, 0.5 * q) for q in [*states, states[0]]]
+    for q, body in zip([*states, states[0]], seen):
+        fresh = BodySampler(build_problem(read_scenario(scenario_file)), 5)(q, 0.5 * q)
+        assert np.array_equal(body.points, fresh.points) and np.array_equal(body.quads, fresh.quads)
+        assert body.point_data.keys() == fresh.point_data.keys()
+        for name, values in fresh.point_data.items():
+            assert np.array_equal(body.point_data[name], values), name
+    rest = sampler(problem.q0)
+    assert np.abs(rest.point_data["displacement"]).max() < 1e-12
+    for name in STRUCTURAL if model == "structural" else CONTINUUM:
+        scale = 2.0e7 if name == "von_mises" else 1.0  # a stress: E = 2e7 Pa
+        assert np.abs(rest.point_data[name]).max() < 1e-12 * scale, name
+
+
 def test_static_run_series_in_load_factor(tmp_path):
     out = tmp_path / "out"
     assert main(["run", str(ARCH), "-q", "-o", str(out)]) == 0

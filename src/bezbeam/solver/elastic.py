@@ -88,6 +88,7 @@ Models
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -311,6 +312,7 @@ class StructuralModel:
             raise ValueError(f"retardation must not be negative, got {retardation}")
         self.mesh, self.curvature, self.axial_strain = mesh, curvature, axial_strain
         self.retardation = float(retardation)
+        self._station_cache: dict[bytes, tuple[Any, np.ndarray, dict]] = {}  # see _stations
         self.membrane_correction = membrane_correction
         self.D_line = np.diag([section.EA, section.kGA])
         self.EI = section.EI
@@ -470,14 +472,10 @@ class StructuralModel:
         correction), the pointwise values for ``"gauss"`` (all minus the reference).
         """
         xi = np.asarray(xi, dtype=float)
-        s = self.mesh.shapes(xi, 0.0 * xi)
-        r0x = np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0)
-        d0 = np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)
-        where = {"ds": np.linalg.norm(r0x, axis=-1), "gamma0": 0.0}
-        where["gamma0"] = self._line_strain(r0x, d0, where)[0]
+        s, d0, where = self._stations(xi)
         a = np.einsum("eqi,eic->eqc", s.Sx, e)
         d = np.einsum("eqi,eic->eqc", s.Sy, e)
-        gamma = self._line_strain(a, d, where)[0]
+        gamma = self._line_strain(a, d, where, False)[0]  # the values only: no Hessian
         if self.axial_strain == "mean":
             ls = self.line_sets[0]
             z = _apply(ls["N"], e.reshape(-1, 12))
@@ -486,7 +484,7 @@ class StructuralModel:
             gamma = gamma.copy()
             gamma[..., 0] = mean[:, None]
         if self.curvature == "mean":
-            ends = self.mesh.shapes(np.array([0.0, 1.0]), np.zeros(2))
+            ends = self._stations(np.array([0.0, 1.0]))[0]
             dn = np.einsum("eqi,eic->eqc", ends.Sy, e)
             kappa = (director_angle_change(dn[:, 0], dn[:, 1]) - self.theta0) / self.length0
             kappa = np.repeat(kappa[:, None], len(xi), axis=1)
@@ -496,6 +494,22 @@ class StructuralModel:
             rho2, rho2_0 = dot2(d, d), dot2(d0, d0)
             kappa = (cross2(d, dx) / rho2 - cross2(d0, dx0) / rho2_0) / where["ds"]
         return {"axial_strain": gamma[..., 0], "shear_strain": gamma[..., 1], "curvature": kappa}
+
+    def _stations(self, xi: np.ndarray) -> tuple[Any, np.ndarray, dict]:
+        """The shapes at axis points ``xi``, the reference directors there and the
+        reference quantities of :meth:`_line_strain` (``ds``, ``gamma0``): made once per
+        ``xi`` (a VTK series asks for the same stations at every output step), the same
+        arrays as computed afresh."""
+        key = xi.tobytes()
+        cached = self._station_cache.get(key)
+        if cached is None:
+            s = self.mesh.shapes(xi, 0.0 * xi)
+            r0x = np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0)
+            d0 = np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)
+            where = {"ds": np.linalg.norm(r0x, axis=-1), "gamma0": 0.0}
+            where["gamma0"] = self._line_strain(r0x, d0, where, False)[0]
+            cached = self._station_cache[key] = (s, d0, where)
+        return cached
 
     def element_forces(
         self, e: np.ndarray, tangent: bool = True, velocity: np.ndarray | None = None, rate_scale: float = 0.0

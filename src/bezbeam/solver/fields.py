@@ -55,43 +55,52 @@ def _per_station(values: np.ndarray, beams: tuple[int, ...]) -> np.ndarray:
     return np.concatenate(out, axis=0)
 
 
+class BodySampler:
+    """:func:`sample_body` of one problem at ``samples`` stations per element, with what
+    does not change from state to state made once: the faces' shape values, the reference
+    points, the quads (a VTK series samples the body at every output step)."""
+
+    def __init__(self, problem: Problem, samples: int = 8) -> None:
+        mesh = problem.mesh
+        h = problem.section.height
+        self.problem, self.xi = problem, stations(samples)
+        self.faces = [mesh.shapes(self.xi, np.full_like(self.xi, y)).S for y in (-0.5 * h, 0.5 * h)]
+        self.beams = mesh.beam_elements
+        self.reference = self._place(mesh.e0)
+        self.quads = body_topology(self.beams, samples)
+
+    def _place(self, dofs: np.ndarray) -> np.ndarray:
+        cols = [_per_station(np.einsum("eqi,eic->eqc", S, dofs), self.beams) for S in self.faces]
+        return np.stack(cols, axis=1).reshape(-1, 2)  # column-major: bottom, top
+
+    def __call__(self, q: np.ndarray, v: np.ndarray | None = None) -> Body:
+        problem, xi, beams = self.problem, self.xi, self.beams
+        mesh, h = problem.mesh, problem.section.height
+        e = mesh.element_dofs(q)
+        points = self._place(e)
+        data: dict[str, np.ndarray] = {
+            "displacement": points - self.reference,
+            "velocity": self._place(mesh.element_dofs(v)) if v is not None else np.zeros_like(points),
+        }
+        model = problem.model
+        if isinstance(model, StructuralModel):
+            for name, values in model.strains_at(e, xi).items():
+                data[name] = np.repeat(_per_station(values, beams), 2)
+        elif isinstance(model, ContinuumModel):
+            per_face = [model.strains_at(e, xi, np.full_like(xi, y)) for y in (-0.5 * h, 0.5 * h)]
+            for name in per_face[0]:
+                data[name] = np.stack([_per_station(f[name], beams) for f in per_face], axis=1).reshape(-1)
+        return Body(points=points, quads=self.quads, point_data=data)
+
+
 def sample_body(problem: Problem, q: np.ndarray, v: np.ndarray | None = None, samples: int = 8) -> Body:
     """Points, quads and fields (displacement, velocity, strains) of the body at ``q``.
 
     Structural model: ``axial_strain``, ``shear_strain``, ``curvature`` (per station,
     the same on both faces). Continuum model: ``E11``, ``E22``, ``E12``, ``von_mises``
-    at each face point.
+    at each face point. (Sampling many states of one problem: :class:`BodySampler`.)
     """
-    mesh = problem.mesh
-    h = problem.section.height
-    xi = stations(samples)
-    faces = []
-    for y in (-0.5 * h, 0.5 * h):
-        s = mesh.shapes(xi, np.full_like(xi, y))
-        faces.append(s.S)
-    e, e0 = mesh.element_dofs(q), mesh.e0
-    beams = mesh.beam_elements
-    ev = mesh.element_dofs(v) if v is not None else None
-
-    def place(S_faces: list[np.ndarray], dofs: np.ndarray) -> np.ndarray:
-        cols = [_per_station(np.einsum("eqi,eic->eqc", S, dofs), beams) for S in S_faces]
-        return np.stack(cols, axis=1).reshape(-1, 2)  # column-major: bottom, top
-
-    points = place(faces, e)
-    reference = place(faces, e0)
-    data: dict[str, np.ndarray] = {
-        "displacement": points - reference,
-        "velocity": place(faces, ev) if ev is not None else np.zeros_like(points),
-    }
-    model = problem.model
-    if isinstance(model, StructuralModel):
-        for name, values in model.strains_at(e, xi).items():
-            data[name] = np.repeat(_per_station(values, beams), 2)
-    elif isinstance(model, ContinuumModel):
-        per_face = [model.strains_at(e, xi, np.full_like(xi, y)) for y in (-0.5 * h, 0.5 * h)]
-        for name in per_face[0]:
-            data[name] = np.stack([_per_station(f[name], beams) for f in per_face], axis=1).reshape(-1)
-    return Body(points=points, quads=body_topology(beams, samples), point_data=data)
+    return BodySampler(problem, samples)(q, v)
 
 
 def control_polygon(problem: Problem, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -150,10 +150,12 @@ class VtkSeries:
         by_step: bool = False,
     ) -> None:
         from ..io.vtk import SeriesOutput
-        from ..solver.fields import control_polygon, sample_body
+        from ..solver.fields import BodySampler, control_polygon
+
+        sample_body = BodySampler(problem, samples)
 
         def sample(q: np.ndarray, v: np.ndarray | None):
-            body = sample_body(problem, q, v, samples)
+            body = sample_body(q, v)
             nets, lines = control_polygon(problem, q)
             return (body.points, body.quads, body.point_data), (nets, lines)
 
@@ -195,12 +197,13 @@ def write_mode_series(
     largest control-point displacement 1), drawn at ``BUCKLING_AMPLITUDE`` of the
     structure's size; the series' time is the mode number (from 1)."""
     from ..io.vtk import SeriesWriter
-    from ..solver.fields import sample_body
+    from ..solver.fields import BodySampler
 
     writer = SeriesWriter(out, name)
+    sample_body = BodySampler(problem, samples)
     amplitude = V.BUCKLING_AMPLITUDE * float(problem.mesh.lengths.sum())
     for mode, shape in enumerate(shapes, start=1):
-        body = sample_body(problem, problem.q0 + amplitude * shape, None, samples)
+        body = sample_body(problem.q0 + amplitude * shape)
         data = {k: v for k, v in body.point_data.items() if k != "velocity"}
         writer.write(mode, float(mode), body.points, [("quad", body.quads)], data)
 

@@ -333,11 +333,13 @@ class _Canvas:
         fill: RGB | None = None,
         outline: RGB = BLACK,
     ) -> None:
-        """A rectangle's outline (and fill), its edges on pixel centres."""
+        """A rectangle's outline (and fill), its edges on pixel centres; with ``radius``,
+        its corners quarter circles (cubic Béziers: aggdraw before 1.4 has no
+        ``rounded_rectangle``, and its 1.3 wheels are the ones for older macOS)."""
         x0, y0, x1, y1 = (_snap(v) for v in box)
         pen, brush = _pen(outline, width), (_brush(fill) if fill is not None else None)
         if radius > 0:
-            self.draw.rounded_rectangle((x0, y0, x1, y1), radius, pen, brush)
+            self.draw.path(_rounded(x0, y0, x1, y1, radius), pen, brush)
         elif brush is not None:
             self.draw.rectangle((x0, y0, x1, y1), pen, brush)
         else:
@@ -359,6 +361,31 @@ class _Canvas:
         h, w = layer.shape[:2]
         rgb[y : y + h, x : x + w] = layer
         self.draw.frombytes(rgb.tobytes())
+
+
+ARC = 4.0 * (math.sqrt(2.0) - 1.0) / 3.0
+"""The control points' distance of a cubic Bézier quarter circle (in radii)."""
+
+
+def _rounded(x0: float, y0: float, x1: float, y1: float, radius: float) -> Any:
+    """The outline of a rectangle with quarter-circle corners of ``radius`` (at most
+    half its shorter side), as an aggdraw path, clockwise from the top edge."""
+    import aggdraw
+
+    r = min(radius, (x1 - x0) / 2, (y1 - y0) / 2)
+    k = ARC * r
+    path = aggdraw.Path()
+    path.moveto(x0 + r, y0)
+    path.lineto(x1 - r, y0)
+    path.curveto(x1 - r + k, y0, x1, y0 + r - k, x1, y0 + r)
+    path.lineto(x1, y1 - r)
+    path.curveto(x1, y1 - r + k, x1 - r + k, y1, x1 - r, y1)
+    path.lineto(x0 + r, y1)
+    path.curveto(x0 + r - k, y1, x0, y1 - r + k, x0, y1 - r)
+    path.lineto(x0, y0 + r)
+    path.curveto(x0, y0 + r - k, x0 + r - k, y0, x0 + r, y0)
+    path.close()
+    return path
 
 
 def _paste_turned(rgb: np.ndarray, right: float, middle: float, mask: np.ndarray) -> None:

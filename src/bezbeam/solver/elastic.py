@@ -496,16 +496,12 @@ class StructuralModel:
         return {"axial_strain": gamma[..., 0], "shear_strain": gamma[..., 1], "curvature": kappa}
 
     def _stations(self, xi: np.ndarray) -> tuple[Any, np.ndarray, dict]:
-        """The shapes at axis points ``xi``, the reference directors there and the
-        reference quantities of :meth:`_line_strain` (``ds``, ``gamma0``): made once per
-        ``xi`` (a VTK series asks for the same stations at every output step), the same
-        arrays as computed afresh."""
-        key = xi.tobytes()
-        cached = self._station_cache.get(key)
+        """The shapes, reference directors and :meth:`_line_strain`'s ``ds``, ``gamma0``
+        at axis points ``xi``, made once per ``xi`` (a VTK series' every output step)."""
+        cached = self._station_cache.get(key := xi.tobytes())
         if cached is None:
             s = self.mesh.shapes(xi, 0.0 * xi)
-            r0x = np.einsum("eqi,eic->eqc", s.Sx, self.mesh.e0)
-            d0 = np.einsum("eqi,eic->eqc", s.Sy, self.mesh.e0)
+            r0x, d0 = (np.einsum("eqi,eic->eqc", S, self.mesh.e0) for S in (s.Sx, s.Sy))
             where = {"ds": np.linalg.norm(r0x, axis=-1), "gamma0": 0.0}
             where["gamma0"] = self._line_strain(r0x, d0, where, False)[0]
             cached = self._station_cache[key] = (s, d0, where)

@@ -263,3 +263,30 @@ def test_dense_points_are_the_union_of_vertices_and_the_spacing():
     grid = np.union1d(s, np.arange(0.0, s[-1], 2.0))
     expected = np.column_stack([np.interp(grid, s, points[:, 0]), np.interp(grid, s, points[:, 1])])
     assert np.array_equal(chart._dense(points, 2.0), expected)
+
+
+def test_x_tick_labels_never_touch_and_fitting_ones_keep_matplotlibs_ticks():
+    """The x axis of the arch's load path (-0.0207 .. 0.0010, 6.4 inches wide): matplotlib's
+    locator puts nine labels such as −0.0175 side by side, touching; the chart takes fewer
+    ticks until every pair of neighbours is at least half an em apart. On the pendulum's
+    time axis (labels of three characters) the ticks are the locator's own."""
+    canvas = chart._Canvas(6.4, 4.4, chart.DPI)
+    length = (6.4 - 0.95 - 0.2) * chart.DPI
+    bins = max(1, min(9, int(length / canvas.pt(30))))
+    lim = (-0.0207, 0.0010)
+    crowded = chart.nice_ticks(*lim, bins)
+    ticks = chart._spaced_ticks(canvas, lim, bins, length)
+    assert len(ticks) < len(crowded)
+    labels, _ = chart.tick_labels(ticks, lim)
+    widths = [canvas.text_size(label, 10)[0] for label in labels]
+    centres = [length * (t - lim[0]) / (lim[1] - lim[0]) for t in ticks]
+    gaps = [(b - a) - (wa + wb) / 2 for a, b, wa, wb in zip(centres, centres[1:], widths, widths[1:])]
+    assert min(gaps) >= canvas.pt(5) - 1e-9
+    labels, _ = chart.tick_labels(crowded, lim)
+    widths = [canvas.text_size(label, 10)[0] for label in labels]
+    step = length * (crowded[1] - crowded[0]) / (lim[1] - lim[0])
+    assert max(widths) + canvas.pt(5) > step  # the locator's own would have touched
+    time_axis = (-0.05, 1.05)
+    assert np.array_equal(
+        chart._spaced_ticks(canvas, time_axis, bins, length), chart.nice_ticks(*time_axis, bins)
+    )

@@ -1,28 +1,22 @@
 """Line charts drawn straight with aggdraw (AGG): the pictures every run writes.
 
-``sensors.png`` and ``load_path.png`` come with every run, so a run waits for them. With
-matplotlib a fresh process spends about 0.3 s importing it before the first line
-(``matplotlib.figure`` builds the property docs of every artist class; pyparsing, the
-font manager, mplot3d's registration) and 50-60 ms per figure drawing it; these charts
-need only lines, dashes, markers, ticks, a grid, a legend and labels. They are drawn by
-aggdraw, a small binding of the Anti-Grain Geometry library that matplotlib's own Agg
-backend renders with: antialiased strokes and FreeType text at the final resolution, on
-a canvas of its own (no Pillow image). The look follows matplotlib's defaults (its tab10
-colours, its DejaVu Sans font, 5 % data margins, "nice" ticks with steps 1, 2, 2.5, 5, 10,
-the legend where it covers the fewest data points). The other plots (comparisons,
-convergence, curves) stay on matplotlib.
+``sensors.png`` and ``load_path.png`` come with every run, so a run waits for them.
+matplotlib's import alone takes about 0.3 s in a fresh process, and its figures 50-60 ms;
+these charts need only lines, dashes, markers, ticks, a grid, a legend and labels. aggdraw
+(a small binding of Anti-Grain Geometry, the renderer of matplotlib's Agg backend) draws
+them at the final resolution: antialiased strokes, FreeType text, a canvas of its own.
+The look follows matplotlib's defaults (tab10 colours, DejaVu Sans, 5 % data margins,
+"nice" ticks with steps 1, 2, 2.5, 5, 10, the legend where it covers the fewest data
+points). The other plots (comparisons, convergence, curves) stay on matplotlib.
 
-What the pendulum's sensors.png costs inside a run of the console command, CPU, medians
-of 9 processes (``benchmarks/chart_phases.py``): aggdraw's import 2-3 ms (its
+The pendulum's sensors.png inside a run of the console command, CPU, medians of 9
+processes (``benchmarks/chart_phases.py``): aggdraw's import 2-3 ms (its
 ``PIL.ImageColor`` left a lazy module, :data:`bezbeam.cli.UNUSED_MODULES`: aggdraw
-imports it for colour names and these charts give it numbers), the chart 11-16 ms (the
-data 3-5, the frames with their tick labels 2-3, the legends 1.5-2, the canvas's pixels
-2-3), the PNG 5-7 ms (:func:`png`, zlib); 18-25 ms in all. Drawn by Pillow at twice the
-resolution and reduced, the same chart took 45-52 ms (Pillow's import 12-17 ms, the
-drawing 22-25 ms, the PNG 8-10 ms). Kept cheap: the PNG written here with zlib from the
-canvas's bytes, the data drawn straight onto the canvas when no clipping layer is needed
-(``_Axes.draw``), no ``np.union1d`` (which imports ``numpy.ma``, 8 ms), colours as
-tuples (aggdraw parses a colour name through Pillow).
+imports it for colour names, and these charts give it numbers), the chart 11-16 ms, the
+PNG 5-7 ms (:func:`png`, zlib); 18-25 ms in all, against 45-52 ms drawn by Pillow at twice
+the resolution and reduced. Kept cheap: the PNG written here with zlib from the canvas's
+bytes, the data drawn straight onto the canvas when no clipping layer is needed
+(``_Axes.draw``), no ``np.union1d`` (which imports ``numpy.ma``, 8 ms), colours as tuples.
 """
 
 from __future__ import annotations
@@ -618,6 +612,21 @@ class _Axes:
             c.text((hx + handle + gap, y), e.label or "", points, "lm")
 
 
+def _spaced_ticks(c: _Canvas, lim: tuple[float, float], bins: int, length: float) -> np.ndarray:
+    """:func:`nice_ticks` for an x axis ``length`` pixels long: at most ``bins`` intervals,
+    and fewer while two neighbouring 10-point labels would come closer than half an em
+    (long labels such as ``−0.0175``; matplotlib's locator lets them touch)."""
+    for n in range(bins, 0, -1):
+        ticks = nice_ticks(*lim, n)
+        if len(ticks) < 2:
+            return ticks
+        labels, _ = tick_labels(ticks, lim)
+        spacing = length * float(ticks[1] - ticks[0]) / (lim[1] - lim[0])
+        if max(c.text_size(label, 10)[0] for label in labels) + c.pt(5) <= spacing:
+            return ticks
+    return ticks
+
+
 def render(
     panels: list[Panel],
     width: float,
@@ -636,7 +645,7 @@ def render(
     n = len(panels)
     each = (bottom - top) / (n + 0.08 * (n - 1))
     xlim = data_limits([line.x for p in panels for line in p.lines])
-    xticks = nice_ticks(*xlim, max(1, min(9, int((right - left) / c.pt(30)))))
+    xticks = _spaced_ticks(c, xlim, max(1, min(9, int((right - left) / c.pt(30)))), right - left)
     for i, panel in enumerate(panels):
         y0 = top + i * each * 1.08
         box = (left, y0, right, y0 + each)

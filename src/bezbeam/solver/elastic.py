@@ -496,14 +496,15 @@ class StructuralModel:
         return {"axial_strain": gamma[..., 0], "shear_strain": gamma[..., 1], "curvature": kappa}
 
     def _stations(self, xi: np.ndarray) -> tuple[Any, np.ndarray, dict]:
-        """The shapes, reference directors and :meth:`_line_strain`'s ``ds``, ``gamma0``
-        at axis points ``xi``, made once per ``xi`` (a VTK series' every output step)."""
+        """Shapes, reference directors, ``ds``, ``gamma0`` at axis points ``xi``, once per ``xi``."""
         cached = self._station_cache.get(key := xi.tobytes())
         if cached is None:
             s = self.mesh.shapes(xi, 0.0 * xi)
             r0x, d0 = (np.einsum("eqi,eic->eqc", S, self.mesh.e0) for S in (s.Sx, s.Sy))
             where = {"ds": np.linalg.norm(r0x, axis=-1), "gamma0": 0.0}
             where["gamma0"] = self._line_strain(r0x, d0, where, False)[0]
+            if len(self._station_cache) >= 4:  # a caller's other stations: bounded
+                self._station_cache.clear()
             cached = self._station_cache[key] = (s, d0, where)
         return cached
 

@@ -341,16 +341,19 @@ class _Canvas:
 
     def pixels(self) -> np.ndarray:
         """The picture: ``(height, width, 3)`` uint8, the vertical texts drawn in."""
-        self.draw.flush()
-        rgb = np.frombuffer(self.draw.tobytes(), np.uint8).reshape(self.height, self.width, 3).copy()
+        rgb = self._rgb()
         for right, middle, text, points in self._turned:
             _paste_turned(rgb, right, middle, _mask(text, self.pt(points)))
         return rgb
 
+    def _rgb(self) -> np.ndarray:
+        """A writable copy of what is drawn so far, ``(height, width, 3)`` uint8."""
+        self.draw.flush()
+        return np.frombuffer(self.draw.tobytes(), np.uint8).reshape(self.height, self.width, 3).copy()
+
     def paste(self, layer: np.ndarray, at: tuple[int, int]) -> None:
         """Replace the pixels from ``at`` (x, y) by ``layer``'s (a clipping layer)."""
-        self.draw.flush()
-        rgb = np.frombuffer(self.draw.tobytes(), np.uint8).reshape(self.height, self.width, 3).copy()
+        rgb = self._rgb()
         x, y = at
         h, w = layer.shape[:2]
         rgb[y : y + h, x : x + w] = layer

@@ -290,3 +290,23 @@ def test_x_tick_labels_never_touch_and_fitting_ones_keep_matplotlibs_ticks():
     assert np.array_equal(
         chart._spaced_ticks(canvas, time_axis, bins, length), chart.nice_ticks(*time_axis, bins)
     )
+
+
+def test_wide_y_tick_labels_widen_the_left_margin_so_the_y_label_stays_on_the_picture():
+    """y data of -0.00088 .. 0.00059 (labels such as −0.00075, as an imported bracket's
+    run gave): the y label reading upwards stays whole on the picture, clear of its left
+    edge and of the tick labels; y labels that fit keep the margin of 0.95 inches."""
+    t = np.linspace(0.0, 1.0, 201)
+    panel = chart.Panel("displacement [m]")
+    panel.plot(t, 0.00074 * np.sin(20 * t) - 0.00015, chart.colour(0))
+    image = chart.render([panel], 7, 3.2, "t [s]")
+    dark = np.flatnonzero((image.astype(int).sum(axis=2) < 300).any(axis=0))
+    assert dark.min() >= 2  # nothing drawn at the picture's edge
+    gap = np.flatnonzero(np.diff(dark) > 1)
+    assert gap.size and dark[gap[0]] - dark.min() >= 8  # the label's column, then a gap
+    narrow = chart.Panel("displacement [m]")
+    narrow.plot(t, t, chart.colour(0))
+    x0 = _box(7, 3.2)[0]
+    column = chart.render([narrow], 7, 3.2, "t [s]")[:, int(x0)].astype(int)
+    frame = np.flatnonzero(column.sum(axis=1) < 100)
+    assert frame.size > 100  # the left spine where the fixed margin puts it

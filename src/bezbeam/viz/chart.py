@@ -1,22 +1,15 @@
 """Line charts drawn straight with aggdraw (AGG): the pictures every run writes.
 
-``sensors.png`` and ``load_path.png`` come with every run, so a run waits for them.
-matplotlib's import alone takes about 0.3 s in a fresh process, and its figures 50-60 ms;
-these charts need only lines, dashes, markers, ticks, a grid, a legend and labels. aggdraw
-(a small binding of Anti-Grain Geometry, the renderer of matplotlib's Agg backend) draws
-them at the final resolution: antialiased strokes, FreeType text, a canvas of its own.
-The look follows matplotlib's defaults (tab10 colours, DejaVu Sans, 5 % data margins,
-"nice" ticks with steps 1, 2, 2.5, 5, 10, the legend where it covers the fewest data
-points). The other plots (comparisons, convergence, curves) stay on matplotlib.
-
-The pendulum's sensors.png inside a run of the console command, CPU, medians of 9
-processes (``benchmarks/chart_phases.py``): aggdraw's import 2-3 ms (its
-``PIL.ImageColor`` left a lazy module, :data:`bezbeam.cli.UNUSED_MODULES`: aggdraw
-imports it for colour names, and these charts give it numbers), the chart 11-16 ms, the
-PNG 5-7 ms (:func:`png`, zlib); 18-25 ms in all, against 45-52 ms drawn by Pillow at twice
-the resolution and reduced. Kept cheap: the PNG written here with zlib from the canvas's
-bytes, the data drawn straight onto the canvas when no clipping layer is needed
-(``_Axes.draw``), no ``np.union1d`` (which imports ``numpy.ma``, 8 ms), colours as tuples.
+A run waits for ``sensors.png`` and ``load_path.png``; matplotlib's import alone takes
+about 0.3 s, and these charts need only lines, dashes, markers, ticks, a grid, a legend and
+labels. aggdraw (a binding of Anti-Grain Geometry, the renderer of matplotlib's Agg
+backend) draws them at the final resolution. The look follows matplotlib's defaults (tab10,
+DejaVu Sans, 5 % data margins, "nice" ticks, the legend where it covers the fewest data
+points). Inside a console run (``benchmarks/chart_phases.py``) the pendulum's chart takes
+18-25 ms of CPU (aggdraw's import 2-3 ms, its ``PIL.ImageColor`` left lazy by
+:data:`bezbeam.cli.UNUSED_MODULES`; the PNG 5-7 ms), against 45-52 ms drawn by Pillow.
+Kept cheap: the PNG written here with zlib (:func:`png`), no clipping layer unless needed
+(``_Axes.draw``), no ``np.union1d`` (which imports ``numpy.ma``), colours as tuples.
 """
 
 from __future__ import annotations
@@ -360,8 +353,7 @@ class _Canvas:
         self.draw.frombytes(rgb.tobytes())
 
 
-ARC = 4.0 * (math.sqrt(2.0) - 1.0) / 3.0
-"""The control points' distance of a cubic Bézier quarter circle (in radii)."""
+ARC = 4.0 * (math.sqrt(2.0) - 1.0) / 3.0  # a cubic Bézier quarter circle's handles, in radii
 
 
 def _rounded(x0: float, y0: float, x1: float, y1: float, radius: float) -> Any:
@@ -638,22 +630,30 @@ def render(
     title: str = "",
     dpi: float = DPI,
 ) -> np.ndarray:
-    """The chart's pixels (``(height, width, 3)`` uint8): ``panels`` stacked, sharing the x axis (labelled on the
-    lowest), ``width`` x ``height`` inches, margins fixed in inches (room for tick labels,
-    axis labels and a title)."""
+    """The chart's pixels (``(height, width, 3)`` uint8): ``panels`` stacked, sharing the x
+    axis (labelled on the lowest), ``width`` x ``height`` inches, margins fixed in inches
+    (room for tick labels, axis labels and a title); the left one wider where the y tick
+    labels and the y label would not fit in it (``−0.00075``)."""
     c = _Canvas(width, height, dpi)
     inch = c.px_per_in
-    left, right = 0.95 * inch, c.width - 0.2 * inch
     top, bottom = (0.4 if title else 0.2) * inch, c.height - 0.55 * inch
     n = len(panels)
     each = (bottom - top) / (n + 0.08 * (n - 1))
+    ys = []  # each panel's (limits, ticks)
+    for panel in panels:
+        ylim = data_limits([line.y for line in panel.lines] + [np.asarray(panel.hlines, float)])
+        ys.append((ylim, nice_ticks(*ylim, max(1, min(9, int(each / c.pt(20)))))))
+    widest = max(
+        (c.text_size(label, 10)[0] for lim, ticks in ys for label in tick_labels(ticks, lim)[0]), default=0
+    )
+    labelled = any(panel.ylabel for panel in panels)
+    need = widest + c.pt(3.5 + 3.5 + 4 + 2) + (c.text_size("Xg", 10)[1] + 2 if labelled else 0.0)
+    left, right = max(0.95 * inch, need), c.width - 0.2 * inch
     xlim = data_limits([line.x for p in panels for line in p.lines])
     xticks = _spaced_ticks(c, xlim, max(1, min(9, int((right - left) / c.pt(30)))), right - left)
-    for i, panel in enumerate(panels):
+    for i, (panel, (ylim, yticks)) in enumerate(zip(panels, ys)):
         y0 = top + i * each * 1.08
         box = (left, y0, right, y0 + each)
-        ylim = data_limits([line.y for line in panel.lines] + [np.asarray(panel.hlines, float)])
-        yticks = nice_ticks(*ylim, max(1, min(9, int(each / c.pt(20)))))
         axes = _Axes(c, box, xlim, ylim)
         seen = axes.draw(panel, xticks, yticks)
         edge = axes.frame(xticks, yticks, xlabels=i == n - 1)

@@ -92,6 +92,7 @@ t1 = T()
 from bezbeam.io.scenario import read_scenario
 from bezbeam.study.simulate import prepare, solve
 from bezbeam.study import run as runner
+cli.settle()  # as the run command, once its modules are imported: the collector on again
 t2 = T()
 scenario = read_scenario({pendulum!r}).with_overrides(elements={n}, vtk=False)
 from bezbeam.study.build import build_problem
@@ -147,6 +148,7 @@ t1 = T()
 from pathlib import Path
 from bezbeam.io.scenario import read_scenario
 from bezbeam.study import run as runner
+cli.settle()  # as the run command, once its modules are imported: the collector on again
 t2 = T()
 scenario = read_scenario({path!r})
 t3 = T()
@@ -177,6 +179,7 @@ mark("import numpy")
 from bezbeam.io.scenario import read_scenario
 mark("bezbeam.io.scenario (scipy.sparse)")
 from bezbeam.study import run as runner
+cli.settle()  # as the run command, once its modules are imported: the collector on again
 mark("bezbeam.study.run (the solver)")
 scenario = read_scenario({pendulum!r}).with_overrides(elements={n}, vtk=False)
 from bezbeam.study.simulate import prepare

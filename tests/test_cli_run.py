@@ -377,6 +377,40 @@ def test_the_commands_own_process_freezes_the_imports_and_main_from_python_does_
     assert read_sensors(tmp_path / "own" / "sensors.csv")["t"].size == 11
 
 
+def test_the_commands_own_process_collects_no_garbage_while_it_imports_and_does_in_its_work(tmp_path):
+    """``bezbeam.cli.own_process`` and ``settle``: in the console command's process the
+    cyclic collector is off from the command's start until its modules are imported
+    (before, the imports of a run triggered some 70 collections), and on in the work:
+    the run's (which settles itself once ``bezbeam.study.run`` is imported) and another
+    command's (settled by ``main`` before its work)."""
+    before = """
+        import gc
+        _seen = {"start": 0, "work": 0}
+        def _count(phase, info):
+            own = sys.modules.get("bezbeam.cli")
+            if phase == "start" and own is not None and own._OWN_PROCESS["own"]:
+                _seen["work" if gc.get_freeze_count() else "start"] += 1
+        gc.callbacks.append(_count)
+    """
+    report = "print('collections', _seen['start'], _seen['work'], gc.isenabled())"
+    run = [str(SAMPLE), "-q", "--no-vtk", "--no-plot", "--t-end", "0.2", "--elements", "16"]
+    done = command_process(["run", *run, "-o", str(tmp_path / "run")], tmp_path, before=before, report=report)
+    assert done.returncode == 0, done.stderr
+    _, start, work, enabled = done.stdout.split()[-4:]
+    assert (int(start), enabled) == (0, "True") and int(work) > 0
+    ancf = tmp_path / "ancf.json"
+    nodes = [[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]]
+    ancf.write_text(json.dumps({"kind": "ancf", "lengths": [1.0], "dofs": nodes}))
+    convert = ["convert", str(ancf), str(tmp_path / "net.json"), "--to", "bezier"]
+    done = command_process(convert, tmp_path, before=before, report=report)
+    assert done.returncode == 0, done.stderr
+    _, start, _, enabled = done.stdout.split()[-4:]
+    assert (int(start), enabled) == (0, "True")
+    import gc
+
+    assert gc.isenabled()  # main() from Python (this process) leaves the collector alone
+
+
 def test_the_commands_own_process_loads_numpys_test_and_fortran_helpers_only_when_used(tmp_path):
     """``bezbeam.cli.lean_imports``: in the console command's process numpy.testing and
     numpy.f2py (with unittest) are lazy modules that a run never executes, and they work

@@ -111,6 +111,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(words)
         lean_imports()
+        if args.command not in SETTLED_BY_THE_COMMAND:
+            settle()
         with interrupts():  # the command's work: a signal stops it where that is safe
             return int(args.func(args))
     except SystemExit as exc:  # --help, --version and usage errors (parser.error)
@@ -239,16 +241,26 @@ def lean_imports() -> None:
 def settle() -> None:
     """The command's modules are imported: in the ``bezbeam`` console command's own
     process (:func:`entry`), every object the collector tracks so far goes into its
-    permanent generation (:func:`gc.freeze`). Those objects (the modules of numpy, SciPy
-    and bezbeam: some 10^5) live as long as the process, and the cyclic collector would
+    permanent generation (:func:`gc.freeze`), and the collector, off since
+    :func:`own_process`, runs again. Those objects (the modules of numpy, SciPy and
+    bezbeam: some 10^5) live as long as the process, and the cyclic collector would
     otherwise walk them in every full collection of the run and once more while the
     interpreter shuts down: 0.05-0.07 s of a pendulum run of 0.5 s on this machine
-    (README, performance). :func:`main` called from Python (tests, a served worker)
-    leaves the collector alone: there the process is not the command's."""
+    (README, performance). Off during the imports, it skips the 65 young and 6 middle
+    collections that the imports of a pendulum run triggered (9-14 ms; the imports leave
+    no cycles worth collecting). :func:`main` called from Python (tests, a served
+    worker) leaves the collector alone: there the process is not the command's."""
     if _OWN_PROCESS["own"]:
         import gc
 
         gc.freeze()
+        gc.enable()
+
+
+SETTLED_BY_THE_COMMAND = frozenset({"run"})
+"""The commands whose work calls :func:`settle` itself, once its modules are imported;
+:func:`main` settles the others before their work, so that the collector runs in every
+command's work."""
 
 
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
@@ -271,9 +283,13 @@ def one_blas_thread() -> None:
 def own_process() -> None:
     """This process is the ``bezbeam`` console command's own (:func:`entry`; a benchmark
     that times a run as the command does calls it too): :func:`one_blas_thread`, then
-    :func:`lean_imports` (once the arguments are parsed) and :func:`settle` act."""
+    :func:`lean_imports` (once the arguments are parsed) and :func:`settle` act, and the
+    cyclic collector is off until :func:`settle`."""
+    import gc
+
     one_blas_thread()
     _OWN_PROCESS["own"] = True
+    gc.disable()
 
 
 def entry() -> None:

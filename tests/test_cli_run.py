@@ -402,10 +402,18 @@ def test_the_commands_own_process_collects_no_garbage_while_it_imports_and_does_
     nodes = [[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]]
     ancf.write_text(json.dumps({"kind": "ancf", "lengths": [1.0], "dofs": nodes}))
     convert = ["convert", str(ancf), str(tmp_path / "net.json"), "--to", "bezier"]
-    done = command_process(convert, tmp_path, before=before, report=report)
+    in_work = """
+        import bezbeam.cli.convert as _convert
+        _work = _convert.run
+        def _run(args):  # the collector's state when the command's work starts
+            _seen["on in work"] = gc.isenabled()
+            return _work(args)
+        _convert.run = _run
+    """
+    report = "print('collections', _seen['start'], _seen['on in work'])"
+    done = command_process(convert, tmp_path, before=before + in_work, report=report)
     assert done.returncode == 0, done.stderr
-    _, start, _, enabled = done.stdout.split()[-4:]
-    assert (int(start), enabled) == (0, "True")
+    assert done.stdout.split()[-2:] == ["0", "True"]
     import gc
 
     assert gc.isenabled()  # main() from Python (this process) leaves the collector alone

@@ -996,7 +996,7 @@ def test_long_work_is_announced_with_its_estimate():
     e1, e2 = estimate(big(elements=2000, t_end=1.0)), estimate(big(elements=4000, t_end=2.0))
     assert 1.9 * e1.setup_s < e2.setup_s < 2 * e1.setup_s and 3.6 * e1.solve_s < e2.solve_s < 4 * e1.solve_s
     numpy = estimate(big(elements=2000, engine="numpy"))
-    assert numpy.solve_s > 5 * e1.solve_s  # the NumPy engine is much slower a step
+    assert numpy.solve_s > 2 * e1.solve_s  # slower a step (3.4x with the files both write)
     static = announcement(big(elements=5000, analysis="static", steps=200))
     assert static is not None and "5,000 elements, 200 load steps" in static
     modes = announcement(big(elements=10000, analysis="modes", count=500))

@@ -199,7 +199,7 @@ SERVER_START_TIMEOUT = 120.0
 # An input beyond one is refused at once with a one-line InputError naming the file, the
 # key and the limit (docs/scenario.md, "Limits").
 MAX_ELEMENTS = 10_000
-"""Elements of a mesh (set-up about 0.85 ms an element: 10,000 in about 9 s; COST_SETUP_S)."""
+"""Elements of a mesh (set-up about 0.08 ms an element: 10,000 in about 0.8 s; COST_SETUP_S)."""
 MAX_SEGMENTS = 10_000
 """Cubic segments of a scenario's curves (all curves together)."""
 MAX_TIME_STEPS = 10_000_000
@@ -237,15 +237,20 @@ MAX_CASES = 100_000
 """Cases of one sweep (grid, ``[[case]]`` tables or random samples)."""
 # -- the cost model of long work (study/estimate.py), announced before it starts ------
 # Each ``(a, b)``: seconds = a + b N for N elements, fitted by benchmarks/cost_model.py
-# on the 2-core development machine at a load of 6 to 8 (other jobs running), rounded.
-COST_SETUP_S = (0.07, 8.5e-4)
+# on the 2-core development machine at a load of 0.5 (2026-12-17: setup a = 5.0e-3, b =
+# 7.7e-5; compiled step 4.6e-4, 7.7e-6; NumPy step 1.8e-3, 2.5e-5; static step 4.3e-3,
+# 9.1e-5; mode 2.4e-4, 6.5e-6), then taken 1.5 times and rounded up: a loaded machine
+# runs 2-3 times slower. (The fits before, at a load of 6 to 8 and before issue 17's
+# kernels, were 4-27 times these.)
+COST_SETUP_S = (0.01, 1.2e-4)
 """The set-up (meshing, assembly, the engine, its first factorisation; numba cache warm)."""
-COST_STEP_S = {"compiled": (1.0e-3, 3.5e-5), "numpy": (8.5e-3, 2.6e-4)}
+COST_STEP_S = {"compiled": (7.0e-4, 1.2e-5), "numpy": (3.0e-3, 4.0e-5)}
 """A time step of generalized-alpha by engine, in a run writing its files (energies each
-step, the VTK series every 10); the NumPy figure also for radau / bdf."""
-COST_STATIC_STEP_S = (0.05, 2.5e-3)
+step, the VTK series every 10, which is most of it from a few thousand elements on); the
+NumPy figure also for radau / bdf."""
+COST_STATIC_STEP_S = (7.0e-3, 1.4e-4)
 """A static load step (or continuation step), its stability check included."""
-COST_MODE_S = (0.01, 1.5e-4)
+COST_MODE_S = (4.0e-4, 1.0e-5)
 """A mode of a modes or buckling analysis."""
 COST_IMPORT_S = {
     "svg": (2.3, 6.5),

@@ -7,7 +7,7 @@ time step (``COST_STEP_S[engine]``), a static load step (``COST_STATIC_STEP_S``)
 mode (``COST_MODE_S``); the import of a CAD file, ``a + b M`` seconds for a file of
 ``M`` MB by reader (``COST_IMPORT_S``). Work estimated at ``ANNOUNCE_S`` or more is
 announced in one line on stderr (``bezbeam: 8,000 elements, 1,000,000 time steps: about
-20 s of set-up and 3 h of solving``; ``bezbeam: big.dxf, 30 MB: about 40 s of import``)
+1 s of set-up and 27 h of solving``; ``bezbeam: big.dxf, 30 MB: about 40 s of import``)
 before it starts; ``--quiet`` suppresses it. An estimate, not a promise: Newton
 iterations, step cuts, the entities a drawing holds, a cold numba cache and the machine
 change it.
@@ -43,7 +43,7 @@ class Estimate:  # __hash__, __repr__ made (each costs the import ~0.06 ms)
         return self.setup_s + self.solve_s
 
     def text(self) -> str:
-        """``8,000 elements, 1,000,000 time steps: about 20 s of set-up and 3 h of solving``."""
+        """``8,000 elements, 1,000,000 time steps: about 1 s of set-up and 27 h of solving``."""
         return (
             f"{self.elements:,} elements, {self.steps:,} {self.unit}: about {duration(self.setup_s)}"
             f" of set-up and {duration(self.solve_s)} of solving"

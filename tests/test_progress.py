@@ -1,5 +1,5 @@
-"""The progress bar's estimate of the time left (:class:`bezbeam.viz.progress.Progress`),
-on a clock the test sets."""
+"""The progress bar (:class:`bezbeam.viz.progress.Progress`): its estimate of the time
+left, on a clock the test sets, and a dynamic run's note when numba compiles."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import re
 import pytest
 
 from bezbeam.viz import progress
+from command_process import ROOT
 
 
 @pytest.fixture
@@ -56,3 +57,51 @@ def test_a_quiet_bar_and_one_before_its_delay_print_nothing(clock, capsys):
         bar.update(0.5)
         bar.close()
     assert capsys.readouterr().err == ""
+
+
+def test_a_dynamic_runs_bar_says_once_when_numba_starts_to_compile(monkeypatch, capsys):
+    """``Progress(..., compiles=True)``: numba's ``numba:compile`` event (a cache miss)
+    while the bar is open prints :data:`~bezbeam.viz.progress.COMPILE_NOTE` once; a
+    quiet bar, a bar without ``compiles`` and a closed one say nothing."""
+    import numba
+
+    monkeypatch.setitem(progress._TOLD, "compile", False)
+
+    def compile_one(k: int) -> None:  # a function numba has not seen: a compile, no cache
+        numba.njit(cache=False)(eval(f"lambda x: x + {k}"))(1.0)
+
+    for bar in (progress.Progress(1.0, quiet=True, compiles=True), progress.Progress(1.0, quiet=False)):
+        compile_one(0)
+        bar.close()
+    assert capsys.readouterr().err == ""
+    bar = progress.Progress(1.0, quiet=False, compiles=True)
+    compile_one(1)
+    compile_one(2)
+    assert capsys.readouterr().err == progress.COMPILE_NOTE + "\n"
+    bar.close()
+    monkeypatch.setitem(progress._TOLD, "compile", False)
+    compile_one(3)  # the closed bar's listener is gone
+    assert capsys.readouterr().err == ""
+
+
+def test_a_dynamic_run_shown_opens_its_bar_with_the_compile_note(tmp_path, monkeypatch):
+    """``bezbeam run`` of a dynamic scenario installs the note with its bar, and ``-q``
+    does not (where numba does not compile, the note's listener prints nothing: see the
+    test above)."""
+    from bezbeam.cli import main
+
+    opened = []
+    monkeypatch.setattr(progress._CompileNote, "install", classmethod(lambda cls, bar: opened.append(bar)))
+    args = [
+        "run",
+        str(ROOT / "samples" / "pendulum.toml"),
+        "--t-end",
+        "0.002",
+        "--elements",
+        "3",
+        "--no-vtk",
+        "--no-plot",
+    ]
+    assert main([*args, "-o", str(tmp_path / "shown")]) == 0
+    assert main([*args, "-q", "-o", str(tmp_path / "quiet")]) == 0
+    assert len(opened) == 1

@@ -622,7 +622,7 @@ def _dynamic(setup: Setup, solution: Solution, feed: _Feed, progress: bool) -> N
         states = solve_ivp_states(problem, sc.t_end, sc.dt, method, q0=q0, v0=setup.v0)
         pipelined, make = False, lambda stop: (StateBlock([state]) for state in states)
     strain, strains = (None, None) if stepper is None else (stepper.strain_energy, stepper.strain_energies)
-    bar = Progress(sc.t_end, not progress)
+    bar = Progress(sc.t_end, not progress, compiles=True)  # says when numba compiles
     watch = _BendWatch(problem, solution, "t", " s")
     energies = problem.energies(problem.q0, strain=strain)
     last = None

@@ -16,12 +16,13 @@ class Progress:
     otherwise count as the rate of the rest, and a run that ends 0.1 s later showed 236 s
     left. Until a second update there is no rate, and the estimate reads ``?``."""
 
-    def __init__(self, total: float, quiet: bool, delay: float = 2.0) -> None:
+    def __init__(self, total: float, quiet: bool, delay: float = 2.0, compiles: bool = False) -> None:
         self.total, self.quiet, self.delay = total, quiet, delay
         self.start = time.perf_counter()
         self.last = 0.0
         self.shown = False
         self.first: tuple[float, float] | None = None  # (time, done) of the first progress
+        self._listener = _CompileNote.install(self) if compiles and not quiet else None
 
     def update(self, done: float, note: str = "") -> None:
         now = time.perf_counter() - self.start
@@ -50,5 +51,54 @@ class Progress:
         return f"{(now - since) * (self.total - done) / (done - before):6.1f} s"
 
     def close(self) -> None:
+        if self._listener is not None:
+            self._listener.remove()
+            self._listener = None
         if self.shown:
             print(file=sys.stderr)
+
+
+COMPILE_NOTE = (
+    "bezbeam: numba is compiling the solver's kernels for this machine, once for this version"
+    " (15-40 s); `python -m bezbeam.study.warm`, which `make install` runs, compiles them ahead,"
+    " into kernels that load without numba"
+)
+"""What a bar made with ``compiles=True`` prints when numba starts to compile."""
+
+_TOLD = {"compile": False}  # COMPILE_NOTE is printed once a process
+
+
+class _CompileNote:
+    """While a bar made with ``compiles=True`` is open (a dynamic run's, not quiet) and the
+    kernels run on numba's JIT (no ahead-of-time extensions: an installation without
+    ``make install``), :data:`COMPILE_NOTE` on stderr when numba starts compiling, once
+    a process. numba's ``numba:compile`` event (:mod:`numba.core.event`) starts only on
+    a cache miss, not for a kernel loaded from its cache. Nothing when numba is not
+    imported (the ahead-of-time kernels)."""
+
+    def __init__(self, bar: Progress, listener: object) -> None:
+        self.bar, self.listener = bar, listener
+
+    @classmethod
+    def install(cls, bar: Progress) -> _CompileNote | None:
+        if "numba" not in sys.modules or _TOLD["compile"]:
+            return None
+        from numba.core import event
+
+        class Note(event.Listener):
+            def on_start(self, ev: object) -> None:
+                if not _TOLD["compile"]:
+                    _TOLD["compile"] = True
+                    print(("\n" if bar.shown else "") + COMPILE_NOTE, file=sys.stderr, flush=True)
+
+            def on_end(self, ev: object) -> None:
+                pass
+
+        listener = Note()
+        event.register("numba:compile", listener)
+        return cls(bar, listener)
+
+    def remove(self) -> None:
+        from numba.core import event
+
+        event.unregister("numba:compile", self.listener)

@@ -91,7 +91,7 @@ def test_a_dynamic_run_shown_opens_its_bar_with_the_compile_note(tmp_path, monke
     from bezbeam.cli import main
 
     opened = []
-    monkeypatch.setattr(progress._CompileNote, "install", classmethod(lambda cls, bar: opened.append(bar)))
+    monkeypatch.setattr(progress, "_compile_note", lambda bar: opened.append(bar))
     args = [
         "run",
         str(ROOT / "samples" / "pendulum.toml"),

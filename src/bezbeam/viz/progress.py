@@ -22,7 +22,7 @@ class Progress:
         self.last = 0.0
         self.shown = False
         self.first: tuple[float, float] | None = None  # (time, done) of the first progress
-        self._listener = _CompileNote.install(self) if compiles and not quiet else None
+        self._listener = _compile_note(self) if compiles and not quiet else None
 
     def update(self, done: float, note: str = "") -> None:
         now = time.perf_counter() - self.start
@@ -52,7 +52,9 @@ class Progress:
 
     def close(self) -> None:
         if self._listener is not None:
-            self._listener.remove()
+            from numba.core import event
+
+            event.unregister("numba:compile", self._listener)
             self._listener = None
         if self.shown:
             print(file=sys.stderr)
@@ -68,37 +70,27 @@ COMPILE_NOTE = (
 _TOLD = {"compile": False}  # COMPILE_NOTE is printed once a process
 
 
-class _CompileNote:
+def _compile_note(bar: Progress) -> object | None:
     """While a bar made with ``compiles=True`` is open (a dynamic run's, not quiet) and the
     kernels run on numba's JIT (no ahead-of-time extensions: an installation without
     ``make install``), :data:`COMPILE_NOTE` on stderr when numba starts compiling, once
-    a process. numba's ``numba:compile`` event (:mod:`numba.core.event`) starts only on
-    a cache miss, not for a kernel loaded from its cache. Nothing when numba is not
-    imported (the ahead-of-time kernels)."""
+    a process: the listener registered for numba's ``numba:compile`` event
+    (:mod:`numba.core.event`), which starts only on a cache miss, not for a kernel loaded
+    from its cache; :meth:`Progress.close` unregisters it. ``None`` when numba is not
+    imported (the ahead-of-time kernels) or the note was printed."""
+    if "numba" not in sys.modules or _TOLD["compile"]:
+        return None
+    from numba.core import event
 
-    def __init__(self, bar: Progress, listener: object) -> None:
-        self.bar, self.listener = bar, listener
+    class Note(event.Listener):
+        def on_start(self, ev: object) -> None:
+            if not _TOLD["compile"]:
+                _TOLD["compile"] = True
+                print(("\n" if bar.shown else "") + COMPILE_NOTE, file=sys.stderr, flush=True)
 
-    @classmethod
-    def install(cls, bar: Progress) -> _CompileNote | None:
-        if "numba" not in sys.modules or _TOLD["compile"]:
-            return None
-        from numba.core import event
+        def on_end(self, ev: object) -> None:
+            pass
 
-        class Note(event.Listener):
-            def on_start(self, ev: object) -> None:
-                if not _TOLD["compile"]:
-                    _TOLD["compile"] = True
-                    print(("\n" if bar.shown else "") + COMPILE_NOTE, file=sys.stderr, flush=True)
-
-            def on_end(self, ev: object) -> None:
-                pass
-
-        listener = Note()
-        event.register("numba:compile", listener)
-        return cls(bar, listener)
-
-    def remove(self) -> None:
-        from numba.core import event
-
-        event.unregister("numba:compile", self.listener)
+    listener = Note()
+    event.register("numba:compile", listener)
+    return listener
